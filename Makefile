@@ -1,0 +1,42 @@
+# Two commands for users: `make demo` and `make test`. Both install what is missing first.
+SHELL := /bin/bash
+VENV  := .venv
+PY    := $(VENV)/bin/python
+export PLATFORMIO_CORE_DIR := $(CURDIR)/.pio-core
+export PATH := $(CURDIR)/$(VENV)/bin:$(PATH)
+RESULTS := build/test-results
+
+.PHONY: setup demo test host-test fw-test fuzz-short hil-test test-summary clean
+
+setup:
+	@tools/setup.sh
+
+demo: setup
+	$(PY) -m miura demo --out demo-out
+
+# Every suite writes JUnit XML to $(RESULTS); the summary sums them into one closing line.
+test: setup
+	@rm -rf $(RESULTS); mkdir -p $(RESULTS)
+	@status=0; \
+	for t in host-test fw-test fuzz-short hil-test; do \
+	  $(MAKE) --no-print-directory $$t || status=1; \
+	done; \
+	$(PY) tools/test_summary.py $(RESULTS) || status=1; \
+	exit $$status
+
+host-test:
+	$(PY) -m pytest -q host/tests --junitxml=$(RESULTS)/host.xml
+
+fw-test:
+	@if [ -x tools/fw_test.sh ]; then tools/fw_test.sh $(RESULTS); else echo "fw-test: not yet wired"; fi
+
+fuzz-short:
+	@if [ -x tools/fuzz_short.sh ]; then tools/fuzz_short.sh $(RESULTS); else echo "fuzz-short: not yet wired"; fi
+
+hil-test:
+	@if [ -d hil_tests ] && ls hil_tests/test_*.py >/dev/null 2>&1; then \
+	  $(PY) -m pytest -q hil_tests --junitxml=$(RESULTS)/hil.xml; \
+	else echo "hil-test: no tests yet"; fi
+
+clean:
+	rm -rf build firmware/.pio demo-out
