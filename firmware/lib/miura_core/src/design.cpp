@@ -1,0 +1,154 @@
+#include "design.h"
+
+#include "fixmath.h"
+#include "model_constants_gen.h"
+
+namespace miura {
+
+q30_t design_half_sine(qang_t beta) {
+    return fx_sin(beta / 2);
+}
+
+q16_t design_side_length(const Design& d, qang_t beta) {
+    return fx_mul_shift(d.two_mh, design_half_sine(beta), 30);
+}
+
+namespace {
+
+bool length_ok(q16_t v) {
+    return v > 0 && v <= DESIGN_MAX_LENGTH;
+}
+
+// m h (S_hi - S_lo) / r_d in Q3.28 (64-bit division: configuration time only).
+qang_t bend_range(q16_t mh, q16_t r_d, qang_t beta_lo, qang_t beta_hi) {
+    const q30_t s_lo = beta_lo <= 0 ? 0 : design_half_sine(beta_lo);
+    const q30_t s_hi = beta_hi >= QANG_PI ? Q30_ONE : design_half_sine(beta_hi);
+    const int64_t num = static_cast<int64_t>(mh) * (s_hi - s_lo);  // Q.46
+    return static_cast<qang_t>((num / r_d + 2) >> 2);                 // Q.30 -> Q3.28
+}
+
+// v / (2 sin) with sin in Q1.30: Q16.16 lengths of the polygon (configuration time only).
+q16_t over_two_sin(int64_t v_q46, q30_t sin_half) {
+    const int64_t den = 2 * static_cast<int64_t>(sin_half);
+    return fx_sat32((v_q46 + den / 2) / den);
+}
+
+}  // namespace
+
+DesignError design_init(const DesignParams& p, Design* out) {
+    if (p.n < 3 || p.n > DESIGN_MAX_N) return DesignError::n;
+    if (p.m < 1 || p.m > DESIGN_MAX_M) return DesignError::m;
+    if (!length_ok(p.a0)) return DesignError::a0;
+    if (!length_ok(p.b0)) return DesignError::b0;
+    if (!length_ok(p.a1)) return DesignError::a1;
+    if (!length_ok(p.b1)) return DesignError::b1;
+    const int32_t rect = (p.a0 + p.b0) - (p.a1 + p.b1);  // each sum <= 4096 mm: no overflow
+    if (rect > DESIGN_RECT_TOL || rect < -DESIGN_RECT_TOL) return DesignError::rectangle;
+    const q16_t e_out = p.a0 - p.b0;
+    const q16_t e_in = p.a1 - p.b1;
+    if (e_in <= 0) return DesignError::e_in;
+    if (e_out <= e_in) return DesignError::e_out_le_e_in;
+    if (p.beta_min < 0 || p.beta_min > QANG_PI) return DesignError::beta_min;
+    if (p.beta_max < 0 || p.beta_max > QANG_PI) return DesignError::beta_max;
+    if (p.beta_min >= p.beta_max) return DesignError::beta_range;
+
+    Design d{};
+    d.p = p;
+    d.e_out = e_out;
+    d.e_in = e_in;
+    const qang_t half = static_cast<qang_t>((QANG_PI + p.n / 2) / p.n);  // theta0 / 2 = pi / n
+    d.theta0 = 2 * half;
+    d.alpha = QANG_HALF_PI - half;
+    q30_t sin_h;
+    q30_t cos_h;
+    fx_sincos(half, &sin_h, &cos_h);
+    // h = (e_out - e_in) / (2 tan(pi/n)) = (e_out - e_in) cos / (2 sin)
+    d.h = over_two_sin(static_cast<int64_t>(e_out - e_in) * cos_h, sin_h);
+    d.r_d = over_two_sin(static_cast<int64_t>(e_out) << 30, sin_h);
+    d.r1 = over_two_sin(static_cast<int64_t>(e_in) << 30, sin_h);
+    const int64_t two_mh = 2 * static_cast<int64_t>(p.m) * d.h;
+    if (two_mh < DESIGN_MIN_SIZE || two_mh > DESIGN_MAX_SIZE) return DesignError::size;
+    if (d.r_d < DESIGN_MIN_SIZE || d.r_d > DESIGN_MAX_SIZE) return DesignError::radius;
+    d.two_mh = static_cast<q16_t>(two_mh);
+    d.mh = static_cast<q16_t>(two_mh / 2);
+
+    d.beta_lo = p.beta_min - MIURA_BOUNDARY_TOL_QANG;
+    d.beta_hi = p.beta_max + MIURA_BOUNDARY_TOL_QANG;
+    d.theta_max = bend_range(d.mh, d.r_d, p.beta_min, p.beta_max);
+    d.theta_lim = bend_range(d.mh, d.r_d, d.beta_lo, d.beta_hi);
+    if (d.theta_lim > 2 * FX_ARC_U_MAX) return DesignError::theta_max;
+
+    d.len_shift = 0;
+    while ((static_cast<int64_t>(d.two_mh) << (d.len_shift + 1)) <= (static_cast<int64_t>(1) << 30)) {
+        ++d.len_shift;  // at most 14: two_mh >= 2^16
+    }
+    // Sizes are bounded above, so every scale lies well inside fx_make_scale's range.
+    const bool scales_ok =
+        fx_make_scale(static_cast<uint64_t>(1) << 30, static_cast<uint64_t>(d.two_mh) << d.len_shift, 0,
+                      &d.inv_two_mh_n) &&
+        fx_make_scale(static_cast<uint64_t>(1) << 30, static_cast<uint64_t>(d.two_mh), 0, &d.inv_two_mh) &&
+        fx_make_scale(static_cast<uint64_t>(d.r_d), static_cast<uint64_t>(d.two_mh), 2, &d.rd_over_two_mh) &&
+        fx_make_scale(static_cast<uint64_t>(d.mh), static_cast<uint64_t>(d.r_d), -2, &d.theta_per_ds);
+    if (!scales_ok) return DesignError::size;
+    *out = d;
+    return DesignError::ok;
+}
+
+const char* design_error_param(DesignError e) {
+    switch (e) {
+        case DesignError::ok: return "";
+        case DesignError::n: return "n";
+        case DesignError::m: return "m";
+        case DesignError::a0: return "a0";
+        case DesignError::b0: return "b0";
+        case DesignError::a1: return "a1";
+        case DesignError::b1: return "b1";
+        case DesignError::rectangle: return "a1";
+        case DesignError::e_in: return "a1";
+        case DesignError::e_out_le_e_in: return "a0";
+        case DesignError::beta_min: return "beta_min";
+        case DesignError::beta_max: return "beta_max";
+        case DesignError::beta_range: return "beta_min";
+        case DesignError::size: return "m";
+        case DesignError::radius: return "a0";
+        case DesignError::theta_max: return "beta_max";
+    }
+    return "?";
+}
+
+const char* design_error_text(DesignError e) {
+    switch (e) {
+        case DesignError::ok: return "ok";
+        case DesignError::n: return "n must be in [3, 64]";
+        case DesignError::m: return "m must be in [1, 1000]";
+        case DesignError::a0: return "a0 must be in (0, 2048] mm";
+        case DesignError::b0: return "b0 must be in (0, 2048] mm";
+        case DesignError::a1: return "a1 must be in (0, 2048] mm";
+        case DesignError::b1: return "b1 must be in (0, 2048] mm";
+        case DesignError::rectangle: return "a0 + b0 must equal a1 + b1 (the unit is a rectangle)";
+        case DesignError::e_in: return "inner edge a1 - b1 must be positive";
+        case DesignError::e_out_le_e_in: return "outer edge a0 - b0 must exceed inner edge a1 - b1";
+        case DesignError::beta_min: return "beta_min must be in [0, 180] deg";
+        case DesignError::beta_max: return "beta_max must be in [0, 180] deg";
+        case DesignError::beta_range: return "beta_min must be below beta_max";
+        case DesignError::size: return "tube length 2*m*h must be in [1, 4096] mm";
+        case DesignError::radius: return "outer radius r_d = (a0 - b0) / (2 sin(pi/n)) must be in [1, 4096] mm";
+        case DesignError::theta_max: return "bending range Theta_max exceeds 229 deg (firmware IK domain)";
+    }
+    return "unknown design error";
+}
+
+DesignParams design_default_params() {
+    DesignParams p{};
+    p.n = MIURA_DEFAULT_N;
+    p.m = MIURA_DEFAULT_M;
+    p.a0 = MIURA_DEFAULT_A0_Q16;
+    p.b0 = MIURA_DEFAULT_B0_Q16;
+    p.a1 = MIURA_DEFAULT_A1_Q16;
+    p.b1 = MIURA_DEFAULT_B1_Q16;
+    p.beta_min = MIURA_DEFAULT_BETA_MIN_QANG;
+    p.beta_max = MIURA_DEFAULT_BETA_MAX_QANG;
+    return p;
+}
+
+}  // namespace miura

@@ -1,0 +1,65 @@
+// Fixed-point elementary functions for the kinematics: sqrt/hypot, atan2, sin/cos, asin, and the
+// two even functions of the arc, u/sin(u) and sin(u)/u. No division in any of them except one
+// 32-bit hardware UDIV in fx_atan2 (Cortex-M3 has UDIV; no 64-bit division anywhere here).
+//
+// Method, chosen by measurement: minimax polynomials in t = x^2 (tables in fixmath_poly.h),
+// range-reduced. Built with arm-none-eabi-g++ 12 -O2 -mcpu=cortex-m3, the polynomial fx_atan2 is
+// straight-line code of about 110 instructions including the reciprocal, against about 300 executed
+// for a 28-step CORDIC vectoring loop of the same accuracy (10-11 instructions a step); the
+// polynomial asin (about 70, plus fx_sqrt_u64 above 1/2) avoids CORDIC's double-iteration asin,
+// whose error grows near 1. CORDIC would give hypot for free, but fx_sqrt_u64 costs about 60.
+//
+// Error bounds (measured against <cmath> in firmware/test/test_fixmath, asserted there):
+//   fx_sqrt_u64   exact floor(sqrt(v))
+//   fx_hypot_q16  exact round(sqrt(x^2 + y^2)) in Q16.16
+//   fx_atan2      |error| <= 3 LSB of Q3.28 (1.2e-8 rad), any inputs
+//   fx_sin/cos    |error| <= 3 LSB of Q1.30 (2.8e-9), any qang_t
+//   fx_asin       |error| <= 4 LSB of Q3.28 (1.5e-8 rad) on [-1, 1] given exact input; near |s| = 1
+//                 asin itself amplifies input rounding (d asin / ds -> inf), see the tests
+//   fx_u_over_sin_u, fx_sinc  relative error <= 1e-8 for |u| <= FX_ARC_U_MAX
+// Saturation: out-of-domain inputs are saturated to the domain edge (documented per function);
+// no function wraps or returns garbage for any int32 input.
+#ifndef MIURA_FIXMATH_H
+#define MIURA_FIXMATH_H
+
+#include <stdint.h>
+
+#include "fixed.h"
+
+namespace miura {
+
+// Domain of fx_u_over_sin_u and fx_sinc: |u| <= 2 rad, i.e. |Theta| <= 4 rad (229 deg) per segment.
+constexpr qang_t FX_ARC_U_MAX = 2 * QANG_ONE;
+
+// floor(sqrt(v)) for any 64-bit v.
+uint32_t fx_sqrt_u64(uint64_t v);
+
+// round(sqrt(x^2 + y^2)) for any two values of the same Q format, in that format. Unsigned because
+// the result reaches 2^31.5 for extreme inputs; x^2 + y^2 is formed in 64 bits.
+uint32_t fx_hypot(int32_t x, int32_t y);
+
+// round(sqrt(x^2 + y^2) * 2^k) for k in [0, 15], when that is below 2^31 (then true, else false and
+// *out untouched): the chord with k extra fraction bits, for lengths normalised to a design.
+bool fx_hypot_shifted(int32_t x, int32_t y, int k, uint32_t* out);
+
+// atan2(y, x) with the <cmath> argument order and quadrants, for any two values of the same format;
+// Q3.28 in (-pi, pi]. atan2(0, 0) = 0.
+qang_t fx_atan2(int32_t y, int32_t x);
+
+// sin and cos of any qang_t (|a| < 8 rad), Q1.30.
+void fx_sincos(qang_t a, q30_t* s, q30_t* c);
+q30_t fx_sin(qang_t a);
+q30_t fx_cos(qang_t a);
+
+// asin(s) for s in Q1.30, Q3.28 in [-pi/2, pi/2]; |s| > 1 saturates to +-pi/2.
+qang_t fx_asin(q30_t s);
+
+// u / sin(u) in Q3.29 (value = raw / 2^29), 1 at u = 0, no 0/0; |u| > FX_ARC_U_MAX saturates.
+int32_t fx_u_over_sin_u(qang_t u);
+
+// sin(u) / u in Q1.30, 1 at u = 0; |u| > FX_ARC_U_MAX saturates.
+q30_t fx_sinc(qang_t u);
+
+}  // namespace miura
+
+#endif

@@ -1,0 +1,109 @@
+#include "kinematics.h"
+
+#include "fixmath.h"
+
+namespace miura {
+
+const char* ik_status_text(IkStatus s) {
+    switch (s) {
+        case IkStatus::ok: return "ok";
+        case IkStatus::origin: return "target is the base origin";
+        case IkStatus::behind_base: return "target is straight behind the base";
+        case IkStatus::theta_max: return "bending angle beyond Theta_max";
+        case IkStatus::s1_below_0: return "side 1 would need a negative length";
+        case IkStatus::s1_above_1: return "side 1 longer than fully unfolded";
+        case IkStatus::s2_below_0: return "side 2 would need a negative length";
+        case IkStatus::s2_above_1: return "side 2 longer than fully unfolded";
+        case IkStatus::beta1_below_min: return "beta1 below beta_min";
+        case IkStatus::beta1_above_max: return "beta1 above beta_max";
+        case IkStatus::beta2_below_min: return "beta2 below beta_min";
+        case IkStatus::beta2_above_max: return "beta2 above beta_max";
+    }
+    return "unknown ik status";
+}
+
+namespace {
+
+// Range check of one angle with the tolerance; clamps an in-tolerance angle onto the limit.
+IkStatus check_one(const Design& d, qang_t* beta, IkStatus below, IkStatus above) {
+    if (*beta < d.beta_lo) return below;
+    if (*beta > d.beta_hi) return above;
+    if (*beta < d.p.beta_min) *beta = d.p.beta_min;
+    if (*beta > d.p.beta_max) *beta = d.p.beta_max;
+    return IkStatus::ok;
+}
+
+qang_t saturate(qang_t v, qang_t lo, qang_t hi) {
+    return v < lo ? lo : (v > hi ? hi : v);
+}
+
+}  // namespace
+
+IkStatus kin_check_beta(const Design& d, qang_t beta1, qang_t beta2) {
+    IkStatus st = check_one(d, &beta1, IkStatus::beta1_below_min, IkStatus::beta1_above_max);
+    if (st != IkStatus::ok) return st;
+    return check_one(d, &beta2, IkStatus::beta2_below_min, IkStatus::beta2_above_max);
+}
+
+IkStatus kin_ik(const Design& d, q16_t x, q16_t y, qang_t* beta1, qang_t* beta2) {
+    if (x == 0 && y == 0) return IkStatus::origin;
+    if (x == 0 && y < 0) return IkStatus::behind_base;
+    // u = Theta / 2 = atan2(x, y); the bound comes before u/sin(u), which blows up at u = pi.
+    const qang_t u = fx_atan2(x, y);
+    const int64_t theta = 2 * static_cast<int64_t>(u);
+    if (theta > d.theta_lim || theta < -d.theta_lim) return IkStatus::theta_max;
+
+    // Lengths from here on are Q16.(16+k), k = d.len_shift, so that 2mh is about 2^30. Any length
+    // beyond 2^31 exceeds 2mh + r_d |Theta| (r_d Theta_lim <= m h): both sides are too long, and
+    // side 1 is the first limit crossed, exactly as the full computation would find.
+    uint32_t c;
+    if (!fx_hypot_shifted(x, y, d.len_shift, &c)) return IkStatus::s1_above_1;
+    // s = c u / sin(u): Q16.(16+k) times Q3.29.
+    const uint64_t cf = static_cast<uint64_t>(c) * static_cast<uint32_t>(fx_u_over_sin_u(u));
+    const int64_t s = static_cast<int64_t>((cf + (1u << 28)) >> 29);
+    if (s > INT32_MAX) return IkStatus::s1_above_1;
+
+    // S_i = s / 2mh -+ r_d Theta / 2mh in Q1.30, kept in 64 bits until range-checked. The
+    // difference term comes straight from Theta so that x > 0 gives S2 > S1 however small x is.
+    const int64_t s_mid = fx_scale64(s, d.inv_two_mh_n);
+    const int64_t s_dif = fx_scale64(theta, d.rd_over_two_mh);
+    int64_t s1 = s_mid - s_dif;
+    int64_t s2 = s_mid + s_dif;
+    if (s1 < -KIN_S_TOL) return IkStatus::s1_below_0;
+    if (s1 > Q30_ONE + KIN_S_TOL) return IkStatus::s1_above_1;
+    if (s2 < -KIN_S_TOL) return IkStatus::s2_below_0;
+    if (s2 > Q30_ONE + KIN_S_TOL) return IkStatus::s2_above_1;
+    s1 = s1 < 0 ? 0 : (s1 > Q30_ONE ? Q30_ONE : s1);
+    s2 = s2 < 0 ? 0 : (s2 > Q30_ONE ? Q30_ONE : s2);
+
+    qang_t b1 = 2 * fx_asin(static_cast<q30_t>(s1));
+    qang_t b2 = 2 * fx_asin(static_cast<q30_t>(s2));
+    IkStatus st = check_one(d, &b1, IkStatus::beta1_below_min, IkStatus::beta1_above_max);
+    if (st != IkStatus::ok) return st;
+    st = check_one(d, &b2, IkStatus::beta2_below_min, IkStatus::beta2_above_max);
+    if (st != IkStatus::ok) return st;
+    *beta1 = b1;
+    *beta2 = b2;
+    return IkStatus::ok;
+}
+
+void kin_fk(const Design& d, qang_t beta1, qang_t beta2, q16_t* x, q16_t* y, qang_t* theta, q16_t* s) {
+    const q30_t s1 = design_half_sine(saturate(beta1, d.beta_lo, d.beta_hi));
+    const q30_t s2 = design_half_sine(saturate(beta2, d.beta_lo, d.beta_hi));
+    // s = m h (S1 + S2); Theta = m h (S2 - S1) / r_d.
+    const q16_t arc = fx_sat32(fx_rshift_round(static_cast<int64_t>(d.mh) * (static_cast<int64_t>(s1) + s2), 30));
+    const qang_t th = fx_scale(static_cast<int64_t>(s2) - s1, d.theta_per_ds);  // odd in (s2 - s1)
+    // With u = Theta/2: x = s (1 - cos Theta)/Theta = s sinc(u) sin(u), y = s sin(Theta)/Theta =
+    // s sinc(u) cos(u); s sinc(u) is the chord, finite and smooth through Theta = 0.
+    const qang_t u = static_cast<qang_t>(fx_rshift_round_sym(th, 1));
+    q30_t su;
+    q30_t cu;
+    fx_sincos(u, &su, &cu);
+    const int64_t chord = fx_rshift_round(static_cast<int64_t>(arc) * fx_sinc(u), 30);  // Q16.16
+    if (x) *x = fx_sat32(fx_rshift_round_sym(chord * su, 30));
+    if (y) *y = fx_sat32(fx_rshift_round(chord * cu, 30));
+    if (theta) *theta = th;
+    if (s) *s = arc;
+}
+
+}  // namespace miura

@@ -1,0 +1,169 @@
+#include "config.h"
+
+#include "model_constants_gen.h"
+#include "servo/servo_feetech.h"
+#include "servo/servo_zp.h"
+#include "motion/seg_map.h"
+
+namespace miura {
+
+namespace {
+
+// Controller tunables (not model constants): deg -> Q3.28 of whole degrees.
+constexpr qang_t deg_q(int32_t d) {
+    return static_cast<qang_t>(static_cast<int64_t>(d) * QANG_PI / 180);
+}
+
+void servo_range(BusKind bus, qang_t* lo, qang_t* hi) {
+    if (bus == BusKind::zp) {
+        ZpProtocol p;
+        *lo = p.q_lo();
+        *hi = p.q_hi();
+    } else {
+        FeetechProtocol p(bus == BusKind::sts ? feetech_format_sts() : feetech_format_scs());
+        *lo = p.q_lo();
+        *hi = p.q_hi();
+    }
+}
+
+}  // namespace
+
+void config_defaults(Config* c, RigKind kind) {
+    Config d{};
+    d.design = design_default_params();
+    d.kind = kind;
+    d.pulley_r = MIURA_DEFAULT_PULLEY_Q16;
+    d.base_radius = kind == RigKind::gripper ? MIURA_DEFAULT_BASE_RADIUS_Q16 : 0;
+    d.routing = Routing::antagonistic;
+    d.beta_rest = MIURA_DEFAULT_BETA_REST_QANG;
+    d.bus = BusKind::zp;
+    d.bus_baud = 115200;
+    d.bus_echo = false;
+    d.reply_timeout_us = 10000;  // ZP hosts wait about 8 ms for a reply
+    d.retries = 1;
+    d.loop_hz = 100;
+    d.vel_max = deg_q(60);
+    d.acc_max = deg_q(180);
+    d.contact_err = deg_q(8);
+    d.contact_load = 500;
+    d.preload = deg_q(3);
+    d.stall_ms = 1500;
+    d.grasp_ms = 10000;
+    d.watchdog_ms = 1000;
+    d.telemetry_ms = 0;
+    // Default layouts: ids from 1 in segment order, zeros at the servo's centre, the full
+    // range of the bus family; a two-servo segment's second servo winds the other way
+    // (designs/*.toml).
+    qang_t lo = 0, hi = 0;
+    servo_range(d.bus, &lo, &hi);
+    if (kind == RigKind::gripper) {
+        d.nseg = MIURA_MAX_SEG;
+        d.nservo = MIURA_MAX_SEG;
+        for (uint8_t i = 0; i < d.nservo; ++i)
+            d.servo[i] = ServoConfig{static_cast<uint8_t>(i + 1), i, 0, 1, 0, lo, hi};
+    } else {
+        d.nseg = 1;
+        d.nservo = 2;
+        d.servo[0] = ServoConfig{1, 0, 1, 1, 0, lo, hi};
+        d.servo[1] = ServoConfig{2, 0, 2, -1, 0, lo, hi};
+    }
+    *c = d;
+}
+
+bool config_validate(const Config& c, const char** bad_field) {
+    const char* bad = nullptr;
+    Design design{};
+    const DesignError de = design_init(c.design, &design);
+    if (de != DesignError::ok) {
+        bad = design_error_param(de);
+    } else if (c.kind != RigKind::continuum && c.kind != RigKind::gripper) {
+        bad = "kind";
+    } else if (c.nseg < 1 || c.nseg > MIURA_MAX_SEG) {
+        bad = "nseg";
+    } else if (c.nservo != (c.kind == RigKind::gripper ? c.nseg : 2 * c.nseg)) {
+        bad = "nservo";
+    } else if (c.pulley_r <= 0 || c.pulley_r > 1000 * Q16_ONE) {
+        bad = "pulley_r";
+    } else if (c.base_radius < 0 || c.base_radius > 1000 * Q16_ONE) {
+        bad = "base_radius";
+    } else if (c.routing != Routing::antagonistic && c.routing != Routing::single) {
+        bad = "routing";
+    } else if (c.beta_rest < c.design.beta_min || c.beta_rest > c.design.beta_max) {
+        bad = "beta_rest";
+    } else if (c.bus != BusKind::zp && c.bus != BusKind::sts && c.bus != BusKind::scs) {
+        bad = "bus";
+    } else if (c.bus_baud < 1200 || c.bus_baud > 4000000) {
+        bad = "bus_baud";
+    } else if (c.reply_timeout_us < 100) {
+        bad = "reply_timeout_us";
+    } else if (c.retries > 5) {
+        bad = "retries";
+    } else if (c.loop_hz < 50 || c.loop_hz > 500) {
+        bad = "loop_hz";
+    } else if (c.vel_max < deg_q(1) || c.vel_max > deg_q(450)) {
+        bad = "vel_max";
+    } else if (c.acc_max < deg_q(1) || c.acc_max > deg_q(450)) {
+        bad = "acc_max";
+    } else if (c.contact_err <= 0 || c.contact_err > deg_q(180)) {
+        bad = "contact_err";
+    } else if (c.contact_load <= 0 || c.contact_load > 1000) {
+        bad = "contact_load";
+    } else if (c.preload < 0 || c.preload > deg_q(90)) {
+        bad = "preload";
+    } else if (c.stall_ms < 50) {
+        bad = "stall_ms";
+    } else if (c.grasp_ms < 500) {
+        bad = "grasp_ms";
+    } else if (c.watchdog_ms > 60000) {
+        bad = "watchdog_ms";
+    } else if (c.telemetry_ms > 60000 || (c.telemetry_ms != 0 && c.telemetry_ms < 20)) {
+        bad = "telemetry_ms";
+    }
+    // Servos: each segment must have exactly the servos its kind needs, ids unique, ranges
+    // inside the bus family's and able to cover the tendon travel of the folding range.
+    static const char* const kServoField[MIURA_MAX_SERVO][6] = {
+        {"servo[0].servo_id", "servo[0].seg", "servo[0].side", "servo[0].sign", "servo[0].q_min", "servo[0].q_max"},
+        {"servo[1].servo_id", "servo[1].seg", "servo[1].side", "servo[1].sign", "servo[1].q_min", "servo[1].q_max"},
+        {"servo[2].servo_id", "servo[2].seg", "servo[2].side", "servo[2].sign", "servo[2].q_min", "servo[2].q_max"},
+        {"servo[3].servo_id", "servo[3].seg", "servo[3].side", "servo[3].sign", "servo[3].q_min", "servo[3].q_max"},
+        {"servo[4].servo_id", "servo[4].seg", "servo[4].side", "servo[4].sign", "servo[4].q_min", "servo[4].q_max"},
+        {"servo[5].servo_id", "servo[5].seg", "servo[5].side", "servo[5].sign", "servo[5].q_min", "servo[5].q_max"},
+    };
+    if (bad == nullptr) {
+        qang_t lo = 0, hi = 0;
+        servo_range(c.bus, &lo, &hi);
+        const uint8_t max_id = c.bus == BusKind::zp ? 254 : 253;
+        uint8_t have[MIURA_MAX_SEG][3] = {};
+        for (uint8_t i = 0; i < c.nservo && bad == nullptr; ++i) {
+            const ServoConfig& s = c.servo[i];
+            const char* const* f = kServoField[i];
+            if (s.id > max_id) {
+                bad = f[0];
+            } else if (s.seg >= c.nseg) {
+                bad = f[1];
+            } else if ((c.kind == RigKind::gripper) != (s.side == 0) || s.side > 2 ||
+                       have[s.seg][s.side] != 0) {
+                bad = f[2];
+            } else if (s.sign != 1 && s.sign != -1) {
+                bad = f[3];
+            } else if (s.q_min < lo || s.q_min >= s.q_max || s.q0 < s.q_min || s.q0 > s.q_max) {
+                bad = f[4];
+            } else if (s.q_max > hi) {
+                bad = f[5];
+            } else {
+                // The servo must reach the angles that both ends of the folding range need.
+                qang_t need_lo = 0, need_hi = 0;
+                if (!segmap_servo_travel(c, design, s, &need_lo, &need_hi)) bad = f[2];
+                else if (need_lo < s.q_min) bad = f[4];
+                else if (need_hi > s.q_max) bad = f[5];
+            }
+            for (uint8_t j = 0; j < i && bad == nullptr; ++j)
+                if (c.servo[j].id == s.id) bad = f[0];
+            if (bad == nullptr) have[s.seg][s.side] = 1;
+        }
+    }
+    if (bad_field != nullptr) *bad_field = bad;
+    return bad == nullptr;
+}
+
+}  // namespace miura

@@ -1,0 +1,109 @@
+// The controller's public value types: results, states, status and events. Split from
+// controller.h so that the loop's parts (servo/, motion/, grasp/, safety/) can use them
+// without seeing the facade.
+#pragma once
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "config.h"
+#include "fixed.h"
+
+namespace miura {
+
+enum class Err : uint8_t { ok, bad_arg, unreachable, disabled, busy, fault, storage };
+
+enum class State : uint8_t { idle, moving, grasping, fault, disabled };
+
+enum class FaultReason : uint8_t {
+    none,
+    watchdog,
+    servo_no_reply,
+    servo_garbled,
+    servo_stalled,
+    servo_out_of_range,
+    bus,        // the bus driver could not send (TX never completed)
+    config,     // the configuration could not be applied
+};
+
+enum class GraspPhase : uint8_t { none, pregrasp, acquire, secure, hold, release, open };
+
+enum class GraspAction : uint8_t { close, open, release };
+
+// Per-servo fault, in ServoStatus.fault.
+enum class ServoFault : uint8_t { none, no_reply, garbled, stalled, out_of_range };
+
+struct GraspParams {
+    int32_t cycle_ms;   // -1 = config().grasp_ms
+    qang_t preload;     // -1 = config().preload; finger bend Theta past contact, rad
+    qang_t open_theta;  // bend of the open (pre-grasp) pose, rad
+    qang_t close_theta; // bend at which a finger that met nothing stops ("reached its limit")
+    uint8_t fingers;    // bit mask of fingers taking part; 0 = all
+};
+
+// Fills p with the defaults: config values, open at Theta 0, close at the finger's limit.
+void grasp_params_default(GraspParams* p);
+
+struct SegStatus {
+    qang_t beta[2];     // estimate from servo feedback
+    qang_t target[2];   // folding angles of the final target
+    q16_t x, y;         // tip from beta
+    bool contact;
+    bool moving;
+};
+
+struct ServoStatus {
+    uint8_t id;
+    qang_t position;    // last feedback, servo angle, rad
+    qang_t setpoint;    // last written target, servo angle, rad
+    int16_t load;       // STS/SCS load (signed, 0..1000); 0 on ZP
+    uint8_t fault;      // ServoFault
+    bool online;        // has answered since begin/clear
+    uint16_t misses;    // consecutive queries without a good reply
+};
+
+struct Status {
+    State state;
+    FaultReason fault;
+    GraspPhase phase;
+    uint8_t nseg;
+    SegStatus seg[MIURA_MAX_SEG];
+    uint8_t nservo;
+    ServoStatus servo[MIURA_MAX_SERVO];
+    bool enabled;
+    bool config_defaulted;   // the stored configuration was missing or corrupt
+    uint32_t uptime_ms;
+    uint32_t loop_overruns;  // ticks that started later than one period after the last
+};
+
+enum class EventKind : uint8_t {
+    grasp_phase,   // phase
+    fault,         // fault, servo_id (0xFF when not a servo's)
+    scan_result,   // servo_id answered the scan
+    scan_done,     // value = number of servos found
+    telemetry,     // status points at a snapshot, valid during emit() only
+    contact,       // seg, flag = contact now on/off
+    motion_done,   // seg reached its target
+    calibrated,    // seg (-1 all), flag = success
+};
+
+struct Event {
+    EventKind kind;
+    GraspPhase phase;
+    FaultReason fault;
+    int8_t seg;
+    uint8_t servo_id;
+    bool flag;
+    int32_t value;
+    const Status* status;
+};
+
+class EventSink {
+public:
+    virtual void emit(const Event& e) = 0;
+
+protected:
+    ~EventSink() = default;
+};
+
+}  // namespace miura

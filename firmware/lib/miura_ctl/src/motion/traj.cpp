@@ -1,0 +1,127 @@
+#include "traj.h"
+
+#include "fixmath.h"
+
+namespace miura {
+
+namespace {
+
+constexpr int64_t kUsPerS = 1000000;
+
+int64_t iabs(int64_t v) { return v < 0 ? -v : v; }
+
+int64_t clamp(int64_t v, int64_t lo, int64_t hi) { return v < lo ? lo : (v > hi ? hi : v); }
+
+}  // namespace
+
+int64_t traj_min_us(int64_t dist, const TrajLimits& lim) {
+    const int64_t d = iabs(dist);
+    if (d == 0) return 0;
+    const int64_t v = lim.vel, a = lim.acc;
+    // Triangle when the cruise speed is never reached: d < v^2 / a.
+    if (static_cast<uint64_t>(d) * static_cast<uint64_t>(a) <
+        static_cast<uint64_t>(v) * static_cast<uint64_t>(v)) {
+        // 2 * sqrt(d / a) seconds, in us: sqrt(d * 1e12 / a) taken as sqrt((d * 1e9 / a) * 1e3).
+        const uint64_t x = static_cast<uint64_t>(d) * 1000000000ull / static_cast<uint64_t>(a);
+        return 2 * static_cast<int64_t>(fx_sqrt_u64(x * 1000ull));
+    }
+    return d * kUsPerS / v + v * kUsPerS / a;
+}
+
+int64_t traj_cruise_for(int64_t dist, int64_t t_us, const TrajLimits& lim) {
+    const int64_t d = iabs(dist);
+    if (d == 0 || t_us <= 0) return lim.vel;
+    // v = 2d / (T + sqrt(T^2 - 4d/a)), the smaller root of v^2 - aTv + ad = 0, in the form
+    // that neither cancels nor overflows.
+    const int64_t four_d_over_a_us2 = (4 * d * kUsPerS / lim.acc) * kUsPerS;
+    const int64_t disc = t_us * t_us - four_d_over_a_us2;
+    const int64_t root = disc > 0 ? static_cast<int64_t>(fx_sqrt_u64(static_cast<uint64_t>(disc))) : 0;
+    const int64_t v = 2 * d * kUsPerS / (t_us + root) + 1;
+    return clamp(v, 1, lim.vel);
+}
+
+void Traj::traj_reset(const qang_t p[TRAJ_AXES]) {
+    for (int i = 0; i < TRAJ_AXES; ++i) {
+        p_[i] = p[i];
+        v_[i] = 0;
+        vcap_[i] = 0;
+        target_[i] = p[i];
+    }
+}
+
+int32_t Traj::traj_plan(const qang_t target[TRAJ_AXES], int32_t ms, const TrajLimits& lim) {
+    int64_t t_us = 0;
+    for (int i = 0; i < TRAJ_AXES; ++i) {
+        const int64_t t = traj_min_us(target[i] - p_[i], lim);
+        if (t > t_us) t_us = t;
+    }
+    if (ms >= 0 && static_cast<int64_t>(ms) * 1000 > t_us) t_us = static_cast<int64_t>(ms) * 1000;
+    if (t_us > static_cast<int64_t>(TRAJ_MAX_MS) * 1000) t_us = static_cast<int64_t>(TRAJ_MAX_MS) * 1000;
+    for (int i = 0; i < TRAJ_AXES; ++i) {
+        target_[i] = target[i];
+        vcap_[i] = traj_cruise_for(target[i] - p_[i], t_us, lim);
+    }
+    acc_ = lim.acc;
+    return static_cast<int32_t>((t_us + 500) / 1000);
+}
+
+// Fastest speed (qang/s) at which this tick may move so that the distance left, e - v*dt,
+// can still be braked away with velocity steps of A = a*dt per tick: the braking after this
+// tick covers D(v) = dt * sum_k max(v - k*A, 0), so v solves v*dt + D(v) = e. With
+// v = (n + f)*A that is v = (e/dt + A*n*(n+1)/2) / (n + 1) for the n that puts v in
+// [n*A, (n+1)*A). Landing on the target then never needs a velocity step larger than A.
+static int64_t traj_stop_speed(int64_t e, int64_t A, uint32_t dt_us, int64_t vcap) {
+    if (A <= 0) return vcap;
+    const int64_t e_dt = e * kUsPerS / dt_us;  // e/dt, qang/s
+    // Continuous estimate of n, then a bounded search around it.
+    const uint64_t h = static_cast<uint64_t>(A / 2);
+    const int64_t a = A * kUsPerS / dt_us;
+    const uint64_t vv = 2ull * static_cast<uint64_t>(a) * static_cast<uint64_t>(e) + h * h;
+    int64_t n = (static_cast<int64_t>(fx_sqrt_u64(vv)) - static_cast<int64_t>(h)) / A - 1;
+    if (n < 0) n = 0;
+    for (int k = 0; k < 4; ++k, ++n) {
+        const int64_t v = (e_dt + A * n * (n + 1) / 2) / (n + 1);
+        if (v < (n + 1) * A) return v < vcap ? v : vcap;
+    }
+    return vcap;
+}
+
+void Traj::traj_step(uint32_t dt_us) {
+    if (dt_us == 0) return;
+    const int64_t A = acc_ * dt_us / kUsPerS;  // velocity change allowed this tick
+    for (int i = 0; i < TRAJ_AXES; ++i) {
+        const int64_t e = target_[i] - p_[i];
+        if (e == 0 && v_[i] == 0) continue;
+        const int64_t s = e >= 0 ? 1 : -1;
+        const int64_t ae = iabs(e);
+        // Beyond the braking distance at the cap the curve is not needed (and would overflow).
+        const uint64_t vc = static_cast<uint64_t>(vcap_[i]);
+        const bool far = static_cast<uint64_t>(ae) > vc * vc / static_cast<uint64_t>(acc_) + vc;
+        const int64_t v_stop = far ? vcap_[i] : traj_stop_speed(ae, A, dt_us, vcap_[i]);
+        const int64_t vp = v_[i] * s;  // along the direction to the target
+        const int64_t v = clamp(v_stop, vp - A, vp + A);
+        const int64_t dp = v * static_cast<int64_t>(dt_us) / kUsPerS;
+        if (dp >= ae || (ae <= 1 && v <= A)) {
+            p_[i] = target_[i];
+            v_[i] = 0;
+            continue;
+        }
+        p_[i] += dp * s;
+        v_[i] = v * s;
+    }
+}
+
+void Traj::traj_hold() {
+    for (int i = 0; i < TRAJ_AXES; ++i) {
+        target_[i] = static_cast<qang_t>(p_[i]);
+        v_[i] = 0;
+    }
+}
+
+bool Traj::traj_done() const {
+    for (int i = 0; i < TRAJ_AXES; ++i)
+        if (p_[i] != target_[i] || v_[i] != 0) return false;
+    return true;
+}
+
+}  // namespace miura

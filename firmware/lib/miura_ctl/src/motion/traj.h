@@ -1,0 +1,58 @@
+// Trajectory interpolator of one segment in folding-angle space (beta1, beta2).
+// Each axis runs a trapezoidal velocity profile generated tick by tick: accelerate at most
+// acc, cruise at the axis' cap, and brake along the discrete-time stopping curve so that the
+// setpoint lands on the target without overshoot. traj_plan() chooses each axis' cap so that
+// both axes arrive together after the planned duration; because the profile is generated
+// online from the current setpoint and velocity, a new move may start mid-motion and the
+// limits still hold at every tick.
+#pragma once
+
+#include <stdint.h>
+
+#include "fixed.h"
+
+namespace miura {
+
+constexpr int TRAJ_AXES = 2;
+constexpr int32_t TRAJ_MAX_MS = 600000;  // longest duration accepted (10 min)
+
+struct TrajLimits {
+    qang_t vel;  // rad/s, > 0
+    qang_t acc;  // rad/s^2, > 0
+};
+
+// Shortest duration (us) of a rest-to-rest move over |dist| with these limits.
+int64_t traj_min_us(int64_t dist, const TrajLimits& lim);
+
+// Cruise velocity (qang/s) that covers |dist| rest-to-rest in exactly t_us (>= traj_min_us).
+int64_t traj_cruise_for(int64_t dist, int64_t t_us, const TrajLimits& lim);
+
+class Traj {
+public:
+    // At rest at p.
+    void traj_reset(const qang_t p[TRAJ_AXES]);
+
+    // Plans a move from the current setpoint to target. ms < 0: as fast as the limits allow;
+    // a shorter ms than that is stretched. Returns the planned duration in ms.
+    int32_t traj_plan(const qang_t target[TRAJ_AXES], int32_t ms, const TrajLimits& lim);
+
+    // Advances by one tick of dt_us.
+    void traj_step(uint32_t dt_us);
+
+    // Stops at once where the setpoint is now (stop and faults: no braking ramp, by design).
+    void traj_hold();
+
+    bool traj_done() const;
+    qang_t setpoint(int i) const { return static_cast<qang_t>(p_[i]); }
+    qang_t target(int i) const { return target_[i]; }
+    int64_t velocity(int i) const { return v_[i]; }
+
+private:
+    int64_t p_[TRAJ_AXES] = {0, 0};     // qang
+    int64_t v_[TRAJ_AXES] = {0, 0};     // qang/s
+    int64_t vcap_[TRAJ_AXES] = {0, 0};  // qang/s
+    qang_t target_[TRAJ_AXES] = {0, 0};
+    int64_t acc_ = 1;
+};
+
+}  // namespace miura

@@ -1,0 +1,70 @@
+// The command layer's entry points: one request line in, exactly one reply line out
+// (proto_handle_line), and a byte-stream feeder that assembles lines and sends replies and
+// events through a sink (proto_stream_feed). Simulation, fuzzing and boards all use these.
+#pragma once
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "controller.h"
+#include "proto_gen.h"
+#include "proto_line.h"
+
+namespace miura {
+
+// Where finished lines go (a UART, a pty, a test buffer). Each call is one whole line.
+class ProtoSink {
+public:
+    virtual void write(const char* line, size_t len) = 0;
+
+protected:
+    ~ProtoSink() = default;
+};
+
+// What handlers see: the controller and the time of the request.
+struct ProtoCtx {
+    Controller* ctl;
+    const char* fw;
+    uint32_t now_ms;
+};
+
+// Formats the controller's events as {"evt": ...} lines into its own buffer, so an event
+// raised while a reply is being built never mixes with it.
+class ProtoEventWriter final : public EventSink {
+public:
+    ProtoEventWriter() : sink_(nullptr) {}
+    void attach(ProtoSink* sink) { sink_ = sink; }
+    void emit(const Event& e) override;
+    // Formats without sending (tests, CAN bridge); returns the line length, 0 when the event
+    // has no JSON form.
+    size_t format(const Event& e, char* buf, size_t cap) const;
+
+private:
+    ProtoSink* sink_;
+    char buf_[PROTO_MAX_REPLY];
+};
+
+struct Proto {
+    ProtoCtx ctx;
+};
+
+void proto_init(Proto& p, Controller& ctl, const char* fw);
+
+// Handles one line (without its newline; a trailing '\r' is ignored) and writes the reply line,
+// newline included, into reply[0..cap). Returns the reply length; 0 for an empty or whitespace
+// line, which gets no reply. cap must be at least PROTO_MAX_REPLY.
+size_t proto_handle_line(Proto& p, const char* line, size_t len, char* reply, size_t cap, uint32_t now_ms);
+
+// A serial link: bytes in, one reply per non-empty line out through sink.
+struct ProtoStream {
+    Proto* proto;
+    ProtoSink* sink;
+    ProtoLine line;
+    char reply[PROTO_MAX_REPLY];
+};
+
+void proto_stream_init(ProtoStream& s, Proto& p, ProtoSink& sink);
+// Feeds received bytes; returns the number of replies sent.
+size_t proto_stream_feed(ProtoStream& s, const uint8_t* data, size_t len, uint32_t now_ms);
+
+}  // namespace miura

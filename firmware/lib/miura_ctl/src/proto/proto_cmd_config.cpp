@@ -1,0 +1,111 @@
+// Configuration and housekeeping: config_get/set/save/load, watchdog, telemetry, calibrate, scan.
+// config_set edits a copy and hands the controller the whole result: all or nothing.
+#include "config.h"
+#include "controller.h"
+#include "proto_dispatch.h"
+#include "proto_status.h"
+
+namespace miura {
+
+namespace {
+
+const ProtoCmdSpec& set_spec() { return proto_cmd_specs[static_cast<uint8_t>(ProtoCmd::config_set)]; }
+
+ProtoErr apply(ProtoCtx& ctx, const Config& c, ProtoOut& out) {
+    const char* bad = nullptr;
+    if (!config_validate(c, &bad)) return out.fail(ProtoErr::bad_arg, "invalid configuration: ", bad != nullptr ? bad : "?");
+    return proto_from_err(ctx.ctl->config_set(c), out);
+}
+
+}  // namespace
+
+static ProtoErr cmd_config_get(ProtoCtx& ctx, const ProtoArgs&, ProtoOut& out) {
+    const Config& c = ctx.ctl->config();
+    const ProtoCmdSpec& spec = set_spec();
+    for (uint8_t f = 0; f < PROTO_CONFIG_COUNT; ++f) {
+        const ProtoConfigField& cf = proto_config_fields[f];
+        if (!cf.servo) proto_put_typed(out, cf.name, spec.args[cf.arg], proto_config_read(c, f, 0));
+    }
+    const uint8_t n = c.nservo <= MIURA_MAX_SERVO ? c.nservo : MIURA_MAX_SERVO;
+    out.list_begin("servos", n);
+    for (uint8_t s = 0; s < n; ++s) {
+        out.item_begin();
+        for (uint8_t f = 0; f < PROTO_CONFIG_COUNT; ++f) {
+            const ProtoConfigField& cf = proto_config_fields[f];
+            if (cf.servo) proto_put_typed(out, cf.name, spec.args[cf.arg], proto_config_read(c, f, s));
+        }
+        out.item_end();
+    }
+    out.list_end();
+    return ProtoErr::ok;
+}
+PROTO_DECL_COMMAND(config_get, cmd_config_get)
+
+// Also the CAN key/value path: applies the fields present in a (config_set's argument layout).
+ProtoErr proto_config_apply(ProtoCtx& ctx, const ProtoArgs& a, ProtoOut& out) {
+    namespace A = proto_arg::config_set;
+    Config c = ctx.ctl->config();
+    int changed = 0;
+    for (uint8_t f = 0; f < PROTO_CONFIG_COUNT; ++f) {
+        const ProtoConfigField& cf = proto_config_fields[f];
+        if (!a.has(cf.arg)) continue;
+        if (cf.servo && !a.has(A::servo)) return out.fail(ProtoErr::bad_arg, "servo (its index) is needed to set ", cf.name);
+        proto_config_write(c, f, cf.servo ? static_cast<uint8_t>(a.get(A::servo)) : 0, a.get(cf.arg));
+        ++changed;
+    }
+    if (changed == 0) return out.fail(ProtoErr::bad_arg, "nothing to set");
+    return apply(ctx, c, out);
+}
+
+static ProtoErr cmd_config_set(ProtoCtx& ctx, const ProtoArgs& a, ProtoOut& out) {
+    return proto_config_apply(ctx, a, out);
+}
+PROTO_DECL_COMMAND(config_set, cmd_config_set)
+
+static ProtoErr cmd_config_save(ProtoCtx& ctx, const ProtoArgs&, ProtoOut& out) {
+    return proto_from_err(ctx.ctl->config_save(), out);
+}
+PROTO_DECL_COMMAND(config_save, cmd_config_save)
+
+static ProtoErr cmd_config_load(ProtoCtx& ctx, const ProtoArgs&, ProtoOut& out) {
+    return proto_from_err(ctx.ctl->config_load(), out);
+}
+PROTO_DECL_COMMAND(config_load, cmd_config_load)
+
+static ProtoErr cmd_watchdog(ProtoCtx& ctx, const ProtoArgs& a, ProtoOut& out) {
+    if (a.has(proto_arg::watchdog::ms)) {
+        Config c = ctx.ctl->config();
+        c.watchdog_ms = static_cast<uint16_t>(a.get(proto_arg::watchdog::ms));
+        const ProtoErr r = apply(ctx, c, out);
+        if (r != ProtoErr::ok) return r;
+    }
+    out.put_int("ms", ctx.ctl->config().watchdog_ms);
+    return ProtoErr::ok;
+}
+PROTO_DECL_COMMAND(watchdog, cmd_watchdog)
+
+static ProtoErr cmd_telemetry(ProtoCtx& ctx, const ProtoArgs& a, ProtoOut& out) {
+    if (a.has(proto_arg::telemetry::ms)) {
+        Config c = ctx.ctl->config();
+        c.telemetry_ms = static_cast<uint16_t>(a.get(proto_arg::telemetry::ms));
+        const ProtoErr r = apply(ctx, c, out);
+        if (r != ProtoErr::ok) return r;
+    }
+    out.put_int("ms", ctx.ctl->config().telemetry_ms);
+    return ProtoErr::ok;
+}
+PROTO_DECL_COMMAND(telemetry, cmd_telemetry)
+
+static ProtoErr cmd_calibrate(ProtoCtx& ctx, const ProtoArgs& a, ProtoOut& out) {
+    namespace A = proto_arg::calibrate;
+    if (a.has(A::seg) && !proto_seg_ok(ctx, a.get(A::seg), out)) return ProtoErr::bad_arg;
+    return proto_from_err(ctx.ctl->calibrate(a.has(A::seg) ? a.get(A::seg) : -1), out);
+}
+PROTO_DECL_COMMAND(calibrate, cmd_calibrate)
+
+static ProtoErr cmd_scan(ProtoCtx& ctx, const ProtoArgs&, ProtoOut& out) {
+    return proto_from_err(ctx.ctl->scan_start(), out);
+}
+PROTO_DECL_COMMAND(scan, cmd_scan)
+
+}  // namespace miura

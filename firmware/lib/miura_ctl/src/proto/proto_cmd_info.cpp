@@ -1,0 +1,128 @@
+// Handlers that only read: hello, ik, fk, status, heartbeat.
+#include "controller.h"
+#include "kinematics.h"
+#include "proto_dispatch.h"
+#include "proto_status.h"
+
+namespace miura {
+
+static_assert(PROTO_ENUM_STATUS_STATE_COUNT == static_cast<int>(State::disabled) + 1, "State names");
+static_assert(PROTO_ENUM_STATUS_FAULT_COUNT == static_cast<int>(FaultReason::config) + 1, "FaultReason names");
+static_assert(PROTO_ENUM_STATUS_PHASE_COUNT == static_cast<int>(GraspPhase::open) + 1, "GraspPhase names");
+static_assert(PROTO_ENUM_STATUS_SERVOS_FAULT_COUNT == static_cast<int>(ServoFault::out_of_range) + 1, "ServoFault names");
+static_assert(PROTO_ENUM_HELLO_KIND_COUNT == static_cast<int>(RigKind::gripper) + 1, "RigKind names");
+
+bool proto_seg_ok(ProtoCtx& ctx, int32_t seg, ProtoOut& out) {
+    const uint8_t n = ctx.ctl->config().nseg;
+    if (seg >= 0 && seg < n) return true;
+    out.msg.clear();
+    out.msg.add("seg: no such segment (segments = ").add_int(n).add(")");
+    return false;
+}
+
+static ProtoErr cmd_hello(ProtoCtx& ctx, const ProtoArgs&, ProtoOut& out) {
+    const Config& c = ctx.ctl->config();
+    out.put_int("proto", PROTO_MAJOR);
+    out.put_int("minor", PROTO_MINOR);
+    out.put_int("segments", c.nseg);
+    out.put_int("max_line", PROTO_MAX_LINE);
+    out.put_enum("kind", proto_enum_hello_kind, PROTO_ENUM_HELLO_KIND_COUNT, static_cast<uint8_t>(c.kind));
+    out.put_str("fw", ctx.fw);
+    return ProtoErr::ok;
+}
+PROTO_DECL_COMMAND(hello, cmd_hello)
+
+static ProtoErr cmd_ik(ProtoCtx& ctx, const ProtoArgs& a, ProtoOut& out) {
+    namespace A = proto_arg::ik;
+    if (!proto_seg_ok(ctx, a.get(A::seg), out)) return ProtoErr::bad_arg;
+    qang_t b1 = 0, b2 = 0;
+    const IkStatus st = kin_ik(ctx.ctl->design(), a.get(A::x), a.get(A::y), &b1, &b2);
+    if (st != IkStatus::ok) return out.fail(ProtoErr::unreachable, "unreachable: ", ik_status_text(st));
+    out.put_deg2("beta", b1, b2);
+    return ProtoErr::ok;
+}
+PROTO_DECL_COMMAND(ik, cmd_ik)
+
+static ProtoErr cmd_fk(ProtoCtx& ctx, const ProtoArgs& a, ProtoOut& out) {
+    namespace A = proto_arg::fk;
+    if (!proto_seg_ok(ctx, a.get(A::seg), out)) return ProtoErr::bad_arg;
+    const Design& d = ctx.ctl->design();
+    const qang_t b1 = a.get(A::beta), b2 = a.get2(A::beta);
+    const IkStatus st = kin_check_beta(d, b1, b2);
+    if (st != IkStatus::ok) return out.fail(ProtoErr::unreachable, "outside the folding range: ", ik_status_text(st));
+    q16_t x = 0, y = 0, s = 0;
+    qang_t theta = 0;
+    kin_fk(d, b1, b2, &x, &y, &theta, &s);
+    out.put_mm("x", x);
+    out.put_mm("y", y);
+    out.put_deg("theta", theta);
+    out.put_mm("s", s);
+    return ProtoErr::ok;
+}
+PROTO_DECL_COMMAND(fk, cmd_fk)
+
+static ProtoErr cmd_status(ProtoCtx& ctx, const ProtoArgs&, ProtoOut& out) {
+    Status s;
+    ctx.ctl->status(&s);
+    proto_put_status(out, s);
+    return ProtoErr::ok;
+}
+PROTO_DECL_COMMAND(status, cmd_status)
+
+static ProtoErr cmd_heartbeat(ProtoCtx& ctx, const ProtoArgs&, ProtoOut& out) {
+    Status s;
+    ctx.ctl->status(&s);
+    out.put_int("uptime_ms", s.uptime_ms);
+    return ProtoErr::ok;
+}
+PROTO_DECL_COMMAND(heartbeat, cmd_heartbeat)
+
+void proto_put_status(ProtoOut& out, const Status& s) {
+    out.put_enum("state", proto_enum_status_state, PROTO_ENUM_STATUS_STATE_COUNT, static_cast<uint8_t>(s.state));
+    out.put_enum("fault", proto_enum_status_fault, PROTO_ENUM_STATUS_FAULT_COUNT, static_cast<uint8_t>(s.fault));
+    out.put_enum("phase", proto_enum_status_phase, PROTO_ENUM_STATUS_PHASE_COUNT, static_cast<uint8_t>(s.phase));
+    out.put_bool("enabled", s.enabled);
+    out.put_bool("config_defaulted", s.config_defaulted);
+    out.put_int("uptime_ms", s.uptime_ms);
+    out.put_int("overruns", s.loop_overruns);
+    const uint8_t nseg = s.nseg <= MIURA_MAX_SEG ? s.nseg : MIURA_MAX_SEG;
+    out.list_begin("segs", nseg);
+    for (uint8_t i = 0; i < nseg; ++i) {
+        const SegStatus& g = s.seg[i];
+        out.item_begin();
+        out.put_deg2("beta", g.beta[0], g.beta[1]);
+        out.put_deg2("target", g.target[0], g.target[1]);
+        out.put_mm("x", g.x);
+        out.put_mm("y", g.y);
+        out.put_bool("contact", g.contact);
+        out.put_bool("moving", g.moving);
+        out.item_end();
+    }
+    out.list_end();
+    const uint8_t nservo = s.nservo <= MIURA_MAX_SERVO ? s.nservo : MIURA_MAX_SERVO;
+    out.list_begin("servos", nservo);
+    for (uint8_t i = 0; i < nservo; ++i) {
+        const ServoStatus& v = s.servo[i];
+        out.item_begin();
+        out.put_int("id", v.id);
+        out.put_deg("pos", v.position);
+        out.put_int("load", v.load);
+        out.put_enum("fault", proto_enum_status_servos_fault, PROTO_ENUM_STATUS_SERVOS_FAULT_COUNT, v.fault);
+        out.put_bool("online", v.online);
+        out.item_end();
+    }
+    out.list_end();
+}
+
+void proto_put_typed(ProtoOut& out, const char* key, const ProtoArgSpec& spec, int32_t raw) {
+    switch (spec.type) {
+    case ProtoType::int_: out.put_int(key, raw); break;
+    case ProtoType::mm: out.put_mm(key, raw); break;
+    case ProtoType::deg:
+    case ProtoType::deg2: out.put_deg(key, raw); break;
+    case ProtoType::bool_: out.put_bool(key, raw != 0); break;
+    case ProtoType::enum_: out.put_enum(key, spec.values, spec.nvalues, static_cast<uint8_t>(raw)); break;
+    }
+}
+
+}  // namespace miura

@@ -1,0 +1,61 @@
+// Controller events as {"evt": ...} lines.
+#include "proto.h"
+#include "proto_status.h"
+#include "proto_write.h"
+
+namespace miura {
+
+static const char* evt_name(ProtoEvt e) { return proto_evt_names[static_cast<uint8_t>(e)]; }
+
+size_t ProtoEventWriter::format(const Event& e, char* buf, size_t cap) const {
+    ProtoJsonOut out(buf, cap);
+    switch (e.kind) {
+    case EventKind::grasp_phase:
+        out.begin_event(evt_name(ProtoEvt::grasp));
+        out.put_enum("phase", proto_enum_evt_grasp_phase, PROTO_ENUM_EVT_GRASP_PHASE_COUNT, static_cast<uint8_t>(e.phase));
+        break;
+    case EventKind::fault:
+        out.begin_event(evt_name(ProtoEvt::fault));
+        out.put_enum("reason", proto_enum_evt_fault_reason, PROTO_ENUM_EVT_FAULT_REASON_COUNT, static_cast<uint8_t>(e.fault));
+        out.put_int("servo", e.servo_id);
+        break;
+    case EventKind::scan_result:
+        out.begin_event(evt_name(ProtoEvt::scan_result));
+        out.put_int("servo", e.servo_id);
+        break;
+    case EventKind::scan_done:
+        out.begin_event(evt_name(ProtoEvt::scan_done));
+        out.put_int("count", e.value);
+        break;
+    case EventKind::telemetry:
+        if (e.status == nullptr) return 0;
+        out.begin_event(evt_name(ProtoEvt::status));
+        proto_put_status(out, *e.status);
+        break;
+    case EventKind::contact:
+        out.begin_event(evt_name(ProtoEvt::contact));
+        out.put_int("seg", e.seg);
+        out.put_bool("contact", e.flag);
+        break;
+    case EventKind::motion_done:
+        out.begin_event(evt_name(ProtoEvt::done));
+        out.put_int("seg", e.seg);
+        break;
+    case EventKind::calibrated:
+        out.begin_event(evt_name(ProtoEvt::calibrated));
+        out.put_int("seg", e.seg);
+        out.put_bool("success", e.flag);
+        break;
+    default:
+        return 0;
+    }
+    return out.finish();
+}
+
+void ProtoEventWriter::emit(const Event& e) {
+    if (sink_ == nullptr) return;
+    const size_t n = format(e, buf_, sizeof buf_);
+    if (n != 0) sink_->write(buf_, n);
+}
+
+}  // namespace miura

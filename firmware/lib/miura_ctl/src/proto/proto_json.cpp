@@ -1,0 +1,169 @@
+#include "proto_json.h"
+
+#define JSMN_STRICT
+#define JSMN_PARENT_LINKS
+#define JSMN_STATIC
+#include <jsmn.h>
+
+#include "proto_num.h"
+
+namespace miura {
+
+namespace {
+
+bool is_ws(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n'; }
+
+// True when s[a..b) is whitespace around at most one `sep` (exactly one when sep != 0).
+bool gap_ok(const char* s, int a, int b, char sep) {
+    if (a > b) return false;
+    int seen = 0;
+    for (int i = a; i < b; ++i) {
+        if (is_ws(s[i])) continue;
+        if (sep != 0 && s[i] == sep && seen == 0) {
+            seen = 1;
+            continue;
+        }
+        return false;
+    }
+    return sep == 0 || seen == 1;
+}
+
+int raw_start(const ProtoTok& t) { return t.type == ProtoJsonType::string ? t.start - 1 : t.start; }
+int raw_end(const ProtoTok& t) { return t.type == ProtoJsonType::string ? t.end + 1 : t.end; }
+
+bool primitive_ok(const char* s, const ProtoTok& t) {
+    const size_t n = static_cast<size_t>(t.end - t.start);
+    const char* p = s + t.start;
+    auto eq = [&](const char* lit) {
+        size_t i = 0;
+        for (; lit[i] != '\0'; ++i)
+            if (i >= n || p[i] != lit[i]) return false;
+        return i == n;
+    };
+    if (eq("true") || eq("false") || eq("null")) return true;
+    ProtoNum num;
+    return proto_num_scan(p, n, &num);
+}
+
+bool string_ok(const char* s, const ProtoTok& t) {
+    for (int i = t.start; i < t.end; ++i)
+        if (static_cast<unsigned char>(s[i]) < 0x20) return false;  // raw control characters
+    return true;
+}
+
+// Checks the grammar jsmn does not: the text between consecutive tokens, keys, sizes.
+bool structure_ok(const ProtoJson& j) {
+    const ProtoTok* t = j.tok;
+    const char* s = j.src;
+    if (j.ntok < 1 || t[0].type != ProtoJsonType::object || t[0].parent != -1) return false;
+    if (!gap_ok(s, 0, t[0].start, 0) || !gap_ok(s, t[0].end, static_cast<int>(j.len), 0)) return false;
+    int16_t cursor[PROTO_MAX_TOKENS];  // containers and keys: end of what was consumed so far
+    int16_t children[PROTO_MAX_TOKENS];
+    for (int i = 0; i < j.ntok; ++i) {
+        cursor[i] = static_cast<int16_t>(t[i].type == ProtoJsonType::string ? raw_end(t[i]) : t[i].start + 1);
+        children[i] = 0;
+        if (t[i].end < 0) return false;
+    }
+    for (int i = 1; i < j.ntok; ++i) {
+        const int p = t[i].parent;
+        if (p < 0 || p >= i) return false;  // a second root, or a broken link
+        const ProtoTok& pt = t[p];
+        if (pt.type == ProtoJsonType::string) {  // i is the value of key p
+            if (children[p]++ != 0 || !gap_ok(s, cursor[p], raw_start(t[i]), ':')) return false;
+            const int o = pt.parent;
+            cursor[o] = static_cast<int16_t>(raw_end(t[i]));
+            if (t[i].type == ProtoJsonType::string && t[i].size != 0) return false;
+        } else if (pt.type == ProtoJsonType::object || pt.type == ProtoJsonType::array) {
+            const char sep = children[p]++ == 0 ? 0 : ',';
+            if (!gap_ok(s, cursor[p], raw_start(t[i]), sep)) return false;
+            cursor[p] = static_cast<int16_t>(raw_end(t[i]));
+            if (pt.type == ProtoJsonType::object) {
+                if (t[i].type != ProtoJsonType::string || t[i].size != 1) return false;
+            } else if (t[i].type == ProtoJsonType::string && t[i].size != 0) {
+                return false;
+            }
+        } else {
+            return false;  // a primitive cannot hold anything
+        }
+        if (t[i].type == ProtoJsonType::primitive && !primitive_ok(s, t[i])) return false;
+        if (t[i].type == ProtoJsonType::string && !string_ok(s, t[i])) return false;
+    }
+    for (int i = 0; i < j.ntok; ++i) {
+        const bool key = t[i].type == ProtoJsonType::string && t[i].parent >= 0 &&
+                         t[t[i].parent].type == ProtoJsonType::object;
+        if (key && children[i] != 1) return false;
+        if ((t[i].type == ProtoJsonType::object || t[i].type == ProtoJsonType::array) &&
+            !gap_ok(s, cursor[i], t[i].end - 1, 0))
+            return false;
+    }
+    return true;
+}
+
+}  // namespace
+
+ProtoJsonStatus proto_json_parse(ProtoJson* j, const char* src, size_t len) {
+    j->src = src;
+    j->len = len;
+    j->ntok = 0;
+    if (len >= 32768) return ProtoJsonStatus::malformed;
+    for (size_t i = 0; i < len; ++i)
+        if (src[i] == '\0') return ProtoJsonStatus::malformed;  // jsmn would stop there silently
+    jsmn_parser parser;
+    jsmn_init(&parser);
+    jsmntok_t raw[PROTO_MAX_TOKENS];
+    const int n = jsmn_parse(&parser, src, len, raw, PROTO_MAX_TOKENS);
+    if (n == JSMN_ERROR_NOMEM) return ProtoJsonStatus::too_many_tokens;
+    if (n <= 0) return ProtoJsonStatus::malformed;
+    for (int i = 0; i < n; ++i) {
+        ProtoTok& t = j->tok[i];
+        switch (raw[i].type) {
+        case JSMN_OBJECT: t.type = ProtoJsonType::object; break;
+        case JSMN_ARRAY: t.type = ProtoJsonType::array; break;
+        case JSMN_STRING: t.type = ProtoJsonType::string; break;
+        case JSMN_PRIMITIVE: t.type = ProtoJsonType::primitive; break;
+        default: return ProtoJsonStatus::malformed;
+        }
+        t.start = static_cast<int16_t>(raw[i].start);
+        t.end = static_cast<int16_t>(raw[i].end);
+        t.size = static_cast<int16_t>(raw[i].size);
+        t.parent = static_cast<int16_t>(raw[i].parent);
+    }
+    j->ntok = n;
+    if (!structure_ok(*j)) {
+        j->ntok = 0;
+        return ProtoJsonStatus::malformed;
+    }
+    return ProtoJsonStatus::ok;
+}
+
+int proto_json_skip(const ProtoJson& j, int i) {
+    // Tokens are in document order and every descendant starts before its ancestor ends.
+    const int end = j.tok[i].end;
+    int k = i + 1;
+    while (k < j.ntok && j.tok[k].start < end) ++k;
+    return k;
+}
+
+bool proto_json_eq(const ProtoJson& j, int i, const char* lit) {
+    const ProtoTok& t = j.tok[i];
+    const int n = t.end - t.start;
+    int k = 0;
+    for (; lit[k] != '\0'; ++k)
+        if (k >= n || j.src[t.start + k] != lit[k]) return false;
+    return k == n;
+}
+
+bool proto_json_is_true(const ProtoJson& j, int i) {
+    return j.tok[i].type == ProtoJsonType::primitive && proto_json_eq(j, i, "true");
+}
+
+bool proto_json_is_false(const ProtoJson& j, int i) {
+    return j.tok[i].type == ProtoJsonType::primitive && proto_json_eq(j, i, "false");
+}
+
+bool proto_json_is_number(const ProtoJson& j, int i) {
+    const char c = j.src[j.tok[i].start];
+    return j.tok[i].type == ProtoJsonType::primitive && (c == '-' || (c >= '0' && c <= '9'));
+}
+
+}  // namespace miura

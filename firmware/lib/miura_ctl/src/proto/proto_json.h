@@ -1,0 +1,47 @@
+// The one module that sees jsmn: tokenises a request line into a fixed token array and checks
+// what jsmn leaves unchecked (separators, trailing commas, primitives, control characters), so
+// that every other module may assume one well-formed JSON object.
+#pragma once
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "proto_gen.h"
+
+namespace miura {
+
+enum class ProtoJsonType : uint8_t { object, array, string, primitive };
+
+struct ProtoTok {
+    ProtoJsonType type;
+    int16_t start;   // strings: after the opening quote
+    int16_t end;     // strings: at the closing quote
+    int16_t size;    // objects: key count; arrays: element count; keys: 1
+    int16_t parent;  // -1 for the root
+};
+
+enum class ProtoJsonStatus : uint8_t { ok, malformed, too_many_tokens };
+
+struct ProtoJson {
+    const char* src;
+    size_t len;
+    int ntok;
+    ProtoTok tok[PROTO_MAX_TOKENS];
+};
+
+// Parses src[0..len) (len < 32768). ok only for exactly one JSON object with nothing but
+// whitespace around it.
+ProtoJsonStatus proto_json_parse(ProtoJson* j, const char* src, size_t len);
+
+// Index of the first token after token i and everything nested in it.
+int proto_json_skip(const ProtoJson& j, int i);
+
+// True when token i (a string or primitive) is exactly lit. Strings compare raw bytes.
+bool proto_json_eq(const ProtoJson& j, int i, const char* lit);
+
+// A primitive's kind.
+bool proto_json_is_true(const ProtoJson& j, int i);
+bool proto_json_is_false(const ProtoJson& j, int i);
+bool proto_json_is_number(const ProtoJson& j, int i);
+
+}  // namespace miura

@@ -1,0 +1,255 @@
+#include "proto_num.h"
+
+namespace miura {
+
+namespace {
+
+constexpr int kMaxDigits = 19;  // 10^19 - 1 < 2^64
+constexpr int32_t kExpSat = 100000;
+
+// Unsigned 128-bit integer in four 32-bit limbs: 8- and 32-bit targets have no __int128, and a
+// correctly rounded decimal -> Q3.28 conversion needs ~124 bits.
+struct U128 {
+    uint32_t w[4];  // little-endian limbs
+};
+
+U128 u128_mul(uint64_t a, uint64_t b) {
+    const uint32_t x[2] = {static_cast<uint32_t>(a), static_cast<uint32_t>(a >> 32)};
+    const uint32_t y[2] = {static_cast<uint32_t>(b), static_cast<uint32_t>(b >> 32)};
+    U128 r = {{0, 0, 0, 0}};
+    for (int i = 0; i < 2; ++i) {
+        uint64_t carry = 0;
+        for (int j = 0; j < 2; ++j) {
+            uint64_t t = static_cast<uint64_t>(x[i]) * y[j] + r.w[i + j] + carry;
+            r.w[i + j] = static_cast<uint32_t>(t);
+            carry = t >> 32;
+        }
+        r.w[i + 2] = static_cast<uint32_t>(carry);
+    }
+    return r;
+}
+
+void u128_div10(U128* v) {
+    uint64_t rem = 0;
+    for (int i = 3; i >= 0; --i) {
+        uint64_t cur = (rem << 32) | v->w[i];
+        v->w[i] = static_cast<uint32_t>(cur / 10);
+        rem = cur % 10;
+    }
+}
+
+bool u128_is_zero(const U128& v) { return (v.w[0] | v.w[1] | v.w[2] | v.w[3]) == 0; }
+
+int digits_of(uint64_t m) {
+    int d = 0;
+    while (m != 0) {
+        m /= 10;
+        ++d;
+    }
+    return d;
+}
+
+uint64_t pow10_u64(int e) {  // e in [0, 19]
+    uint64_t r = 1;
+    for (int i = 0; i < e; ++i) r *= 10;
+    return r;
+}
+
+int32_t exp_add(int32_t a, int32_t b) {
+    int64_t s = static_cast<int64_t>(a) + b;
+    if (s > kExpSat) return kExpSat;
+    if (s < -kExpSat) return -kExpSat;
+    return static_cast<int32_t>(s);
+}
+
+// Magnitude comparison of two decimals, each mant * 10^exp (+ sticky on a).
+int cmp_abs(uint64_t am, int32_t ae, bool asticky, uint64_t bm, int32_t be) {
+    if (am == 0 && bm == 0) return asticky ? 1 : 0;
+    if (am == 0) return -1;  // sticky only exists with a non-zero mantissa
+    if (bm == 0) return 1;
+    const int ad = digits_of(am), bd = digits_of(bm);
+    const int64_t amag = static_cast<int64_t>(ad) + ae, bmag = static_cast<int64_t>(bd) + be;
+    if (amag != bmag) return amag > bmag ? 1 : -1;
+    // Same leading-digit position: widen both to 19 digits and compare.
+    const uint64_t an = am * pow10_u64(kMaxDigits - ad);
+    const uint64_t bn = bm * pow10_u64(kMaxDigits - bd);
+    if (an != bn) return an > bn ? 1 : -1;
+    return asticky ? 1 : 0;
+}
+
+}  // namespace
+
+bool proto_num_scan(const char* s, size_t n, ProtoNum* out) {
+    size_t i = 0;
+    ProtoNum r = {false, false, true, 0, 0};
+    if (i < n && s[i] == '-') {
+        r.neg = true;
+        ++i;
+    }
+    if (i >= n || s[i] < '0' || s[i] > '9') return false;
+    int kept = 0;
+    auto take = [&](char c, bool fraction) {
+        const int d = c - '0';
+        if (kept == 0 && d == 0) {  // leading zeros carry no significance
+            if (fraction) r.exp = exp_add(r.exp, -1);
+            return;
+        }
+        if (kept < kMaxDigits) {
+            r.mant = r.mant * 10 + static_cast<uint64_t>(d);
+            ++kept;
+            if (fraction) r.exp = exp_add(r.exp, -1);
+        } else {
+            if (d != 0) r.sticky = true;
+            if (!fraction) r.exp = exp_add(r.exp, 1);
+        }
+    };
+    if (s[i] == '0') {
+        ++i;
+        if (i < n && s[i] >= '0' && s[i] <= '9') return false;  // leading zero
+    } else {
+        for (; i < n && s[i] >= '0' && s[i] <= '9'; ++i) take(s[i], false);
+    }
+    if (i < n && s[i] == '.') {
+        r.integer = false;
+        ++i;
+        if (i >= n || s[i] < '0' || s[i] > '9') return false;
+        for (; i < n && s[i] >= '0' && s[i] <= '9'; ++i) take(s[i], true);
+    }
+    if (i < n && (s[i] == 'e' || s[i] == 'E')) {
+        r.integer = false;
+        ++i;
+        bool eneg = false;
+        if (i < n && (s[i] == '+' || s[i] == '-')) {
+            eneg = s[i] == '-';
+            ++i;
+        }
+        if (i >= n || s[i] < '0' || s[i] > '9') return false;
+        int32_t e = 0;
+        for (; i < n && s[i] >= '0' && s[i] <= '9'; ++i) {
+            e = e * 10 + (s[i] - '0');
+            if (e > kExpSat) e = kExpSat;
+        }
+        r.exp = exp_add(r.exp, eneg ? -e : e);
+    }
+    if (i != n) return false;
+    if (r.mant == 0) {
+        r.exp = 0;  // every zero is the same zero (-0 included)
+        r.neg = false;
+    }
+    *out = r;
+    return true;
+}
+
+int proto_num_cmp(const ProtoNum& a, const ProtoDec& b) {
+    const bool aneg = a.neg && (a.mant != 0 || a.sticky);
+    const bool bneg = b.mant < 0;
+    const uint64_t bm = bneg ? static_cast<uint64_t>(-(b.mant + 1)) + 1 : static_cast<uint64_t>(b.mant);
+    if (aneg != bneg) {
+        const bool bzero = bm == 0;
+        const bool azero = a.mant == 0 && !a.sticky;
+        if (azero && bzero) return 0;
+        return aneg ? -1 : 1;
+    }
+    const int m = cmp_abs(a.mant, a.exp, a.sticky, bm, b.exp);
+    return aneg ? -m : m;
+}
+
+bool proto_num_to_int(const ProtoNum& a, int64_t* out) {
+    if (!a.integer || a.sticky || a.exp != 0) return false;  // exp != 0: more than 19 digits
+    if (a.mant > static_cast<uint64_t>(INT64_MAX)) return false;
+    const int64_t v = static_cast<int64_t>(a.mant);
+    *out = a.neg ? -v : v;
+    return true;
+}
+
+int32_t proto_num_to_fixed(const ProtoNum& a, ProtoUnit unit) {
+    // value * scale = mant * 10^exp * K / 2^32 with K = 2^48 (mm) or round(pi/180 * 2^60) (deg).
+    const uint64_t K = unit == ProtoUnit::mm ? (static_cast<uint64_t>(1) << 48) : 20122276272436452ULL;
+    uint64_t mant = a.mant;
+    int32_t exp = a.exp;
+    if (a.sticky && mant <= (UINT64_MAX - 1) / 10) {
+        mant = mant * 10 + 1;  // stands for the dropped digits: breaks ties the right way
+        exp = exp_add(exp, -1);
+    }
+    if (mant == 0) return 0;
+    const int64_t sat = static_cast<int64_t>(INT32_MAX) + 1;
+    // Positive exponents only remain for numbers like 2e3: scale the mantissa up, saturating.
+    for (; exp > 0; --exp) {
+        if (mant > UINT64_MAX / 10 / 16) return a.neg ? INT32_MIN : INT32_MAX;
+        mant *= 10;
+    }
+    U128 v = u128_mul(mant, K);
+    // 10^39 exceeds 2^128 > v, so any larger divisor leaves zero.
+    const int32_t divs = -exp > 39 ? 39 : -exp;
+    for (int32_t i = 0; i < divs && !u128_is_zero(v); ++i) u128_div10(&v);
+    // Round the Q.32 quotient: floor((v + 2^31) / 2^32). Flooring at each /10 is exact.
+    uint64_t lo = (static_cast<uint64_t>(v.w[1]) << 32) | v.w[0];
+    uint64_t hi = (static_cast<uint64_t>(v.w[3]) << 32) | v.w[2];
+    const uint64_t lo2 = lo + 0x80000000ULL;
+    if (lo2 < lo) ++hi;
+    if (hi != 0) return a.neg ? INT32_MIN : INT32_MAX;
+    const uint64_t q = lo2 >> 32;
+    int64_t r = static_cast<int64_t>(q);
+    if (r >= sat) return a.neg ? INT32_MIN : INT32_MAX;
+    return static_cast<int32_t>(a.neg ? -r : r);
+}
+
+int64_t proto_fixed_to_micro(int32_t raw, ProtoUnit unit) {
+    const bool neg = raw < 0;
+    const uint64_t m = neg ? static_cast<uint64_t>(-static_cast<int64_t>(raw)) : static_cast<uint64_t>(raw);
+    uint64_t r;
+    if (unit == ProtoUnit::mm) {
+        r = (m * 1000000ULL + 32768ULL) >> 16;
+    } else {
+        // micro-degrees = raw * (180e6/pi) / 2^28, the constant split as 57295779 + 8608093 / 2^24.
+        const uint64_t n = m * 57295779ULL + ((m * 8608093ULL + (1ULL << 23)) >> 24);
+        r = (n + (1ULL << 27)) >> 28;
+    }
+    return neg ? -static_cast<int64_t>(r) : static_cast<int64_t>(r);
+}
+
+size_t proto_fmt_int(char* buf, size_t cap, int64_t v) {
+    char tmp[21];
+    size_t n = 0;
+    const bool neg = v < 0;
+    uint64_t m = neg ? static_cast<uint64_t>(-(v + 1)) + 1 : static_cast<uint64_t>(v);
+    do {
+        tmp[n++] = static_cast<char>('0' + m % 10);
+        m /= 10;
+    } while (m != 0);
+    const size_t len = n + (neg ? 1 : 0);
+    if (len > cap) return 0;
+    size_t o = 0;
+    if (neg) buf[o++] = '-';
+    while (n > 0) buf[o++] = tmp[--n];
+    return len;
+}
+
+size_t proto_fmt_micro(char* buf, size_t cap, int64_t micro) {
+    char tmp[26];
+    const bool neg = micro < 0;
+    uint64_t m = neg ? static_cast<uint64_t>(-(micro + 1)) + 1 : static_cast<uint64_t>(micro);
+    const uint64_t ip = m / 1000000ULL;
+    uint32_t frac = static_cast<uint32_t>(m % 1000000ULL);
+    size_t o = 0;
+    if (neg && m != 0) tmp[o++] = '-';
+    o += proto_fmt_int(tmp + o, sizeof tmp - o, static_cast<int64_t>(ip));
+    if (frac != 0) {
+        int nd = 6;
+        while (frac % 10 == 0) {
+            frac /= 10;
+            --nd;
+        }
+        tmp[o++] = '.';
+        for (int i = nd - 1; i >= 0; --i) {
+            tmp[o + static_cast<size_t>(i)] = static_cast<char>('0' + frac % 10);
+            frac /= 10;
+        }
+        o += static_cast<size_t>(nd);
+    }
+    if (o > cap) return 0;
+    for (size_t i = 0; i < o; ++i) buf[i] = tmp[i];
+    return o;
+}
+
+}  // namespace miura

@@ -1,0 +1,68 @@
+// What a handler receives (typed, validated arguments) and what it writes its results to. The
+// same handler serves JSON lines and CAN frames: only the ProtoOut behind it differs.
+#pragma once
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "proto_gen.h"
+
+namespace miura {
+
+// One argument after validation: int_, mm (Q16.16), deg (Q3.28 rad), bool_ (0/1), enum_ (index)
+// in v[0]; deg2 in v[0] and v[1].
+struct ProtoVal {
+    bool present;
+    int32_t v[2];
+};
+
+struct ProtoArgs {
+    uint8_t n;
+    ProtoVal val[PROTO_MAX_ARGS];
+
+    bool has(uint8_t i) const { return i < n && val[i].present; }
+    int32_t get(uint8_t i, int32_t dflt = 0) const { return has(i) ? val[i].v[0] : dflt; }
+    int32_t get2(uint8_t i) const { return has(i) ? val[i].v[1] : 0; }
+};
+
+// Short human-readable error text, built without printf.
+struct ProtoMsg {
+    char text[96];
+    uint8_t len;
+
+    void clear() { len = 0; text[0] = '\0'; }
+    ProtoMsg& add(const char* s);
+    ProtoMsg& add_int(int64_t v);
+    ProtoMsg& add_dec(const ProtoDec& d);
+};
+
+class ProtoOut {
+public:
+    virtual void put_int(const char* key, int64_t v) = 0;
+    virtual void put_mm(const char* key, int32_t q16) = 0;
+    virtual void put_deg(const char* key, int32_t qang) = 0;
+    virtual void put_deg2(const char* key, int32_t a, int32_t b) = 0;
+    virtual void put_bool(const char* key, bool v) = 0;
+    virtual void put_enum(const char* key, const char* const* names, uint8_t count, uint8_t v) = 0;
+    virtual void put_str(const char* key, const char* v) = 0;
+    virtual void list_begin(const char* key, uint8_t count) = 0;
+    virtual void item_begin() = 0;
+    virtual void item_end() = 0;
+    virtual void list_end() = 0;
+
+    // Records why a request failed and returns e, so that handlers can `return out.fail(...)`.
+    ProtoErr fail(ProtoErr e, const char* msg, const char* detail = nullptr) {
+        this->msg.clear();
+        this->msg.add(msg);
+        if (detail != nullptr) this->msg.add(detail);
+        return e;
+    }
+
+    ProtoMsg msg;
+
+protected:
+    ProtoOut() { msg.clear(); }
+    ~ProtoOut() = default;
+};
+
+}  // namespace miura

@@ -1,0 +1,32 @@
+// Byte stream -> lines -> replies.
+#include "proto.h"
+#include "proto_write.h"
+
+namespace miura {
+
+void proto_stream_init(ProtoStream& s, Proto& p, ProtoSink& sink) {
+    s.proto = &p;
+    s.sink = &sink;
+    proto_line_reset(s.line);
+}
+
+size_t proto_stream_feed(ProtoStream& s, const uint8_t* data, size_t len, uint32_t now_ms) {
+    size_t replies = 0;
+    for (size_t i = 0; i < len; ++i) {
+        const ProtoLineEvent ev = proto_line_put(s.line, data[i]);
+        size_t n = 0;
+        if (ev == ProtoLineEvent::too_long) {
+            ProtoJsonOut out(s.reply, sizeof s.reply);
+            n = out.error_line(-1, ProtoErr::line_too_long, "line longer than max_line");
+        } else if (ev == ProtoLineEvent::line) {
+            n = proto_handle_line(*s.proto, s.line.buf, s.line.len, s.reply, sizeof s.reply, now_ms);
+        }
+        if (n != 0) {
+            s.sink->write(s.reply, n);
+            ++replies;
+        }
+    }
+    return replies;
+}
+
+}  // namespace miura

@@ -1,0 +1,208 @@
+#include "proto_write.h"
+
+#include "proto_num.h"
+
+namespace miura {
+
+ProtoMsg& ProtoMsg::add(const char* s) {
+    for (size_t i = 0; s[i] != '\0' && len + 1u < sizeof text; ++i) text[len++] = s[i];
+    text[len] = '\0';
+    return *this;
+}
+
+ProtoMsg& ProtoMsg::add_int(int64_t v) {
+    char tmp[24];
+    const size_t n = proto_fmt_int(tmp, sizeof tmp - 1, v);
+    tmp[n] = '\0';
+    return add(tmp);
+}
+
+ProtoMsg& ProtoMsg::add_dec(const ProtoDec& d) {
+    if (d.exp >= 0) {
+        add_int(d.mant);
+        for (int i = 0; i < d.exp && i < 20; ++i) add("0");
+        return *this;
+    }
+    // Limits have at most 6 decimals in commands.toml: print them through micro units.
+    int64_t micro = d.mant;
+    for (int e = d.exp; e < -6; ++e) micro /= 10;
+    for (int e = d.exp; e > -6 && e < 0; --e) micro *= 10;
+    char tmp[28];
+    const size_t n = proto_fmt_micro(tmp, sizeof tmp - 1, micro);
+    tmp[n] = '\0';
+    return add(tmp);
+}
+
+ProtoJsonOut::ProtoJsonOut(char* buf, size_t cap) : buf_(buf), cap_(cap), len_(0), overflow_(false), depth_(0) {
+    for (bool& f : first_) f = true;
+}
+
+void ProtoJsonOut::ch(char c) {
+    // Two bytes stay free for the closing brace and the newline.
+    if (len_ + 2 >= cap_) {
+        overflow_ = true;
+        return;
+    }
+    buf_[len_++] = c;
+}
+
+void ProtoJsonOut::raw(const char* s) {
+    for (size_t i = 0; s[i] != '\0'; ++i) ch(s[i]);
+}
+
+void ProtoJsonOut::quoted(const char* s) {
+    static const char hex[] = "0123456789abcdef";
+    ch('"');
+    for (size_t i = 0; s[i] != '\0' && i < 512; ++i) {
+        const unsigned char c = static_cast<unsigned char>(s[i]);
+        if (c == '"' || c == '\\') {
+            ch('\\');
+            ch(static_cast<char>(c));
+        } else if (c < 0x20 || c >= 0x7F) {  // keep the line ASCII
+            raw("\\u00");
+            ch(hex[c >> 4]);
+            ch(hex[c & 15]);
+        } else {
+            ch(static_cast<char>(c));
+        }
+    }
+    ch('"');
+}
+
+void ProtoJsonOut::key(const char* k) {
+    if (!first_[depth_]) ch(',');
+    first_[depth_] = false;
+    if (k != nullptr) {
+        quoted(k);
+        ch(':');
+    }
+}
+
+void ProtoJsonOut::micro(int64_t v) {
+    char tmp[28];
+    const size_t n = proto_fmt_micro(tmp, sizeof tmp - 1, v);
+    tmp[n] = '\0';
+    raw(tmp);
+}
+
+void ProtoJsonOut::begin_reply(int64_t id) {
+    len_ = 0;
+    overflow_ = false;
+    depth_ = 0;
+    first_[0] = true;
+    ch('{');
+    if (id >= 0) put_int("id", id);
+    key("ok");
+    raw("true");
+}
+
+void ProtoJsonOut::begin_event(const char* name) {
+    len_ = 0;
+    overflow_ = false;
+    depth_ = 0;
+    first_[0] = true;
+    ch('{');
+    key("evt");
+    quoted(name);
+}
+
+size_t ProtoJsonOut::error_line(int64_t id, ProtoErr e, const char* text) {
+    len_ = 0;
+    overflow_ = false;
+    depth_ = 0;
+    first_[0] = true;
+    ch('{');
+    if (id >= 0) put_int("id", id);
+    key("ok");
+    raw("false");
+    key("error");
+    const uint8_t code = static_cast<uint8_t>(e);
+    quoted(code <= PROTO_ERR_MAX ? proto_err_names[code] : "internal");
+    key("msg");
+    quoted(text != nullptr ? text : "");
+    return finish();
+}
+
+size_t ProtoJsonOut::finish() {
+    if (overflow_ || depth_ != 0 || len_ + 2 > cap_) {
+        overflow_ = true;
+        return 0;
+    }
+    buf_[len_++] = '}';
+    buf_[len_++] = '\n';
+    return len_;
+}
+
+void ProtoJsonOut::put_int(const char* k, int64_t v) {
+    key(k);
+    char tmp[24];
+    const size_t n = proto_fmt_int(tmp, sizeof tmp - 1, v);
+    tmp[n] = '\0';
+    raw(tmp);
+}
+
+void ProtoJsonOut::put_mm(const char* k, int32_t q16) {
+    key(k);
+    micro(proto_fixed_to_micro(q16, ProtoUnit::mm));
+}
+
+void ProtoJsonOut::put_deg(const char* k, int32_t qang) {
+    key(k);
+    micro(proto_fixed_to_micro(qang, ProtoUnit::deg));
+}
+
+void ProtoJsonOut::put_deg2(const char* k, int32_t a, int32_t b) {
+    key(k);
+    ch('[');
+    micro(proto_fixed_to_micro(a, ProtoUnit::deg));
+    ch(',');
+    micro(proto_fixed_to_micro(b, ProtoUnit::deg));
+    ch(']');
+}
+
+void ProtoJsonOut::put_bool(const char* k, bool v) {
+    key(k);
+    raw(v ? "true" : "false");
+}
+
+void ProtoJsonOut::put_enum(const char* k, const char* const* names, uint8_t count, uint8_t v) {
+    key(k);
+    quoted(v < count ? names[v] : "unknown");
+}
+
+void ProtoJsonOut::put_str(const char* k, const char* v) {
+    key(k);
+    quoted(v != nullptr ? v : "");
+}
+
+void ProtoJsonOut::list_begin(const char* k, uint8_t) {
+    key(k);
+    ch('[');
+    if (depth_ + 1 < static_cast<int>(sizeof first_)) {
+        first_[++depth_] = true;
+    } else {
+        overflow_ = true;
+    }
+}
+
+void ProtoJsonOut::item_begin() {
+    key(nullptr);
+    ch('{');
+    if (depth_ + 1 < static_cast<int>(sizeof first_)) {
+        first_[++depth_] = true;
+    } else {
+        overflow_ = true;
+    }
+}
+
+void ProtoJsonOut::item_end() {
+    ch('}');
+    if (depth_ > 0) --depth_;
+}
+
+void ProtoJsonOut::list_end() {
+    ch(']');
+    if (depth_ > 0) --depth_;
+}
+
+}  // namespace miura

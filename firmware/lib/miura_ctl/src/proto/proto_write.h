@@ -1,0 +1,54 @@
+// Reply and event lines: JSON written straight into a caller's buffer, numbers through
+// proto_num (no floating-point printf). Overflow is sticky: the caller checks ok() and answers
+// `internal` instead of sending a truncated line.
+#pragma once
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "proto_out.h"
+
+namespace miura {
+
+class ProtoJsonOut final : public ProtoOut {
+public:
+    ProtoJsonOut(char* buf, size_t cap);
+
+    // {"id":N,"ok":true   (id < 0: no id)
+    void begin_reply(int64_t id);
+    // {"evt":"name"
+    void begin_event(const char* name);
+    // {"id":N,"ok":false,"error":"code","msg":"text"}\n in one go, replacing what was written.
+    size_t error_line(int64_t id, ProtoErr e, const char* text);
+    // Closes the object and adds the newline; returns the line length, 0 on overflow.
+    size_t finish();
+    bool ok() const { return !overflow_; }
+
+    void put_int(const char* key, int64_t v) override;
+    void put_mm(const char* key, int32_t q16) override;
+    void put_deg(const char* key, int32_t qang) override;
+    void put_deg2(const char* key, int32_t a, int32_t b) override;
+    void put_bool(const char* key, bool v) override;
+    void put_enum(const char* key, const char* const* names, uint8_t count, uint8_t v) override;
+    void put_str(const char* key, const char* v) override;
+    void list_begin(const char* key, uint8_t count) override;
+    void item_begin() override;
+    void item_end() override;
+    void list_end() override;
+
+private:
+    void raw(const char* s);
+    void ch(char c);
+    void key(const char* k);  // separator, then "k": (k null inside a list)
+    void quoted(const char* s);
+    void micro(int64_t v);
+
+    char* buf_;
+    size_t cap_;
+    size_t len_;
+    bool overflow_;
+    bool first_[4];  // per nesting level: nothing written yet
+    uint8_t depth_;
+};
+
+}  // namespace miura

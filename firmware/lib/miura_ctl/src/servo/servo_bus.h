@@ -1,0 +1,84 @@
+// One bus transaction at a time on a half-duplex servo bus, as a non-blocking state machine:
+// direction to TX, write, wait for the last stop bit, direction to RX, drop our own echo,
+// collect the reply until it parses or times out, retry a bounded number of times.
+// poll() only ever does what is possible right now, so the servo loop and the command link
+// never wait for the bus.
+#pragma once
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "hal.h"
+#include "servo_proto.h"
+
+namespace miura {
+
+enum class BusOp : uint8_t { none, move, torque, read, ping };
+enum class BusResult : uint8_t { ok, no_reply, garbled, tx_fail };
+
+struct ServoBusConfig {
+    uint32_t baud;              // for the time a frame takes on the wire
+    bool echo;                  // the wiring returns every TX byte to RX
+    uint32_t reply_timeout_us;  // from the end of TX to the whole reply
+    uint8_t retries;            // extra attempts of a read before it fails (pings: none)
+};
+
+struct ServoBusCompletion {
+    BusOp op;
+    BusResult result;
+    uint8_t id;             // read/ping: the servo asked
+    ServoReading reading;   // read ok: what it answered
+};
+
+class ServoBus {
+public:
+    static constexpr size_t kFrameMax = 96;
+
+    void servo_bus_begin(HalfDuplex* io, const ServoProtocol* proto, const ServoBusConfig& cfg);
+
+    // Each start_* returns false (and does nothing) when the bus is busy or the frame cannot
+    // be encoded.
+    bool start_move(const ServoTarget* t, size_t n, uint16_t time_ms, uint32_t now_us);
+    bool start_torque(const uint8_t* ids, size_t n, bool on, uint32_t now_us);
+    bool start_read(uint8_t id, uint32_t now_us);
+    bool start_ping(uint8_t id, uint32_t now_us);
+
+    bool busy() const { return phase_ != Phase::idle; }
+
+    // Advances the transaction; true when one finished during this call, with *done filled.
+    bool poll(uint32_t now_us, ServoBusCompletion* done);
+
+    // Microseconds that n bytes hold the wire (10 bits each).
+    uint32_t wire_us(size_t n) const;
+
+    // Abandons any transaction (used when the bus is reconfigured).
+    void reset();
+
+private:
+    enum class Phase : uint8_t { idle, tx, tx_drain, rx };
+
+    bool start(BusOp op, uint8_t id, size_t len, uint32_t now_us);
+    void send_attempt(uint32_t now_us);
+    bool finish(BusResult r, uint32_t now_us, ServoBusCompletion* done);
+    void pump_rx();
+
+    HalfDuplex* io_ = nullptr;
+    const ServoProtocol* proto_ = nullptr;
+    ServoBusConfig cfg_{};
+    Phase phase_ = Phase::idle;
+    BusOp op_ = BusOp::none;
+    uint8_t id_ = 0;
+    uint8_t attempt_ = 0;
+    uint8_t retries_ = 0;
+    uint8_t tx_[kFrameMax];
+    size_t tx_len_ = 0;
+    size_t tx_off_ = 0;
+    uint8_t rx_[kFrameMax];
+    size_t rx_len_ = 0;
+    size_t echo_left_ = 0;
+    bool echo_bad_ = false;
+    uint32_t t0_us_ = 0;       // start of the current phase
+    ServoReading reading_{};
+};
+
+}  // namespace miura

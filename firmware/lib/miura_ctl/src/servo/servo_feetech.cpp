@@ -1,0 +1,175 @@
+#include "servo_feetech.h"
+
+namespace miura {
+
+namespace {
+
+constexpr uint8_t kInstPing = 0x01;
+constexpr uint8_t kInstRead = 0x02;
+constexpr uint8_t kInstSyncWrite = 0x83;
+constexpr uint8_t kBroadcast = 0xFE;
+constexpr uint8_t kRegTorque = 40;
+constexpr uint8_t kRegGoal = 42;
+constexpr uint8_t kRegPresent = 56;   // position 56, speed 58, load 60
+constexpr uint8_t kPresentLen = 6;
+constexpr size_t kMaxServos = 16;
+
+uint8_t checksum(const uint8_t* frame, size_t len) {
+    // Over ID .. last parameter: frame[2] .. frame[len - 2].
+    uint32_t sum = 0;
+    for (size_t i = 2; i + 1 < len; ++i) sum += frame[i];
+    return static_cast<uint8_t>(~sum);
+}
+
+size_t finish(uint8_t* buf, size_t len) {
+    buf[len - 1] = checksum(buf, len);
+    return len;
+}
+
+int64_t div_round(int64_t num, int64_t den) {
+    return (num >= 0) ? (num + den / 2) / den : (num - den / 2) / den;
+}
+
+// Checks the framing of a status reply from id with nparams parameters. Returns ok only when
+// the whole frame is there and correct.
+ServoParse check_reply(uint8_t id, const uint8_t* buf, size_t len, size_t nparams) {
+    const size_t want = 6 + nparams;  // FF FF ID LEN ERR params CHK
+    for (size_t i = 0; i < len && i < 2; ++i)
+        if (buf[i] != 0xFF) return ServoParse::garbled;
+    if (len >= 3 && buf[2] != id) return ServoParse::garbled;
+    if (len >= 4 && buf[3] != nparams + 2) return ServoParse::garbled;
+    if (len < want) return ServoParse::incomplete;
+    if (len > want) return ServoParse::garbled;
+    if (checksum(buf, want) != buf[want - 1]) return ServoParse::garbled;
+    return ServoParse::ok;
+}
+
+}  // namespace
+
+FeetechFormat feetech_format_sts() {
+    return FeetechFormat{false, true, 4096, 2 * QANG_PI, 2048, 4095};
+}
+
+FeetechFormat feetech_format_scs() {
+    return FeetechFormat{true, false, 1024, 5 * (QANG_PI / 3), 512, 1023};
+}
+
+int32_t FeetechProtocol::step_from_q(qang_t q) const {
+    return f_.centre + static_cast<int32_t>(div_round(static_cast<int64_t>(q) * f_.steps, f_.span));
+}
+
+qang_t FeetechProtocol::q_from_step(int32_t step) const {
+    return static_cast<qang_t>(div_round(static_cast<int64_t>(step - f_.centre) * f_.span, f_.steps));
+}
+
+qang_t FeetechProtocol::q_lo() const { return q_from_step(0); }
+qang_t FeetechProtocol::q_hi() const { return q_from_step(f_.step_max); }
+
+uint16_t FeetechProtocol::encode_word(int32_t v, int sign_bit) const {
+    if (sign_bit > 0 && v < 0) return static_cast<uint16_t>((-v) | (1 << sign_bit));
+    return static_cast<uint16_t>(v);
+}
+
+int32_t FeetechProtocol::decode_word(const uint8_t* p, int sign_bit) const {
+    const uint16_t w = f_.big_endian ? static_cast<uint16_t>((p[0] << 8) | p[1])
+                                     : static_cast<uint16_t>((p[1] << 8) | p[0]);
+    if (sign_bit > 0 && (w & (1u << sign_bit)) != 0)
+        return -static_cast<int32_t>(w & ~(1u << sign_bit));
+    return w;
+}
+
+size_t FeetechProtocol::sync_write(uint8_t addr, uint8_t dlen, const uint8_t* ids,
+                                   const uint16_t* words, size_t n, uint8_t* buf,
+                                   size_t cap) const {
+    if (n == 0 || n > kMaxServos || (dlen != 1 && dlen != 2)) return 0;
+    const size_t len = 8 + n * (1 + dlen);  // FF FF FE LEN 83 ADDR DLEN [ID D..]* CHK
+    if (len > cap) return 0;
+    size_t k = 0;
+    buf[k++] = 0xFF;
+    buf[k++] = 0xFF;
+    buf[k++] = kBroadcast;
+    buf[k++] = static_cast<uint8_t>((dlen + 1) * n + 4);
+    buf[k++] = kInstSyncWrite;
+    buf[k++] = addr;
+    buf[k++] = dlen;
+    for (size_t i = 0; i < n; ++i) {
+        if (ids[i] > max_id()) return 0;
+        buf[k++] = ids[i];
+        if (dlen == 1) {
+            buf[k++] = static_cast<uint8_t>(words[i]);
+        } else if (f_.big_endian) {
+            buf[k++] = static_cast<uint8_t>(words[i] >> 8);
+            buf[k++] = static_cast<uint8_t>(words[i]);
+        } else {
+            buf[k++] = static_cast<uint8_t>(words[i]);
+            buf[k++] = static_cast<uint8_t>(words[i] >> 8);
+        }
+    }
+    return finish(buf, k + 1);
+}
+
+size_t FeetechProtocol::encode_move(const ServoTarget* t, size_t n, uint16_t time_ms,
+                                    uint8_t* buf, size_t cap) const {
+    // Goal position only: the trajectory is ours, the servo should follow each setpoint at
+    // its own full speed, so goal time and speed keep their power-on value 0 (= maximum).
+    (void)time_ms;
+    if (n == 0 || n > kMaxServos) return 0;
+    uint8_t ids[kMaxServos];
+    uint16_t words[kMaxServos];
+    const int32_t lo = f_.pos_sign_bit ? -32767 : 0;
+    for (size_t i = 0; i < n; ++i) {
+        const int32_t s = step_from_q(t[i].q);
+        if (s < lo || s > f_.step_max) return 0;
+        ids[i] = t[i].id;
+        words[i] = encode_word(s, f_.pos_sign_bit ? 15 : 0);
+    }
+    return sync_write(kRegGoal, 2, ids, words, n, buf, cap);
+}
+
+size_t FeetechProtocol::encode_torque(const uint8_t* ids, size_t n, bool on, uint8_t* buf,
+                                      size_t cap) const {
+    if (n == 0 || n > kMaxServos) return 0;
+    uint16_t words[kMaxServos];
+    for (size_t i = 0; i < n; ++i) words[i] = on ? 1 : 0;
+    return sync_write(kRegTorque, 1, ids, words, n, buf, cap);
+}
+
+size_t FeetechProtocol::encode_read(uint8_t id, uint8_t* buf, size_t cap) const {
+    if (id > max_id() || cap < 8) return 0;
+    buf[0] = 0xFF;
+    buf[1] = 0xFF;
+    buf[2] = id;
+    buf[3] = 4;
+    buf[4] = kInstRead;
+    buf[5] = kRegPresent;
+    buf[6] = kPresentLen;
+    return finish(buf, 8);
+}
+
+size_t FeetechProtocol::encode_ping(uint8_t id, uint8_t* buf, size_t cap) const {
+    if (id > max_id() || cap < 6) return 0;
+    buf[0] = 0xFF;
+    buf[1] = 0xFF;
+    buf[2] = id;
+    buf[3] = 2;
+    buf[4] = kInstPing;
+    return finish(buf, 6);
+}
+
+ServoParse FeetechProtocol::parse_read(uint8_t id, const uint8_t* buf, size_t len,
+                                       ServoReading* out) const {
+    const ServoParse r = check_reply(id, buf, len, kPresentLen);
+    if (r != ServoParse::ok) return r;
+    out->status = buf[4];
+    out->q = q_from_step(decode_word(buf + 5, f_.pos_sign_bit ? 15 : 0));
+    const int32_t load = decode_word(buf + 9, 10);
+    if (load < -1000 || load > 1000) return ServoParse::garbled;
+    out->load = static_cast<int16_t>(load);
+    return ServoParse::ok;
+}
+
+ServoParse FeetechProtocol::parse_ping(uint8_t id, const uint8_t* buf, size_t len) const {
+    return check_reply(id, buf, len, 0);
+}
+
+}  // namespace miura

@@ -1,0 +1,57 @@
+// One interface for every bus-servo family: frame encoders and reply decoders, no I/O.
+// servo_bus.h does the talking (half-duplex turn-around, echo, timeouts, retries), so a new
+// servo family is one codec file and nothing else.
+#pragma once
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "fixed.h"
+
+namespace miura {
+
+struct ServoTarget {
+    uint8_t id;
+    qang_t q;   // servo angle, rad, 0 = the servo's centre
+};
+
+struct ServoReading {
+    qang_t q;
+    int16_t load;    // signed, 0..1000 of stall; 0 when the family has no load feedback
+    uint8_t status;  // the servo's own error byte (Feetech), 0 on ZP
+};
+
+enum class ServoParse : uint8_t { incomplete, ok, garbled };
+
+class ServoProtocol {
+public:
+    // Each encoder returns the frame length, or 0 when an argument cannot be encoded (an id
+    // or angle outside the family's range, or a frame longer than cap): nothing is sent then.
+
+    // All targets in one frame (ZP {..}, Feetech sync write); no reply.
+    virtual size_t encode_move(const ServoTarget* t, size_t n, uint16_t time_ms, uint8_t* buf,
+                               size_t cap) const = 0;
+    // Torque on/off for the listed servos; no reply.
+    virtual size_t encode_torque(const uint8_t* ids, size_t n, bool on, uint8_t* buf,
+                                 size_t cap) const = 0;
+    // Position (and load where there is one) query of one servo.
+    virtual size_t encode_read(uint8_t id, uint8_t* buf, size_t cap) const = 0;
+    // Presence query (scan).
+    virtual size_t encode_ping(uint8_t id, uint8_t* buf, size_t cap) const = 0;
+
+    // Decoders see every byte received since the query (echo already removed).
+    virtual ServoParse parse_read(uint8_t id, const uint8_t* buf, size_t len,
+                                  ServoReading* out) const = 0;
+    virtual ServoParse parse_ping(uint8_t id, const uint8_t* buf, size_t len) const = 0;
+
+    virtual bool has_load() const = 0;
+    virtual uint8_t max_id() const = 0;
+    // Servo angles the family can be commanded to.
+    virtual qang_t q_lo() const = 0;
+    virtual qang_t q_hi() const = 0;
+
+protected:
+    ~ServoProtocol() = default;
+};
+
+}  // namespace miura

@@ -1,0 +1,81 @@
+// The bus scheduler: decides, each time the bus falls idle, what it does next, so that the
+// bus is shared fairly between setpoints and feedback at whatever speed it has:
+//   1. a pending torque command (enable/disable), sent twice because no family acknowledges it
+//   2. the latest setpoints of every servo in one grouped frame, when they changed, taking
+//      turns with reads so that neither starves (ZP: ~4 ms move + ~8 ms read)
+//   3. position reads, round robin over the servos
+//   4. during a scan, presence queries of every id instead of reads
+// It keeps each servo's feedback and counts its failed reads; what they mean (faults,
+// contact) is decided by the servo loop.
+#pragma once
+
+#include <stdint.h>
+
+#include "config.h"
+#include "servo_bus.h"
+
+namespace miura {
+
+struct ServoFeedback {
+    uint8_t id;
+    qang_t q;            // last good reading
+    int16_t load;
+    uint8_t status;      // the servo's own error bits
+    bool online;         // answered at least once since begin / sched_reset_faults
+    uint8_t fail_streak; // consecutive failed reads (each after the bus' retries)
+    BusResult last;      // result of the last read
+    uint32_t reads;      // good readings so far (lets the loop see a fresh one)
+};
+
+enum class SchedNews : uint8_t { none, read, scan_found, scan_done, tx_fail };
+
+struct SchedReport {
+    SchedNews news;
+    uint8_t index;   // read: servo index
+    uint8_t id;      // scan_found: id
+    uint8_t count;   // scan_done: servos found
+};
+
+class ServoScheduler {
+public:
+    void sched_begin(ServoBus* bus, uint8_t nservo, const uint8_t* ids);
+
+    // Latest setpoints, one per servo in configuration order.
+    void sched_set_targets(const qang_t* q);
+    // Stop sending setpoints (torque off, or nothing valid to send).
+    void sched_stop_moves();
+    void sched_torque(bool on);
+    // Starts a scan of ids 0..max_id; false when one is running.
+    bool sched_scan(uint8_t max_id);
+    bool sched_scanning() const { return scanning_; }
+    void sched_reset_faults();
+
+    // Runs the bus; at most one completion reported per call. Never blocks.
+    void sched_poll(uint32_t now_us, SchedReport* r);
+
+    const ServoFeedback& feedback(uint8_t i) const { return fb_[i]; }
+    uint8_t count() const { return n_; }
+    uint32_t move_frames() const { return move_frames_; }
+
+private:
+    bool start_next(uint32_t now_us);
+
+    ServoBus* bus_ = nullptr;
+    uint8_t n_ = 0;
+    ServoFeedback fb_[MIURA_MAX_SERVO] = {};
+    ServoTarget targets_[MIURA_MAX_SERVO] = {};
+    bool dirty_ = false;
+    bool moves_on_ = false;
+    int8_t torque_sends_ = 0;  // torque frames still to send
+    bool torque_on_ = false;
+    bool last_was_move_ = false;
+    uint8_t next_read_ = 0;
+    uint32_t last_move_us_ = 0;
+    bool scanning_ = false;
+    uint16_t scan_id_ = 0;
+    uint8_t scan_max_ = 0;
+    uint8_t scan_found_ = 0;
+    uint32_t move_frames_ = 0;
+};
+
+}  // namespace miura

@@ -1,0 +1,156 @@
+#include "servo_zp.h"
+
+namespace miura {
+
+namespace {
+
+constexpr int32_t kPulseCentre = 1500;
+constexpr int32_t kPulseMin = 500;
+constexpr int32_t kPulseMax = 2500;
+constexpr size_t kReplyMax = 24;   // longest reply we wait for before calling it garbled
+
+// 270 degrees in Q3.28: the span of kPulseMax - kPulseMin.
+constexpr int64_t kSpanQang = 3 * static_cast<int64_t>(QANG_PI) / 2;
+
+size_t put_dec(uint8_t* p, uint32_t v, int digits) {
+    for (int i = digits - 1; i >= 0; --i) {
+        p[i] = static_cast<uint8_t>('0' + v % 10);
+        v /= 10;
+    }
+    return static_cast<size_t>(digits);
+}
+
+// "#iii" + cmd + "!", the common shape of every single-servo command.
+size_t put_cmd(uint8_t id, const char* cmd, uint8_t* buf, size_t cap) {
+    size_t n = 0;
+    while (cmd[n] != 0 && n < 8) ++n;
+    const size_t len = 1 + 3 + n + 1;
+    if (id > 254 || len > cap) return 0;
+    size_t k = 0;
+    buf[k++] = '#';
+    k += put_dec(buf + k, id, 3);
+    for (size_t i = 0; i < n; ++i) buf[k++] = static_cast<uint8_t>(cmd[i]);
+    buf[k++] = '!';
+    return k;
+}
+
+bool is_digit(uint8_t c) { return c >= '0' && c <= '9'; }
+
+// Parses "#iii" at buf and checks the id.
+bool id_matches(uint8_t id, const uint8_t* buf) {
+    if (buf[0] != '#' || !is_digit(buf[1]) || !is_digit(buf[2]) || !is_digit(buf[3])) return false;
+    const int v = (buf[1] - '0') * 100 + (buf[2] - '0') * 10 + (buf[3] - '0');
+    return v == id;
+}
+
+// Index of the frame's closing '!', or -1; garbled when a byte is not printable ASCII.
+int find_end(const uint8_t* buf, size_t len, bool* bad) {
+    *bad = false;
+    for (size_t i = 0; i < len && i < kReplyMax; ++i) {
+        if (buf[i] < 0x20 || buf[i] > 0x7E) {
+            *bad = true;
+            return -1;
+        }
+        if (buf[i] == '!') return static_cast<int>(i);
+    }
+    if (len >= kReplyMax) *bad = true;
+    return -1;
+}
+
+}  // namespace
+
+int32_t ZpProtocol::zp_pulse_from_q(qang_t q) {
+    const int64_t num = static_cast<int64_t>(q) * (kPulseMax - kPulseMin);
+    const int64_t half = kSpanQang / 2;
+    const int64_t d = (num >= 0) ? (num + half) / kSpanQang : (num - half) / kSpanQang;
+    return kPulseCentre + static_cast<int32_t>(d);
+}
+
+qang_t ZpProtocol::zp_q_from_pulse(int32_t pulse) {
+    const int64_t num = static_cast<int64_t>(pulse - kPulseCentre) * kSpanQang;
+    const int64_t den = kPulseMax - kPulseMin;
+    const int64_t q = (num >= 0) ? (num + den / 2) / den : (num - den / 2) / den;
+    return static_cast<qang_t>(q);
+}
+
+qang_t ZpProtocol::q_lo() const { return zp_q_from_pulse(kPulseMin); }
+qang_t ZpProtocol::q_hi() const { return zp_q_from_pulse(kPulseMax); }
+
+size_t ZpProtocol::encode_move(const ServoTarget* t, size_t n, uint16_t time_ms, uint8_t* buf,
+                               size_t cap) const {
+    constexpr size_t kOne = 15;  // #000P1500T1000!
+    if (n == 0 || time_ms > 9999) return 0;
+    const bool multi = n > 1;
+    const size_t len = n * kOne + (multi ? 2 : 0);
+    if (len > cap) return 0;
+    for (size_t i = 0; i < n; ++i) {
+        const int32_t p = zp_pulse_from_q(t[i].q);
+        if (t[i].id > 254 || p < kPulseMin || p > kPulseMax) return 0;
+    }
+    size_t k = 0;
+    if (multi) buf[k++] = '{';
+    for (size_t i = 0; i < n; ++i) {
+        buf[k++] = '#';
+        k += put_dec(buf + k, t[i].id, 3);
+        buf[k++] = 'P';
+        k += put_dec(buf + k, static_cast<uint32_t>(zp_pulse_from_q(t[i].q)), 4);
+        buf[k++] = 'T';
+        k += put_dec(buf + k, time_ms, 4);
+        buf[k++] = '!';
+    }
+    if (multi) buf[k++] = '}';
+    return k;
+}
+
+size_t ZpProtocol::encode_torque(const uint8_t* ids, size_t n, bool on, uint8_t* buf,
+                                 size_t cap) const {
+    // ZP has no multi-servo torque frame; consecutive commands in one write do the same.
+    size_t k = 0;
+    if (n == 0) return 0;
+    for (size_t i = 0; i < n; ++i) {
+        const size_t m = put_cmd(ids[i], on ? "PULR" : "PULK", buf + k, cap - k);
+        if (m == 0) return 0;
+        k += m;
+    }
+    return k;
+}
+
+size_t ZpProtocol::encode_read(uint8_t id, uint8_t* buf, size_t cap) const {
+    return put_cmd(id, "PRAD", buf, cap);
+}
+
+size_t ZpProtocol::encode_ping(uint8_t id, uint8_t* buf, size_t cap) const {
+    return put_cmd(id, "PVER", buf, cap);
+}
+
+ServoParse ZpProtocol::parse_read(uint8_t id, const uint8_t* buf, size_t len,
+                                  ServoReading* out) const {
+    bool bad = false;
+    const int end = find_end(buf, len, &bad);
+    if (bad) return ServoParse::garbled;
+    if (end < 0) return ServoParse::incomplete;
+    // Exactly #iiiPdddd!
+    if (end != 9 || !id_matches(id, buf) || buf[4] != 'P') return ServoParse::garbled;
+    int32_t pulse = 0;
+    for (int i = 5; i < 9; ++i) {
+        if (!is_digit(buf[i])) return ServoParse::garbled;
+        pulse = pulse * 10 + (buf[i] - '0');
+    }
+    if (pulse < kPulseMin || pulse > kPulseMax) return ServoParse::garbled;
+    out->q = zp_q_from_pulse(pulse);
+    out->load = 0;
+    out->status = 0;
+    return ServoParse::ok;
+}
+
+ServoParse ZpProtocol::parse_ping(uint8_t id, const uint8_t* buf, size_t len) const {
+    bool bad = false;
+    const int end = find_end(buf, len, &bad);
+    if (bad) return ServoParse::garbled;
+    if (end < 0) return ServoParse::incomplete;
+    // The version text differs between firmware releases; the id is what counts.
+    if (end < 4 || !id_matches(id, buf)) return ServoParse::garbled;
+    return ServoParse::ok;
+}
+
+}  // namespace miura

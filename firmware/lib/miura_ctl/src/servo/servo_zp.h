@@ -1,0 +1,33 @@
+// Zhongling ZP bus servos: ASCII frames on a 115200 8N1 half-duplex UART.
+//   move  #000P1500T1000!      several in one frame {#000P1500T1000!#001P1600T1000!}
+//   read  #000PRAD!  ->  #000P1500!
+//   torque off/on #000PULK! / #000PULR!, version #000PVER! (our presence query)
+// Pulse 500..2500 us spans about 270 degrees, 1500 at the centre. No checksum, no load.
+#pragma once
+
+#include "servo_proto.h"
+
+namespace miura {
+
+class ZpProtocol final : public ServoProtocol {
+public:
+    size_t encode_move(const ServoTarget* t, size_t n, uint16_t time_ms, uint8_t* buf,
+                       size_t cap) const override;
+    size_t encode_torque(const uint8_t* ids, size_t n, bool on, uint8_t* buf,
+                         size_t cap) const override;
+    size_t encode_read(uint8_t id, uint8_t* buf, size_t cap) const override;
+    size_t encode_ping(uint8_t id, uint8_t* buf, size_t cap) const override;
+    ServoParse parse_read(uint8_t id, const uint8_t* buf, size_t len,
+                          ServoReading* out) const override;
+    ServoParse parse_ping(uint8_t id, const uint8_t* buf, size_t len) const override;
+    bool has_load() const override { return false; }
+    uint8_t max_id() const override { return 254; }
+    qang_t q_lo() const override;
+    qang_t q_hi() const override;
+
+    // Exposed for tests: the pulse <-> angle map (rounded to the nearest us / unit).
+    static int32_t zp_pulse_from_q(qang_t q);
+    static qang_t zp_q_from_pulse(int32_t pulse);
+};
+
+}  // namespace miura

@@ -1,0 +1,157 @@
+// Composition root of the simulated board: wires the controller core and the command layer to
+// the byte queues of sil_hal.h and exposes them through the C ABI of sil_api.h. Instances live
+// in a static pool (placement new), so nothing touches the heap.
+#include "sil_api.h"
+
+#include <new>
+
+#include "config.h"
+#include "controller.h"
+#include "proto.h"
+#include "sil_hal.h"
+
+#ifndef MIURA_FW_VERSION
+#define MIURA_FW_VERSION "0.1.0-sil"
+#endif
+
+using namespace miura;
+
+namespace {
+
+// Replies and events go to the link, whole lines only: a line that does not fit is dropped,
+// as a UART driver with a full buffer would, rather than half sent.
+class LinkSink final : public ProtoSink {
+public:
+    explicit LinkSink(simhw::Link& link) : link_(link) {}
+    void write(const char* line, size_t len) override {
+        if (link_.tx.space() >= len) link_.tx.push(reinterpret_cast<const uint8_t*>(line), len);
+        else ++dropped;
+    }
+    uint32_t dropped = 0;
+
+private:
+    simhw::Link& link_;
+};
+
+}  // namespace
+
+struct sil {
+    simhw::Clock clock;
+    simhw::Link link;
+    simhw::Bus bus{clock};
+    simhw::Storage storage;
+    Controller ctl;
+    ProtoEventWriter events;
+    LinkSink sink{link};
+    Proto proto;
+    ProtoStream stream;
+    RigKind rig = RigKind::gripper;
+    BusKind bus_kind = BusKind::zp;
+    bool begun = false;
+};
+
+namespace {
+
+alignas(sil) unsigned char g_slots[SIL_MAX_INSTANCES][sizeof(sil)];
+bool g_used[SIL_MAX_INSTANCES];
+
+// The controller starts on the first advance, so that a storage image loaded after create is
+// what it finds, as a board finds its EEPROM at power-on.
+void start(sil_t* s) {
+    s->events.attach(&s->sink);
+    if (!s->ctl.begin(s->clock, s->bus, s->storage, s->events)) return;
+    Status st;
+    s->ctl.status(&st);
+    if (st.config_defaulted) {
+        // An empty EEPROM: the rig this simulator was started as, not the firmware's default.
+        Config c;
+        config_defaults(&c, s->rig);
+        c.bus = s->bus_kind;
+        if (s->bus_kind == BusKind::sts) c.bus_baud = 1000000;
+        s->ctl.config_set(c);
+    }
+    const uint32_t baud = s->ctl.config().bus_baud;
+    s->bus.byte_us = baud ? (10000000u + baud - 1) / baud : 87;
+    proto_init(s->proto, s->ctl, MIURA_FW_VERSION);
+    proto_stream_init(s->stream, s->proto, s->sink);
+    s->begun = true;
+}
+
+void pass(sil_t* s) {
+    const uint32_t now_ms = s->clock.now_ms();
+    uint8_t chunk[256];
+    size_t n;
+    while ((n = s->link.rx.pop(chunk, sizeof chunk)) > 0) {
+        proto_stream_feed(s->stream, chunk, n, now_ms);
+    }
+    s->ctl.tick(now_ms);
+}
+
+}  // namespace
+
+extern "C" {
+
+uint32_t sil_abi_version(void) { return SIL_ABI_VERSION; }
+
+sil_t* sil_create(const sil_config* cfg) {
+    if (cfg == nullptr) return nullptr;
+    if (cfg->rig != SIL_RIG_CONTINUUM && cfg->rig != SIL_RIG_GRIPPER) return nullptr;
+    if (cfg->bus != SIL_BUS_ZP && cfg->bus != SIL_BUS_STS) return nullptr;
+    for (int i = 0; i < SIL_MAX_INSTANCES; ++i) {
+        if (g_used[i]) continue;
+        g_used[i] = true;
+        sil_t* s = new (g_slots[i]) sil();
+        s->rig = cfg->rig == SIL_RIG_GRIPPER ? RigKind::gripper : RigKind::continuum;
+        s->bus_kind = cfg->bus == SIL_BUS_STS ? BusKind::sts : BusKind::zp;
+        s->clock.us = cfg->start_us;
+        return s;
+    }
+    return nullptr;
+}
+
+void sil_destroy(sil_t* s) {
+    for (int i = 0; i < SIL_MAX_INSTANCES; ++i) {
+        if (reinterpret_cast<unsigned char*>(s) == g_slots[i] && g_used[i]) {
+            s->~sil();
+            g_used[i] = false;
+        }
+    }
+}
+
+int32_t sil_storage_size(sil_t* s) { return static_cast<int32_t>(s->storage.size()); }
+
+int32_t sil_storage_load(sil_t* s, const uint8_t* buf, size_t len) {
+    if (len > simhw::Storage::kSize) return -1;
+    s->storage.write(0, buf, len);
+    return static_cast<int32_t>(len);
+}
+
+int32_t sil_storage_save(sil_t* s, uint8_t* buf, size_t cap) {
+    if (cap < simhw::Storage::kSize) return -1;
+    s->storage.read(0, buf, simhw::Storage::kSize);
+    return static_cast<int32_t>(simhw::Storage::kSize);
+}
+
+size_t sil_feed_link(sil_t* s, const uint8_t* buf, size_t len) { return s->link.rx.push(buf, len); }
+
+size_t sil_read_link(sil_t* s, uint8_t* buf, size_t cap) { return s->link.tx.pop(buf, cap); }
+
+size_t sil_read_bus(sil_t* s, uint8_t* buf, size_t cap) { return s->bus.sent(buf, cap); }
+
+size_t sil_feed_bus(sil_t* s, const uint8_t* buf, size_t len) { return s->bus.rx.push(buf, len); }
+
+void sil_advance(sil_t* s, uint32_t us) {
+    if (!s->begun) start(s);
+    if (!s->begun) return;
+    // At least one pass per simulated millisecond, as a board's main loop would manage.
+    do {
+        const uint32_t step = us > 1000 ? 1000 : us;
+        s->clock.us += step;
+        us -= step;
+        pass(s);
+    } while (us > 0);
+}
+
+uint64_t sil_now_us(sil_t* s) { return s->clock.us; }
+
+}  // extern "C"

@@ -1,0 +1,112 @@
+// The HAL of the simulated board: fixed-size byte queues in place of UARTs, a counter in place
+// of the timer, a RAM image in place of the EEPROM. All sizes are fixed at compile time.
+#pragma once
+
+#include <stddef.h>
+#include <stdint.h>
+#include <string.h>
+
+#include "hal.h"
+
+namespace simhw {
+
+template <size_t N>
+class ByteQueue {
+public:
+    size_t push(const uint8_t* p, size_t n) {
+        size_t k = 0;
+        while (k < n && count_ < N) {
+            buf_[(head_ + count_) % N] = p[k++];
+            ++count_;
+        }
+        return k;
+    }
+    size_t pop(uint8_t* p, size_t max) {
+        size_t k = 0;
+        while (k < max && count_ > 0) {
+            p[k++] = buf_[head_];
+            head_ = (head_ + 1) % N;
+            --count_;
+        }
+        return k;
+    }
+    size_t size() const { return count_; }
+    size_t space() const { return N - count_; }
+    void clear() { head_ = count_ = 0; }
+
+private:
+    uint8_t buf_[N];
+    size_t head_ = 0;
+    size_t count_ = 0;
+};
+
+class Clock final : public miura::Clock {
+public:
+    uint64_t us = 0;
+    uint32_t now_ms() override { return static_cast<uint32_t>(us / 1000u); }
+    uint32_t now_us() override { return static_cast<uint32_t>(us); }
+};
+
+// The command link: rx is what the host sent, tx what the controller answers.
+class Link final : public miura::ByteStream {
+public:
+    ByteQueue<4096> rx, tx;
+    size_t read(uint8_t* buf, size_t max) override { return rx.pop(buf, max); }
+    size_t write(const uint8_t* buf, size_t len) override { return tx.push(buf, len); }
+    size_t available() override { return rx.size(); }
+};
+
+// The servo bus. Bytes leave at the bus's baud rate, so tx_done() (the moment a transceiver may
+// turn around) comes as late as it would on the wire, and the servos see a frame only once it
+// has been sent.
+class Bus final : public miura::HalfDuplex {
+public:
+    explicit Bus(const Clock& clock) : clock_(clock) {}
+    ByteQueue<1024> rx, tx;
+    uint32_t byte_us = 87;  // 10 bits at 115200 baud
+    bool transmitting = false;
+
+    size_t read(uint8_t* buf, size_t max) override { return transmitting ? 0 : rx.pop(buf, max); }
+    size_t write(const uint8_t* buf, size_t len) override {
+        const size_t n = tx.push(buf, len);
+        const uint64_t start = tx_end_us_ > clock_.us ? tx_end_us_ : clock_.us;
+        tx_end_us_ = start + static_cast<uint64_t>(n) * byte_us;
+        return n;
+    }
+    size_t available() override { return transmitting ? 0 : rx.size(); }
+    void set_direction(bool tx_on) override { transmitting = tx_on; }
+    bool tx_done() override { return clock_.us >= tx_end_us_; }
+    // Bytes whose last bit has left by now (what the servos can have received).
+    size_t sent(uint8_t* buf, size_t cap) {
+        if (clock_.us < tx_end_us_) {
+            const uint64_t pending = (tx_end_us_ - clock_.us + byte_us - 1) / byte_us;
+            const size_t ready = tx.size() > pending ? tx.size() - static_cast<size_t>(pending) : 0;
+            return tx.pop(buf, ready < cap ? ready : cap);
+        }
+        return tx.pop(buf, cap);
+    }
+
+private:
+    const Clock& clock_;
+    uint64_t tx_end_us_ = 0;
+};
+
+class Storage final : public miura::Storage {
+public:
+    static constexpr size_t kSize = 1024;
+    uint8_t image[kSize];
+    Storage() { memset(image, 0xFF, sizeof image); }  // an erased EEPROM reads 0xFF
+    size_t size() override { return kSize; }
+    bool read(size_t off, uint8_t* buf, size_t len) override {
+        if (off > kSize || len > kSize - off) return false;
+        memcpy(buf, image + off, len);
+        return true;
+    }
+    bool write(size_t off, const uint8_t* buf, size_t len) override {
+        if (off > kSize || len > kSize - off) return false;
+        memcpy(image + off, buf, len);
+        return true;
+    }
+};
+
+}  // namespace simhw

@@ -1,0 +1,32 @@
+// UART0 of the MPS2 AN385 (an ARM CMSDK APB UART at 0x40004000). Transmit polls the TX-full
+// flag; receive is interrupt driven into a fixed ring buffer, so bytes that arrive while the
+// main loop is busy are kept (up to kRxCapacity) instead of overrunning the one-byte register.
+#pragma once
+
+#include <stddef.h>
+#include <stdint.h>
+
+namespace qemu {
+
+constexpr size_t kRxCapacity = 512;  // two maximal protocol lines
+
+void uart0_init(uint32_t baud);
+void uart0_put(uint8_t byte);
+void uart0_write(const char* text);
+void uart0_write(const uint8_t* data, size_t len);
+
+// Moves up to `max` received bytes into buf and returns the count; never waits.
+size_t uart0_read(uint8_t* buf, size_t max);
+size_t uart0_available();
+// Bytes dropped because the ring was full, since start-up.
+uint32_t uart0_dropped();
+
+// Sleeps until an interrupt arrives unless a byte is already waiting (no lost wake-up).
+void uart0_wait_rx();
+
+// Decimal and hex formatting for harness output (no printf: it pulls in too much of libc).
+void uart0_write_u32(uint32_t v);
+void uart0_write_i32(int32_t v);
+void uart0_write_hex64(uint64_t v);
+
+}  // namespace qemu

@@ -1,0 +1,139 @@
+// Composition root of the IK cost bench (tools/bench/ik_cost): for every target of the input
+// block, times miura::kin_ik (fixed point) and ikd_solve (double, soft-float) with SysTick on the
+// processor clock and prints one line per target. Under QEMU -icount the tick counts are exact
+// functions of the instructions executed, so every run gives the same numbers.
+//
+// IKB_WITH_FIXED / IKB_WITH_DOUBLE (0 or 1) leave a solver out: the bench links the four
+// combinations and takes code size as the difference to the image with neither.
+#include <stdint.h>
+#include <string.h>
+
+#include "cmsdk_uart.h"
+#include "design.h"
+#include "ik_double.h"
+#include "ikbench_input.h"
+#include "kinematics.h"
+#include "systick.h"
+
+#ifndef IKB_WITH_FIXED
+#define IKB_WITH_FIXED 1
+#endif
+#ifndef IKB_WITH_DOUBLE
+#define IKB_WITH_DOUBLE 1
+#endif
+
+extern "C" const uint8_t __host_input[];
+
+namespace {
+
+using qemu::uart0_write;
+
+inline void barrier() { __asm__ volatile("" ::: "memory"); }
+
+// Ticks of a loop of known length: 1 + 2 * n instructions (mov, then subs/bne per pass).
+__attribute__((noinline)) uint32_t time_loop(uint32_t n) {
+    uint32_t t0 = qemu::systick_now();
+    __asm__ volatile(
+        "   movs r0, %0\n"
+        "1: subs r0, #1\n"
+        "   bne 1b\n"
+        :
+        : "r"(n)
+        : "r0", "cc");
+    uint32_t t1 = qemu::systick_now();
+    return qemu::systick_elapsed(t0, t1);
+}
+
+__attribute__((noinline)) uint32_t time_nothing() {
+    uint32_t t0 = qemu::systick_now();
+    barrier();
+    uint32_t t1 = qemu::systick_now();
+    return qemu::systick_elapsed(t0, t1);
+}
+
+void write_field(int32_t v) {
+    qemu::uart0_put(' ');
+    qemu::uart0_write_i32(v);
+}
+
+void write_hex_field(double v) {
+    uint64_t bits;
+    memcpy(&bits, &v, sizeof bits);
+    qemu::uart0_put(' ');
+    qemu::uart0_write_hex64(bits);
+}
+
+}  // namespace
+
+int main() {
+    qemu::uart0_init(115200u);
+    qemu::systick_start_cycles();
+
+    const auto* in = reinterpret_cast<const ikbench::Input*>(__host_input);
+    if (in->magic != ikbench::kMagic || in->count > ikbench::kMaxTargets) {
+        uart0_write("E no bench input at __host_input\r\n");
+        return 2;
+    }
+
+    miura::DesignParams p{in->design[0], in->design[1], in->design[2], in->design[3],
+                          in->design[4], in->design[5], in->design[6], in->design[7]};
+    miura::Design design;
+    if (miura::design_init(p, &design) != miura::DesignError::ok) {
+        uart0_write("E design_init refused the design\r\n");
+        return 2;
+    }
+    [[maybe_unused]] IkdDesign dd{in->ikd[0], in->ikd[1], in->ikd[2], in->ikd[3], in->ikd[4], in->ikd[5]};
+
+    // Calibration: ticks per instruction, and the cost of the timing itself.
+    uart0_write("C");
+    write_field(static_cast<int32_t>(time_loop(1u)));
+    write_field(static_cast<int32_t>(time_loop(100001u)));
+    write_field(static_cast<int32_t>(time_nothing()));
+    write_field(IKB_WITH_FIXED);
+    write_field(IKB_WITH_DOUBLE);
+    uart0_write("\r\n");
+
+    const uint32_t count = in->count;
+    for (uint32_t i = 0; i < count; ++i) {
+        [[maybe_unused]] const miura::q16_t x = in->target[i][0];
+        [[maybe_unused]] const miura::q16_t y = in->target[i][1];
+        uart0_write("R");
+        write_field(static_cast<int32_t>(i));
+#if IKB_WITH_FIXED
+        {
+            miura::qang_t b1 = 0, b2 = 0;
+            const uint32_t t0 = qemu::systick_now();
+            barrier();
+            const miura::IkStatus st = miura::kin_ik(design, x, y, &b1, &b2);
+            barrier();
+            const uint32_t t1 = qemu::systick_now();
+            write_field(static_cast<int32_t>(st));
+            write_field(b1);
+            write_field(b2);
+            write_field(static_cast<int32_t>(qemu::systick_elapsed(t0, t1)));
+        }
+#endif
+#if IKB_WITH_DOUBLE
+        {
+            // The conversion to double stays outside the timed span: a double port would get
+            // its targets as doubles.
+            volatile double xd = x / 65536.0;
+            volatile double yd = y / 65536.0;
+            const double xv = xd, yv = yd;
+            double b1 = 0.0, b2 = 0.0;
+            const uint32_t t0 = qemu::systick_now();
+            barrier();
+            const int st = ikd_solve(&dd, xv, yv, &b1, &b2);
+            barrier();
+            const uint32_t t1 = qemu::systick_now();
+            write_field(st);
+            write_hex_field(b1);
+            write_hex_field(b2);
+            write_field(static_cast<int32_t>(qemu::systick_elapsed(t0, t1)));
+        }
+#endif
+        uart0_write("\r\n");
+    }
+    uart0_write("D\r\n");
+    return 0;
+}

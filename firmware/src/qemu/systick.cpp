@@ -1,0 +1,56 @@
+#include "systick.h"
+
+namespace qemu {
+namespace {
+
+struct SysTickRegs {
+    volatile uint32_t ctrl;
+    volatile uint32_t load;
+    volatile uint32_t val;
+    volatile uint32_t calib;
+};
+
+SysTickRegs* const kSysTick = reinterpret_cast<SysTickRegs*>(0xE000E010u);
+constexpr uint32_t kEnable = 1u << 0;
+constexpr uint32_t kTickInt = 1u << 1;
+constexpr uint32_t kProcessorClock = 1u << 2;
+constexpr uint32_t kTicksPerMs = kCoreClockHz / 1000u;
+
+volatile uint32_t g_ms = 0;
+
+}  // namespace
+
+void systick_start_cycles() {
+    kSysTick->ctrl = 0;
+    kSysTick->load = kSysTickMask;
+    kSysTick->val = 0;  // any write clears the counter, which then reloads
+    kSysTick->ctrl = kEnable | kProcessorClock;
+}
+
+void systick_start_ms() {
+    kSysTick->ctrl = 0;
+    g_ms = 0;
+    kSysTick->load = kTicksPerMs - 1u;
+    kSysTick->val = 0;
+    kSysTick->ctrl = kEnable | kTickInt | kProcessorClock;
+}
+
+uint32_t systick_now() { return kSysTick->val; }
+
+uint32_t systick_ms() { return g_ms; }
+
+uint32_t systick_us() {
+    // Re-read when the tick interrupt lands between the two reads, so ms and VAL agree.
+    for (int tries = 0; tries < 4; ++tries) {
+        const uint32_t ms = g_ms;
+        const uint32_t val = kSysTick->val;
+        if (ms == g_ms) {
+            return ms * 1000u + (kTicksPerMs - 1u - val) / (kTicksPerMs / 1000u);
+        }
+    }
+    return g_ms * 1000u;
+}
+
+}  // namespace qemu
+
+extern "C" void SysTick_Handler() { qemu::g_ms = qemu::g_ms + 1u; }

@@ -1,0 +1,292 @@
+// A simulated servo bus for controller tests: servos that follow their goals at a finite
+// speed, can be blocked by an object (position stops, load rises), can go mute or answer
+// garbage. Speaks ZP ASCII or Feetech STS/SCS binary, decoded here independently of the
+// firmware's codecs (with doubles), so that a codec bug shows up as a failing test.
+#pragma once
+
+#include <math.h>
+#include <stdint.h>
+
+#include <deque>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "fake_hal.h"
+
+namespace fakes {
+
+struct SimServo {
+    double q = 0;            // rad
+    double goal = 0;
+    bool torque = false;
+    bool mute = false;       // never answers
+    bool garble = false;     // answers with a corrupted frame
+    bool has_block = false;  // an object stops it at block_q when moving toward block_dir
+    double block_q = 0;
+    int block_dir = +1;
+    double force_q = NAN;    // reports this position whatever it does (a broken pot)
+    double load = 0;         // -1..1
+    int reads = 0;
+    int moves = 0;
+};
+
+class SimServoBus final : public miura::HalfDuplex {
+public:
+    enum class Kind { zp, sts, scs };
+
+    SimServoBus(FakeClock* clock, Kind kind) : clock_(clock), kind_(kind) {}
+
+    std::map<int, SimServo> servo;
+    double speed = 6.0;        // rad/s each servo can turn
+    int frames = 0;
+    int move_frames = 0;
+    int read_frames = 0;
+    int bad_frames = 0;        // frames the sim could not decode (a firmware bug)
+    std::vector<uint32_t> move_times_us;
+
+    size_t read(uint8_t* buf, size_t max) override {
+        step();
+        size_t n = 0;
+        while (n < max && !rx_.empty()) {
+            buf[n++] = rx_.front();
+            rx_.pop_front();
+        }
+        return n;
+    }
+    size_t write(const uint8_t* buf, size_t len) override {
+        step();
+        for (size_t i = 0; i < len; ++i) tx_.push_back(buf[i]);
+        // The wire takes time: the frame is "sent" once its bytes have left.
+        tx_end_us_ = clock_->us + static_cast<uint32_t>(len * 10 * 1000000ull / baud());
+        return len;
+    }
+    size_t available() override {
+        step();
+        return rx_.size();
+    }
+    void set_direction(bool tx) override {
+        step();
+        dir_tx_ = tx;
+    }
+    bool tx_done() override {
+        step();
+        return static_cast<int32_t>(clock_->us - tx_end_us_) >= 0;
+    }
+
+private:
+    uint32_t baud() const { return kind_ == Kind::zp ? 115200 : 1000000; }
+
+    void step() {
+        const uint32_t now = clock_->us;
+        const double dt = (now - last_us_) * 1e-6;
+        last_us_ = now;
+        for (auto& kv : servo) {
+            SimServo& s = kv.second;
+            if (!s.torque) {
+                s.load = 0;
+                continue;
+            }
+            double target = s.goal;
+            bool blocked = false;
+            if (s.has_block) {
+                if (s.block_dir > 0 && target > s.block_q) {
+                    target = s.block_q;
+                    blocked = true;
+                }
+                if (s.block_dir < 0 && target < s.block_q) {
+                    target = s.block_q;
+                    blocked = true;
+                }
+            }
+            const double d = target - s.q;
+            const double lim = speed * dt;
+            s.q += d > lim ? lim : (d < -lim ? -lim : d);
+            s.load = blocked && fabs(s.q - target) < 1e-9 ? (s.block_dir > 0 ? 0.8 : -0.8) : 0.05;
+        }
+        // A frame is processed when it has been fully sent and the line turned around.
+        if (!tx_.empty() && !dir_tx_ && static_cast<int32_t>(now - tx_end_us_) >= 0) {
+            process();
+        }
+    }
+
+    // ----- ZP ------------------------------------------------------------------
+    static int zp_pulse(double q) { return static_cast<int>(lround(1500 + q * 2000 / (1.5 * M_PI))); }
+    static double zp_q(int pulse) { return (pulse - 1500) * 1.5 * M_PI / 2000; }
+
+    void zp_one(const std::string& f) {
+        // #iii....!
+        if (f.size() < 6 || f[0] != '#') {
+            ++bad_frames;
+            return;
+        }
+        const int id = std::stoi(f.substr(1, 3));
+        const std::string body = f.substr(4, f.size() - 5);
+        auto it = servo.find(id);
+        if (body.size() == 10 && body[0] == 'P' && body[5] == 'T') {
+            ++move_frames;
+            if (it == servo.end()) return;
+            it->second.goal = zp_q(std::stoi(body.substr(1, 4)));
+            it->second.moves++;
+            return;
+        }
+        if (body == "PULK" || body == "PULR") {
+            if (it != servo.end()) it->second.torque = (body == "PULR");
+            return;
+        }
+        if (body == "PRAD" || body == "PVER") {
+            ++read_frames;
+            if (it == servo.end() || it->second.mute) return;
+            SimServo& s = it->second;
+            s.reads++;
+            char out[32];
+            if (body == "PVER") {
+                snprintf(out, sizeof out, "#%03dPV1.0!", id);
+            } else {
+                const double q = isnan(s.force_q) ? s.q : s.force_q;
+                snprintf(out, sizeof out, "#%03dP%04d!", id, zp_pulse(q));
+            }
+            std::string r(out);
+            if (s.garble) r[4] = 'X';
+            rx_.insert(rx_.end(), r.begin(), r.end());
+            return;
+        }
+        ++bad_frames;
+    }
+
+    void zp_process(const std::string& all) {
+        std::string s = all;
+        if (!s.empty() && s.front() == '{') {
+            if (s.back() != '}') {
+                ++bad_frames;
+                return;
+            }
+            s = s.substr(1, s.size() - 2);
+        }
+        size_t pos = 0;
+        while (pos < s.size()) {
+            const size_t end = s.find('!', pos);
+            if (end == std::string::npos) {
+                ++bad_frames;
+                return;
+            }
+            zp_one(s.substr(pos, end - pos + 1));
+            pos = end + 1;
+        }
+    }
+
+    // ----- Feetech ---------------------------------------------------------------
+    bool big() const { return kind_ == Kind::scs; }
+    double steps() const { return kind_ == Kind::scs ? 1024 : 4096; }
+    double span() const { return kind_ == Kind::scs ? 300.0 / 180 * M_PI : 2 * M_PI; }
+    double centre() const { return kind_ == Kind::scs ? 512 : 2048; }
+
+    int word(const uint8_t* p, int sign_bit) const {
+        const unsigned w = big() ? (p[0] << 8 | p[1]) : (p[1] << 8 | p[0]);
+        if (sign_bit && (w & (1u << sign_bit))) return -static_cast<int>(w & ~(1u << sign_bit));
+        return static_cast<int>(w);
+    }
+    void put_word(std::vector<uint8_t>& v, int x, int sign_bit) const {
+        unsigned w = (sign_bit && x < 0) ? (static_cast<unsigned>(-x) | (1u << sign_bit)) : static_cast<unsigned>(x);
+        if (big()) {
+            v.push_back(static_cast<uint8_t>(w >> 8));
+            v.push_back(static_cast<uint8_t>(w));
+        } else {
+            v.push_back(static_cast<uint8_t>(w));
+            v.push_back(static_cast<uint8_t>(w >> 8));
+        }
+    }
+    static uint8_t chk(const std::vector<uint8_t>& f) {
+        unsigned sum = 0;
+        for (size_t i = 2; i < f.size(); ++i) sum += f[i];
+        return static_cast<uint8_t>(~sum);
+    }
+    void reply(int id, const std::vector<uint8_t>& params, uint8_t err = 0) {
+        std::vector<uint8_t> f = {0xFF, 0xFF, static_cast<uint8_t>(id),
+                                  static_cast<uint8_t>(params.size() + 2), err};
+        f.insert(f.end(), params.begin(), params.end());
+        f.push_back(chk(f));
+        if (servo[id].garble) f.back() ^= 0x55;
+        rx_.insert(rx_.end(), f.begin(), f.end());
+    }
+
+    void ft_process(std::vector<uint8_t> f) {
+        if (f.size() < 6 || f[0] != 0xFF || f[1] != 0xFF || f[3] + 4u != f.size()) {
+            ++bad_frames;
+            return;
+        }
+        std::vector<uint8_t> body(f.begin(), f.end() - 1);
+        if (chk(body) != f.back()) {
+            ++bad_frames;
+            return;
+        }
+        const int id = f[2];
+        const uint8_t inst = f[4];
+        if (inst == 0x83) {
+            const int addr = f[5], dlen = f[6];
+            for (size_t k = 7; k + dlen < f.size(); k += 1 + dlen) {
+                auto it = servo.find(f[k]);
+                if (it == servo.end()) continue;
+                if (addr == 42 && dlen == 2) {
+                    ++move_frames;
+                    const int st = word(&f[k + 1], kind_ == Kind::sts ? 15 : 0);
+                    it->second.goal = (st - centre()) * span() / steps();
+                    it->second.moves++;
+                } else if (addr == 40 && dlen == 1) {
+                    it->second.torque = f[k + 1] != 0;
+                } else {
+                    ++bad_frames;
+                }
+            }
+            return;
+        }
+        auto it = servo.find(id);
+        if (inst == 0x01 || inst == 0x02) ++read_frames;
+        if (it == servo.end() || it->second.mute) return;
+        SimServo& s = it->second;
+        if (inst == 0x01) {
+            reply(id, {});
+        } else if (inst == 0x02 && f[5] == 56 && f[6] == 6) {
+            s.reads++;
+            const double q = isnan(s.force_q) ? s.q : s.force_q;
+            std::vector<uint8_t> p;
+            put_word(p, static_cast<int>(lround(centre() + q * steps() / span())), kind_ == Kind::sts ? 15 : 0);
+            put_word(p, 0, 15);
+            put_word(p, static_cast<int>(lround(s.load * 1000)), 10);
+            reply(id, p);
+        } else {
+            ++bad_frames;
+        }
+    }
+
+    void process() {
+        ++frames;
+        if (kind_ == Kind::zp) {
+            zp_process(std::string(tx_.begin(), tx_.end()));
+        } else {
+            // Several frames may have been written back to back.
+            std::vector<uint8_t> all(tx_.begin(), tx_.end());
+            size_t pos = 0;
+            while (pos + 4 <= all.size()) {
+                const size_t len = all[pos + 3] + 4u;
+                if (pos + len > all.size()) {
+                    ++bad_frames;
+                    break;
+                }
+                ft_process(std::vector<uint8_t>(all.begin() + pos, all.begin() + pos + len));
+                pos += len;
+            }
+        }
+        tx_.clear();
+    }
+
+    FakeClock* clock_;
+    Kind kind_;
+    std::deque<uint8_t> rx_;
+    std::vector<uint8_t> tx_;
+    bool dir_tx_ = false;
+    uint32_t tx_end_us_ = 0;
+    uint32_t last_us_ = 0;
+};
+
+}  // namespace fakes

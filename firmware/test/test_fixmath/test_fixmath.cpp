@@ -1,0 +1,200 @@
+// Error bounds of fixmath.h against <cmath>, and the saturation of fixed.h.
+#define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
+#define DOCTEST_CONFIG_NO_EXCEPTIONS_BUT_WITH_ALL_ASSERTS  // REQUIRE under -fno-exceptions
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <cstdint>
+#include <random>
+
+#include "fixed.h"
+#include "fixmath.h"
+
+using namespace miura;
+
+namespace {
+constexpr double kQ28 = 268435456.0;
+constexpr double kQ30 = 1073741824.0;
+constexpr double kPi = 3.14159265358979323846;
+
+// Exact floor(sqrt(v)) by long double and an integer fix-up, independent of the code under test.
+uint64_t ref_isqrt(uint64_t v) {
+    uint64_t r = static_cast<uint64_t>(std::sqrt(static_cast<long double>(v)));
+    while (r > 0 && (r > 0xFFFFFFFFull || r * r > v)) --r;
+    while (r < 0xFFFFFFFFull && (r + 1) * (r + 1) <= v) ++r;
+    return r;
+}
+}  // namespace
+
+TEST_CASE("constants are pi correctly rounded") {
+    CHECK(QANG_PI == static_cast<int32_t>(std::llround(kPi * kQ28)));
+    CHECK(QANG_HALF_PI == static_cast<int32_t>(std::llround(kPi / 2 * kQ28)));
+    CHECK(QANG_TWO_PI == static_cast<int32_t>(std::llround(2 * kPi * kQ28)));
+    CHECK(std::fabs(static_cast<double>(QANG60_HALF_PI) / std::ldexp(1.0, 60) - kPi / 2) < 1e-15);
+}
+
+TEST_CASE("saturating helpers clamp instead of wrapping") {
+    CHECK(fx_sat32(static_cast<int64_t>(INT32_MAX) + 1) == INT32_MAX);
+    CHECK(fx_sat32(static_cast<int64_t>(INT32_MIN) - 1) == INT32_MIN);
+    CHECK(fx_sat32(-5) == -5);
+    CHECK(fx_add_sat(INT32_MAX, 1) == INT32_MAX);
+    CHECK(fx_sub_sat(INT32_MIN, 1) == INT32_MIN);
+    CHECK(fx_add_sat(100, -30) == 70);
+    CHECK(fx_mul_shift(INT32_MAX, INT32_MAX, 16) == INT32_MAX);
+    CHECK(fx_mul_shift(3 << 16, 5 << 16, 16) == 15 << 16);
+    CHECK(fx_rshift_round(3, 1) == 2);
+    CHECK(fx_rshift_round(-3, 1) == -1);
+}
+
+TEST_CASE("fx_make_scale keeps 31 bits and refuses what it cannot hold") {
+    std::mt19937_64 rng(1);
+    for (int i = 0; i < 2000; ++i) {
+        const uint64_t num = 1 + rng() % (1ull << 40);
+        const uint64_t den = 1 + rng() % (1ull << 40);
+        Scale s{};
+        const double want = static_cast<double>(num) / static_cast<double>(den) * 1024.0;
+        if (want >= 2147483648.0) {
+            CHECK_FALSE(fx_make_scale(num, den, 10, &s));
+            continue;
+        }
+        const bool made = fx_make_scale(num, den, 10, &s);
+        CHECK(made);
+        CHECK(s.mant >= (1 << 30));
+        const double got = std::ldexp(static_cast<double>(s.mant), -s.shift);
+        CHECK(std::fabs(got / want - 1.0) <= std::ldexp(1.0, -30));
+    }
+    Scale keep{7, 3};
+    CHECK_FALSE(fx_make_scale(0, 5, 0, &keep));
+    CHECK_FALSE(fx_make_scale(5, 0, 0, &keep));
+    CHECK_FALSE(fx_make_scale(1ull << 40, 1, 0, &keep));  // 2^40 needs a left shift
+    CHECK_FALSE(fx_make_scale(1, 1ull << 40, -40, &keep));  // 2^-80: shift beyond 62
+    CHECK(keep.mant == 7);
+    CHECK(keep.shift == 3);
+    Scale s{};
+    CHECK(fx_make_scale(3, 1, -2, &s));  // 0.75
+    CHECK(fx_scale(1 << 20, s) == 3 << 18);
+    CHECK(fx_scale(static_cast<int64_t>(1) << 31, s) == 1610612736);
+    CHECK(fx_make_scale(1, 1, 8, &s));  // 256: saturates
+    CHECK(fx_scale(1 << 24, s) == INT32_MAX);
+    CHECK(fx_scale(-(1 << 24), s) == INT32_MIN);
+}
+
+TEST_CASE("fx_sqrt_u64 is exactly floor(sqrt)") {
+    CHECK(fx_sqrt_u64(0) == 0);
+    CHECK(fx_sqrt_u64(1) == 1);
+    CHECK(fx_sqrt_u64(3) == 1);
+    CHECK(fx_sqrt_u64(4) == 2);
+    CHECK(fx_sqrt_u64(UINT64_MAX) == 0xFFFFFFFFu);
+    CHECK(fx_sqrt_u64(0xFFFFFFFE00000001ull) == 0xFFFFFFFFu);
+    CHECK(fx_sqrt_u64(0xFFFFFFFE00000000ull) == 0xFFFFFFFEu);
+    std::mt19937_64 rng(2);
+    int wrong = 0;
+    for (int i = 0; i < 200000; ++i) {
+        const uint64_t v = rng() >> (rng() % 64);
+        wrong += fx_sqrt_u64(v) != ref_isqrt(v);
+    }
+    CHECK(wrong == 0);
+    for (uint64_t r = 1; r < (1ull << 32); r = r * 3 + 1) {  // squares and their neighbours
+        CHECK(fx_sqrt_u64(r * r) == r);
+        CHECK(fx_sqrt_u64(r * r - 1) == r - 1);
+    }
+}
+
+TEST_CASE("fx_hypot rounds to nearest and survives extreme inputs") {
+    std::mt19937_64 rng(3);
+    long double worst = 0;
+    for (int i = 0; i < 100000; ++i) {
+        const int32_t x = static_cast<int32_t>(rng()) >> (rng() % 31);
+        const int32_t y = static_cast<int32_t>(rng()) >> (rng() % 31);
+        const long double want = std::sqrt(static_cast<long double>(x) * x + static_cast<long double>(y) * y);
+        worst = std::fmax(worst, std::fabs(static_cast<long double>(fx_hypot(x, y)) - want));
+    }
+    CHECK(worst <= 0.5L + 1e-9L);
+    CHECK(fx_hypot(INT32_MIN, INT32_MIN) == 3037000500u);  // 2^31 sqrt(2), beyond int32
+    CHECK(fx_hypot(0, 0) == 0);
+    CHECK(fx_hypot(-3 * 65536, 4 * 65536) == 5u << 16);
+}
+
+TEST_CASE("fx_atan2 within 3 LSB in all quadrants") {
+    std::mt19937_64 rng(4);
+    double worst = 0;
+    for (int i = 0; i < 300000; ++i) {
+        const int32_t x = static_cast<int32_t>(rng()) >> (rng() % 28);
+        const int32_t y = static_cast<int32_t>(rng()) >> (rng() % 28);
+        const double want = std::atan2(static_cast<double>(y), static_cast<double>(x)) * kQ28;
+        double err = std::fabs(fx_atan2(y, x) - want);
+        if (err > kPi * kQ28) err = std::fabs(err - 2 * kPi * kQ28);  // +-pi on the cut
+        worst = std::fmax(worst, err);
+    }
+    MESSAGE("fx_atan2 worst error (LSB): " << worst);
+    CHECK(worst <= 3.0);
+    CHECK(fx_atan2(0, 0) == 0);
+    CHECK(fx_atan2(0, -5) == QANG_PI);
+    CHECK(fx_atan2(5, 0) == QANG_HALF_PI);
+    CHECK(fx_atan2(-5, 0) == -QANG_HALF_PI);
+    CHECK(fx_atan2(0, 5) == 0);
+    CHECK(std::abs(fx_atan2(INT32_MIN, INT32_MIN) + 632486143) <= 3);
+    CHECK(std::abs(fx_atan2(INT32_MAX, 1) - QANG_HALF_PI) <= 3);
+    CHECK(std::abs(fx_atan2(1, INT32_MAX)) <= 3);
+}
+
+TEST_CASE("fx_sincos within 3 LSB over the whole qang_t range") {
+    double worst = 0;
+    std::mt19937_64 rng(5);
+    int differ = 0;
+    for (int i = 0; i < 300000; ++i) {
+        const int32_t a = static_cast<int32_t>(rng());
+        q30_t s, c;
+        fx_sincos(a, &s, &c);
+        const double ad = a / kQ28;
+        worst = std::fmax(worst, std::fabs(s - std::sin(ad) * kQ30));
+        worst = std::fmax(worst, std::fabs(c - std::cos(ad) * kQ30));
+        differ += s != fx_sin(a) || c != fx_cos(a);
+    }
+    MESSAGE("fx_sincos worst error (LSB): " << worst);
+    CHECK(differ == 0);
+    CHECK(worst <= 3.0);
+    CHECK(fx_sin(0) == 0);
+    CHECK(fx_cos(0) == 1 << 30);
+    CHECK(std::abs(fx_sin(QANG_HALF_PI) - (1 << 30)) <= 1);
+    CHECK(std::abs(fx_sin(INT32_MIN) - std::sin(-8.0) * kQ30) <= 3);
+}
+
+TEST_CASE("fx_asin within 4 LSB and saturating beyond +-1") {
+    double worst = 0;
+    for (int32_t s = -(1 << 30); s <= (1 << 30); s += 997) {
+        const double want = std::asin(s / kQ30) * kQ28;
+        worst = std::fmax(worst, std::fabs(fx_asin(s) - want));
+    }
+    MESSAGE("fx_asin worst error (LSB): " << worst);
+    CHECK(worst <= 4.0);
+    CHECK(fx_asin(0) == 0);
+    CHECK(fx_asin(1 << 30) == QANG_HALF_PI);
+    CHECK(fx_asin(-(1 << 30)) == -QANG_HALF_PI);
+    CHECK(fx_asin(INT32_MAX) == QANG_HALF_PI);
+    CHECK(fx_asin(INT32_MIN) == -QANG_HALF_PI);
+    CHECK(fx_asin(1 << 29) == static_cast<int32_t>(std::lround(kPi / 6 * kQ28)));
+    // Near 1 the result follows the true asin of the input value, singular slope and all.
+    for (int32_t d = 1; d < 100000; d = d * 2 + 1) {
+        const int32_t s = (1 << 30) - d;
+        CHECK(std::fabs(fx_asin(s) - std::asin(s / kQ30) * kQ28) <= 4.0);
+    }
+}
+
+TEST_CASE("arc polynomials u/sin(u) and sin(u)/u to 1e-8 relative on |u| <= 2") {
+    double worst_us = 0, worst_sc = 0;
+    for (int32_t u = -FX_ARC_U_MAX; u <= FX_ARC_U_MAX; u += 4099) {
+        const double ud = u / kQ28;
+        const double us = u == 0 ? 1.0 : ud / std::sin(ud);
+        const double sc = u == 0 ? 1.0 : std::sin(ud) / ud;
+        worst_us = std::fmax(worst_us, std::fabs(fx_u_over_sin_u(u) / 536870912.0 / us - 1));
+        worst_sc = std::fmax(worst_sc, std::fabs(fx_sinc(u) / kQ30 / sc - 1));
+    }
+    MESSAGE("u/sin(u) worst relative error: " << worst_us << ", sinc: " << worst_sc);
+    CHECK(worst_us <= 1e-8);
+    CHECK(worst_sc <= 1e-8);
+    CHECK(std::abs(fx_u_over_sin_u(0) - (1 << 29)) <= 2);
+    CHECK(std::abs(fx_sinc(0) - (1 << 30)) <= 2);
+    CHECK(fx_u_over_sin_u(INT32_MAX) == fx_u_over_sin_u(FX_ARC_U_MAX));
+    CHECK(fx_sinc(INT32_MIN) == fx_sinc(-FX_ARC_U_MAX));
+}

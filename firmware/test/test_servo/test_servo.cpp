@@ -1,0 +1,320 @@
+// Byte-exact exchanges of the servo codecs and the bus state machine, written from the
+// protocols' documentation (platform-notes.md), not from the code under test.
+#define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
+#define DOCTEST_CONFIG_NO_EXCEPTIONS_BUT_WITH_ALL_ASSERTS
+#include <doctest/doctest.h>
+
+#include <math.h>
+
+#include <string>
+#include <vector>
+
+#include "../fakes/fake_hal.h"
+#include "servo/servo_bus.h"
+#include "servo/servo_feetech.h"
+#include "servo/servo_zp.h"
+
+using namespace miura;
+using fakes::ScriptedBus;
+
+namespace {
+
+qang_t rad(double r) { return static_cast<qang_t>(lround(r * (1 << 28))); }
+qang_t deg(double d) { return rad(d * M_PI / 180); }
+
+std::string str(const uint8_t* b, size_t n) { return std::string(b, b + n); }
+std::vector<uint8_t> vec(const uint8_t* b, size_t n) { return std::vector<uint8_t>(b, b + n); }
+
+// Runs the bus until a transaction completes or max_us passes, stepping the clock by step_us.
+bool run(ServoBus& bus, uint32_t* now, ServoBusCompletion* done, uint32_t max_us,
+         uint32_t step_us = 100) {
+    for (uint32_t t = 0; t <= max_us; t += step_us) {
+        if (bus.poll(*now, done)) return true;
+        *now += step_us;
+    }
+    return false;
+}
+
+}  // namespace
+
+TEST_CASE("zp: move frames, single and multi-servo") {
+    ZpProtocol zp;
+    uint8_t b[96];
+    ServoTarget one{0, 0};
+    size_t n = zp.encode_move(&one, 1, 1000, b, sizeof b);
+    CHECK(str(b, n) == "#000P1500T1000!");
+
+    // 100 us of pulse is 13.5 degrees (2000 us over 270 degrees).
+    ServoTarget two[2] = {{0, 0}, {1, deg(13.5)}};
+    n = zp.encode_move(two, 2, 1000, b, sizeof b);
+    CHECK(str(b, n) == "{#000P1500T1000!#001P1600T1000!}");
+
+    ServoTarget ends[2] = {{254, deg(-135)}, {7, deg(135)}};
+    n = zp.encode_move(ends, 2, 20, b, sizeof b);
+    CHECK(str(b, n) == "{#254P0500T0020!#007P2500T0020!}");
+}
+
+TEST_CASE("zp: refuses what it cannot encode") {
+    ZpProtocol zp;
+    uint8_t b[96];
+    ServoTarget far{1, deg(136)};
+    CHECK(zp.encode_move(&far, 1, 100, b, sizeof b) == 0);
+    ServoTarget bad_id{255, 0};  // 255 is the broadcast id, not a servo
+    CHECK(zp.encode_move(&bad_id, 1, 100, b, sizeof b) == 0);
+    ServoTarget ok{1, 0};
+    CHECK(zp.encode_move(&ok, 1, 10000, b, sizeof b) == 0);
+    CHECK(zp.encode_move(&ok, 1, 100, b, 10) == 0);  // does not fit
+}
+
+TEST_CASE("zp: read, torque and ping frames; reply parsing") {
+    ZpProtocol zp;
+    uint8_t b[96];
+    CHECK(str(b, zp.encode_read(0, b, sizeof b)) == "#000PRAD!");
+    CHECK(str(b, zp.encode_ping(12, b, sizeof b)) == "#012PVER!");
+    const uint8_t ids[3] = {1, 2, 3};
+    CHECK(str(b, zp.encode_torque(ids, 3, false, b, sizeof b)) == "#001PULK!#002PULK!#003PULK!");
+    CHECK(str(b, zp.encode_torque(ids, 1, true, b, sizeof b)) == "#001PULR!");
+
+    ServoReading r{};
+    const std::string ok = "#000P1500!";
+    CHECK(zp.parse_read(0, (const uint8_t*)ok.data(), ok.size(), &r) == ServoParse::ok);
+    CHECK(r.q == 0);
+    const std::string p1600 = "#003P1600!";
+    CHECK(zp.parse_read(3, (const uint8_t*)p1600.data(), p1600.size(), &r) == ServoParse::ok);
+    CHECK(fabs(r.q / double(1 << 28) - 13.5 * M_PI / 180) < 1e-8);
+    CHECK(zp.parse_read(3, (const uint8_t*)p1600.data(), 6, &r) == ServoParse::incomplete);
+
+    const char* bad[] = {"#001P1600!",  // another servo's answer
+                         "#003P16x0!", "#003P2600!", "#003Q1600!", "#003P160!", "X003P1600!"};
+    for (const char* s : bad) {
+        CAPTURE(s);
+        CHECK(zp.parse_read(3, (const uint8_t*)s, strlen(s), &r) == ServoParse::garbled);
+    }
+    const uint8_t noise[] = {'#', '0', 0x00, 0xFF};
+    CHECK(zp.parse_read(0, noise, sizeof noise, &r) == ServoParse::garbled);
+    const std::string ver = "#012PV2.31!";
+    CHECK(zp.parse_ping(12, (const uint8_t*)ver.data(), ver.size()) == ServoParse::ok);
+    CHECK(zp.parse_ping(13, (const uint8_t*)ver.data(), ver.size()) == ServoParse::garbled);
+}
+
+TEST_CASE("sts: frames as the Feetech documentation writes them") {
+    FeetechProtocol sts(feetech_format_sts());
+    uint8_t b[96];
+    // Ping id 1: FF FF 01 02 01 FB
+    CHECK(vec(b, sts.encode_ping(1, b, sizeof b)) == std::vector<uint8_t>{0xFF, 0xFF, 0x01, 0x02, 0x01, 0xFB});
+    // Read 6 bytes from 56 (position, speed, load) of id 1: sum 1+4+2+56+6 = 69, ~ = 0xBA
+    CHECK(vec(b, sts.encode_read(1, b, sizeof b)) ==
+          std::vector<uint8_t>{0xFF, 0xFF, 0x01, 0x04, 0x02, 0x38, 0x06, 0xBA});
+    // Sync write goal position: id 1 -> 2048 (centre), id 2 -> 1024 (-90 degrees)
+    ServoTarget t[2] = {{1, 0}, {2, deg(-90)}};
+    CHECK(vec(b, sts.encode_move(t, 2, 20, b, sizeof b)) ==
+          std::vector<uint8_t>{0xFF, 0xFF, 0xFE, 0x0A, 0x83, 0x2A, 0x02, 0x01, 0x00, 0x08, 0x02,
+                               0x00, 0x04, 0x39});
+    // Torque on for ids 1, 2, 3 (register 40, one byte each)
+    const uint8_t ids[3] = {1, 2, 3};
+    CHECK(vec(b, sts.encode_torque(ids, 3, true, b, sizeof b)) ==
+          std::vector<uint8_t>{0xFF, 0xFF, 0xFE, 0x0A, 0x83, 0x28, 0x01, 0x01, 0x01, 0x02, 0x01,
+                               0x03, 0x01, 0x42});
+}
+
+TEST_CASE("sts vs scs: byte order and sign encodings") {
+    FeetechProtocol sts(feetech_format_sts());
+    FeetechProtocol scs(feetech_format_scs());
+    // STS: sign-magnitude in bit 15 for position, bit 10 for load; little-endian.
+    CHECK(sts.encode_word(-5, 15) == 0x8005);
+    CHECK(sts.encode_word(300, 10) == 300);
+    const uint8_t le_neg[2] = {0x05, 0x80};
+    CHECK(sts.decode_word(le_neg, 15) == -5);
+    const uint8_t load_neg[2] = {0x2C, 0x05};  // 0x052C = bit 10 | 300
+    CHECK(sts.decode_word(load_neg, 10) == -300);
+    // SCS: big-endian; the same two bytes read the other way round.
+    const uint8_t be[2] = {0x05, 0x2C};
+    CHECK(scs.decode_word(be, 10) == -300);
+    CHECK(scs.decode_word(be, 0) == 0x052C);
+
+    uint8_t b[96];
+    ServoTarget t{1, 0};  // SCS centre is step 512 = 0x0200, big-endian 02 00
+    CHECK(vec(b, scs.encode_move(&t, 1, 0, b, sizeof b)) ==
+          std::vector<uint8_t>{0xFF, 0xFF, 0xFE, 0x07, 0x83, 0x2A, 0x02, 0x01, 0x02, 0x00, 0x48});
+    ServoTarget neg{1, deg(-200)};  // below SCS step 0
+    CHECK(scs.encode_move(&neg, 1, 0, b, sizeof b) == 0);
+}
+
+TEST_CASE("sts: parses present position and load, refuses bad frames") {
+    FeetechProtocol sts(feetech_format_sts());
+    ServoReading r{};
+    // id 1, err 0, pos 3072 (= +90 deg) 00 0C, speed 0, load -300 (2C 05)
+    std::vector<uint8_t> f = {0xFF, 0xFF, 0x01, 0x08, 0x00, 0x00, 0x0C, 0x00, 0x00, 0x2C, 0x05};
+    unsigned sum = 0;
+    for (size_t i = 2; i < f.size(); ++i) sum += f[i];
+    f.push_back(static_cast<uint8_t>(~sum));
+    CHECK(sts.parse_read(1, f.data(), f.size(), &r) == ServoParse::ok);
+    CHECK(fabs(r.q / double(1 << 28) - M_PI / 2) < 1e-8);
+    CHECK(r.load == -300);
+    CHECK(sts.parse_read(1, f.data(), 7, &r) == ServoParse::incomplete);
+    CHECK(sts.parse_read(2, f.data(), f.size(), &r) == ServoParse::garbled);  // other id
+    std::vector<uint8_t> badsum = f;
+    badsum.back() ^= 1;
+    CHECK(sts.parse_read(1, badsum.data(), badsum.size(), &r) == ServoParse::garbled);
+    std::vector<uint8_t> longer = f;
+    longer.push_back(0);
+    CHECK(sts.parse_read(1, longer.data(), longer.size(), &r) == ServoParse::garbled);
+    const uint8_t status_only[] = {0xFF, 0xFF, 0x01, 0x02, 0x00, 0xFC};
+    CHECK(sts.parse_ping(1, status_only, sizeof status_only) == ServoParse::ok);
+}
+
+TEST_CASE("bus: a ZP read, with the direction pin switched only after the last byte") {
+    ZpProtocol zp;
+    ScriptedBus io;
+    io.tx_busy_polls = 3;
+    io.expect("#001PRAD!", "#001P1600!");
+    ServoBus bus;
+    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 10000, 0});
+    uint32_t now = 0;
+    REQUIRE(bus.start_read(1, now));
+    CHECK(bus.busy());
+    CHECK_FALSE(bus.start_read(2, now));  // one transaction at a time
+    CHECK(io.dir_tx);
+    ServoBusCompletion done{};
+    bus.poll(now, &done);
+    CHECK(io.dir_tx);  // tx not yet done: still driving the line
+    REQUIRE(run(bus, &now, &done, 20000));
+    CHECK(done.op == BusOp::read);
+    CHECK(done.result == BusResult::ok);
+    CHECK(done.id == 1);
+    CHECK(done.reading.q == ZpProtocol::zp_q_from_pulse(1600));
+    CHECK_FALSE(io.dir_tx);
+    CHECK_FALSE(io.wrote_while_rx);
+    CHECK(io.mismatches == 0);
+    CHECK(io.done());
+    CHECK(io.directions == std::vector<bool>{false, true, false});
+}
+
+TEST_CASE("bus: own echo is skipped on a single-wire bus") {
+    ZpProtocol zp;
+    ScriptedBus io;
+    io.echo = true;
+    io.expect("#002PRAD!", "#002P1400!");
+    ServoBus bus;
+    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, true, 10000, 0});
+    uint32_t now = 0;
+    ServoBusCompletion done{};
+    REQUIRE(bus.start_read(2, now));
+    REQUIRE(run(bus, &now, &done, 20000));
+    CHECK(done.result == BusResult::ok);
+    CHECK(done.reading.q == ZpProtocol::zp_q_from_pulse(1400));
+
+    // Without echo handling, the echo would be taken for a (garbled) reply.
+    ServoBus naive;
+    ScriptedBus io2;
+    io2.echo = true;
+    io2.expect("#002PRAD!", "#002P1400!");
+    naive.servo_bus_begin(&io2, &zp, ServoBusConfig{115200, false, 10000, 0});
+    REQUIRE(naive.start_read(2, now));
+    REQUIRE(run(naive, &now, &done, 20000));
+    CHECK(done.result == BusResult::garbled);
+}
+
+TEST_CASE("bus: partial writes are continued on later polls") {
+    FeetechProtocol sts(feetech_format_sts());
+    ScriptedBus io;
+    io.write_limit = 3;
+    ServoTarget t[2] = {{1, 0}, {2, deg(-90)}};
+    io.expect_bytes({0xFF, 0xFF, 0xFE, 0x0A, 0x83, 0x2A, 0x02, 0x01, 0x00, 0x08, 0x02, 0x00, 0x04, 0x39});
+    ServoBus bus;
+    bus.servo_bus_begin(&io, &sts, ServoBusConfig{1000000, false, 2000, 0});
+    uint32_t now = 0;
+    ServoBusCompletion done{};
+    REQUIRE(bus.start_move(t, 2, 20, now));
+    REQUIRE(run(bus, &now, &done, 5000, 10));
+    CHECK(done.op == BusOp::move);
+    CHECK(done.result == BusResult::ok);
+    io.available();
+    CHECK(io.mismatches == 0);
+    CHECK(io.done());
+}
+
+TEST_CASE("bus: no reply times out, with retries, within a bounded time") {
+    ZpProtocol zp;
+    ScriptedBus io;
+    io.expect("#005PRAD!", "");
+    io.expect("#005PRAD!", "");
+    io.expect("#005PRAD!", "");
+    ServoBus bus;
+    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 8000, 2});
+    uint32_t now = 0;
+    ServoBusCompletion done{};
+    REQUIRE(bus.start_read(5, now));
+    REQUIRE(run(bus, &now, &done, 40000));
+    CHECK(done.result == BusResult::no_reply);
+    CHECK(io.written_str() == "#005PRAD!#005PRAD!#005PRAD!");  // 1 + 2 retries
+    CHECK(now >= 3 * 8000);
+    CHECK(now <= 3 * (8000 + 2000));
+}
+
+TEST_CASE("bus: a garbled reply is retried and a good one accepted") {
+    ZpProtocol zp;
+    ScriptedBus io;
+    io.expect("#001PRAD!", "#001P15Z0!");
+    io.expect("#001PRAD!", "#001P1500!");
+    ServoBus bus;
+    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 8000, 1});
+    uint32_t now = 0;
+    ServoBusCompletion done{};
+    REQUIRE(bus.start_read(1, now));
+    REQUIRE(run(bus, &now, &done, 40000));
+    CHECK(done.result == BusResult::ok);
+    CHECK(done.reading.q == 0);
+
+    ScriptedBus io2;
+    io2.expect("#001PRAD!", "#001P15Z0!");
+    bus.servo_bus_begin(&io2, &zp, ServoBusConfig{115200, false, 8000, 0});
+    REQUIRE(bus.start_read(1, now));
+    REQUIRE(run(bus, &now, &done, 40000));
+    CHECK(done.result == BusResult::garbled);
+    // A truncated reply that never completes is garbled too, not "no reply".
+    ScriptedBus io3;
+    io3.expect("#001PRAD!", "#001P15");
+    bus.servo_bus_begin(&io3, &zp, ServoBusConfig{115200, false, 8000, 0});
+    REQUIRE(bus.start_read(1, now));
+    REQUIRE(run(bus, &now, &done, 40000));
+    CHECK(done.result == BusResult::garbled);
+}
+
+TEST_CASE("bus: a stale byte before the query is dropped") {
+    ZpProtocol zp;
+    ScriptedBus io;
+    io.inject(fakes::bytes("!#9"));
+    io.expect("#001PRAD!", "#001P1500!");
+    ServoBus bus;
+    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 8000, 0});
+    uint32_t now = 0;
+    ServoBusCompletion done{};
+    REQUIRE(bus.start_read(1, now));
+    REQUIRE(run(bus, &now, &done, 20000));
+    CHECK(done.result == BusResult::ok);
+}
+
+TEST_CASE("bus: a transmitter that never finishes fails the transaction") {
+    ZpProtocol zp;
+    ScriptedBus io;
+    io.tx_busy_polls = 1000000;
+    ServoBus bus;
+    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 8000, 3});
+    uint32_t now = 0;
+    ServoBusCompletion done{};
+    REQUIRE(bus.start_read(1, now));
+    REQUIRE(run(bus, &now, &done, 20000));
+    CHECK(done.result == BusResult::tx_fail);
+    CHECK_FALSE(io.dir_tx);  // the line is released
+    CHECK(io.written_str() == "#001PRAD!");  // a dead transmitter is not retried
+}
+
+TEST_CASE("bus: wire time") {
+    ServoBus bus;
+    ZpProtocol zp;
+    ScriptedBus io;
+    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 8000, 0});
+    CHECK(bus.wire_us(1) == 87);
+    CHECK(bus.wire_us(47) == 4080);  // the three-servo move frame: about 4 ms
+}

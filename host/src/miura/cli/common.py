@@ -1,0 +1,92 @@
+"""What every command shares: argument types with the protocol's ranges, design loading, output.
+
+Commands raise ``UsageError`` (or the model's DesignError, Unreachable, TendonError) for invalid
+input; ``miura.cli.main`` turns those into a message on stderr and exit code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+from miura.constants import BETA_ARG_RANGE_DEG, LENGTH_LIMIT_MM
+from miura.model.design import KINDS, Design, load_design
+
+EXIT_OK = 0
+EXIT_INVALID = 2
+
+
+class UsageError(ValueError):
+    """Invalid input that argparse could not catch by itself (exit code 2)."""
+
+
+def add_json_flag(parser: argparse.ArgumentParser) -> None:
+    """``--json`` after the subcommand too; SUPPRESS keeps the global flag's value otherwise."""
+    parser.add_argument("--json", action="store_true", default=argparse.SUPPRESS, help="print one JSON object")
+
+
+def _real(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"not finite: {text!r}")
+    return value
+
+
+def length_mm(text: str) -> float:
+    """A length within the protocol's +-LENGTH_LIMIT_MM."""
+    value = _real(text)
+    if abs(value) > LENGTH_LIMIT_MM:
+        raise argparse.ArgumentTypeError(f"{value!r} mm is beyond +-{LENGTH_LIMIT_MM} mm")
+    return value
+
+
+def beta_deg(text: str) -> float:
+    """A folding angle in degrees within the protocol's BETA_ARG_RANGE_DEG."""
+    value = _real(text)
+    lo, hi = BETA_ARG_RANGE_DEG
+    if not lo <= value <= hi:
+        raise argparse.ArgumentTypeError(f"{value!r} deg is outside [{lo}, {hi}] deg")
+    return value
+
+
+def angle_deg(text: str) -> float:
+    """Any finite angle in degrees (for example a bend Theta)."""
+    return _real(text)
+
+
+def design_from_args(args: argparse.Namespace) -> Design:
+    """The design of ``--design FILE``; a bare kind name (gripper, continuum) loads the packaged one."""
+    path = getattr(args, "design", None)
+    if path is None:
+        return load_design()
+    if path in KINDS and not Path(path).exists():
+        return load_design(None, kind=path)
+    try:
+        return load_design(path)
+    except OSError as exc:
+        raise UsageError(f"cannot read design file {path!r}: {exc.strerror or exc}") from exc
+
+
+def check_seg(design: Design, seg: int) -> int:
+    if not 0 <= seg < design.segments:
+        raise UsageError(f"seg {seg} is out of range: design {design.name!r} has segments 0..{design.segments - 1}")
+    return seg
+
+
+def wants_json(args: argparse.Namespace) -> bool:
+    return bool(getattr(args, "json", False))
+
+
+def emit(args: argparse.Namespace, result: dict[str, Any], text: str) -> None:
+    """Print ``result`` as one JSON line with --json, else the human-readable ``text``."""
+    if wants_json(args):
+        sys.stdout.write(json.dumps(result) + "\n")
+    else:
+        sys.stdout.write(text.rstrip("\n") + "\n")

@@ -1,0 +1,79 @@
+"""The ``miura`` command (also ``python -m miura``).
+
+Subcommands are discovered, not listed: every module ``miura/cli/*_cmd.py`` that defines
+``register(subparsers) -> None`` is imported, and its ``register`` adds its parsers, each of which
+sets ``func=handler`` with ``handler(args) -> int`` (the exit code). So a new command is one new
+file and no edit here. Global options (before the subcommand): --design FILE, --json, --port URL,
+--can INTERFACE:CHANNEL, -v.
+
+Exit codes: 0 success; 2 invalid input or an unreachable target (argparse's usage errors are 2
+as well), with the message on stderr; a command may return others (1 for a failed check).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import pkgutil
+import sys
+from collections.abc import Sequence
+
+import miura
+import miura.cli
+from miura.cli.common import EXIT_INVALID, UsageError
+from miura.model.design import DesignError
+from miura.model.kinematics import Unreachable
+from miura.model.tendon import TendonError
+
+# The model's refusals of bad input; anything else escaping a handler is a bug and keeps its traceback.
+INVALID_INPUT = (DesignError, Unreachable, TendonError, UsageError)
+
+
+def command_modules() -> list[str]:
+    """Names of the discovered command modules, sorted so that help lists them stably."""
+    return sorted(
+        f"miura.cli.{info.name}"
+        for info in pkgutil.iter_modules(miura.cli.__path__)
+        if info.name.endswith("_cmd")
+    )
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="miura", description="Miura-ori origami continuum gripper: model, tools, controller client.")
+    parser.add_argument("--version", action="version", version=f"miura {miura.__version__}")
+    parser.add_argument("--design", metavar="FILE", help="design TOML (default: the packaged gripper; 'continuum' for the bench)")
+    parser.add_argument("--json", action="store_true", default=False, help="machine-readable output: one JSON object")
+    parser.add_argument("--port", metavar="URL", help="controller link: serial device, socket://HOST:PORT, or sim")
+    parser.add_argument("--can", metavar="INTERFACE:CHANNEL", help="controller over CAN, for example socketcan:can0")
+    parser.add_argument("-v", "--verbose", action="count", default=0, help="more log output (repeatable)")
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for name in command_modules():
+        try:
+            module = importlib.import_module(name)
+        except Exception as exc:  # one broken command must not take the others down
+            sys.stderr.write(f"miura: warning: command module {name} failed to load: {exc!r}\n")
+            continue
+        register = getattr(module, "register", None)
+        if callable(register):
+            register(subparsers)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not callable(getattr(args, "func", None)):
+        parser.error(f"command {args.command!r} needs a subcommand (see miura {args.command} --help)")
+    try:
+        code = args.func(args)
+    except INVALID_INPUT as exc:
+        sys.stderr.write(f"miura: error: {exc}\n")
+        return EXIT_INVALID
+    except BrokenPipeError:
+        # `miura ... | head`: the reader left; nothing to report.
+        return 0
+    return int(code)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,98 @@
+"""`miura sim`: the whole simulated controller (firmware built for the host, servos, plant).
+
+The first stdout line is `port: <pyserial URL>`; then it serves until SIGINT or SIGTERM.
+
+    miura sim --rig gripper --servo sts --object prism:12
+    miura --port /dev/pts/N status          # in another shell
+
+--time real (default): the native miura_sil program on the wall clock.
+--time lockstep: the controller library in this process; time only passes for the client (see
+miura.sim.link_server: each request runs until its reply, {"sim":"advance","ms":N} lets N ms pass).
+"""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+import threading
+from types import FrameType
+
+from miura.cli.common import UsageError
+from miura.sim.contact import ObjectTooBig
+from miura.sim.native import NativeBuildError
+from miura.sim.objects import KINDS as OBJECT_KINDS
+from miura.sim.plant import Imperfections
+from miura.sim.world import RIGS, SERVO_KINDS, WorldConfig
+
+
+def _object(text: str) -> str:
+    kind = text.partition(":")[0]
+    if kind not in OBJECT_KINDS:
+        raise argparse.ArgumentTypeError(f"unknown object {kind!r}; known: {', '.join(OBJECT_KINDS)}")
+    return text
+
+
+def world_config(args: argparse.Namespace) -> WorldConfig:
+    design = getattr(args, "design", None)
+    path = design if design not in (None, "gripper", "continuum") else None
+    imp = Imperfections.realistic(args.seed) if args.imperfect else Imperfections(seed=args.seed)
+    obj = args.object if args.object else ("sphere" if args.rig == "gripper" else None)
+    if args.rig != "gripper" and args.object:
+        raise UsageError("objects are for the gripper rig only")
+    return WorldConfig(rig=args.rig, servo=args.servo, design_path=path, obj=obj, imperfections=imp, seed=args.seed)
+
+
+def _serve(args: argparse.Namespace) -> int:
+    cfg = world_config(args)
+    stop = threading.Event()
+
+    def on_signal(signum: int, frame: FrameType | None) -> None:
+        stop.set()
+
+    try:
+        if args.time == "real":
+            from miura.sim.realtime import RealtimeSim
+
+            rt = RealtimeSim(cfg, link=args.link)
+            url = rt.start()
+            server_stop, serve, close = rt.stop, rt.serve, rt.stop
+        else:
+            from miura.sim.link_server import LinkServer
+
+            ls = LinkServer(cfg, link=args.link)
+            url = ls.url
+            server_stop, serve, close = ls.stop, ls.serve, ls.close
+    except ObjectTooBig as exc:
+        raise UsageError(str(exc)) from exc
+    except NativeBuildError as exc:
+        sys.stderr.write(f"miura sim: {exc}\n")
+        return 1
+    sys.stdout.write(f"port: {url}\n")
+    sys.stdout.flush()
+    desc = f"{cfg.rig} rig, {cfg.servo} servos, time {args.time}"
+    if cfg.obj:
+        desc += f", object {cfg.obj}"
+    sys.stderr.write(f"miura sim: {desc}; serving on {url} until interrupted\n")
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    worker = threading.Thread(target=serve, daemon=True)
+    worker.start()
+    while not stop.is_set() and worker.is_alive():
+        stop.wait(0.2)
+    server_stop()
+    worker.join(timeout=2)
+    close()
+    return 0
+
+
+def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = subparsers.add_parser("sim", help="run the simulated controller (prints 'port: URL' first)")
+    p.add_argument("--rig", choices=RIGS, default="gripper", help="continuum: one segment, two servos; gripper: three fingers")
+    p.add_argument("--servo", choices=SERVO_KINDS, default="zp", help="servo family on the bus (default zp)")
+    p.add_argument("--time", choices=("real", "lockstep"), default="real", help="wall clock, or the client's clock")
+    p.add_argument("--object", type=_object, help="sphere|prism|irregular[:SIZE_MM] (gripper; default sphere)")
+    p.add_argument("--link", default="pty", help="pty (default) or tcp[:PORT] for socket://127.0.0.1:PORT")
+    p.add_argument("--imperfect", action="store_true", help="backlash, tendon stretch, settling error, noise")
+    p.add_argument("--seed", type=int, default=0, help="seed of every random imperfection")
+    p.set_defaults(func=_serve)

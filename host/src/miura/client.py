@@ -1,0 +1,217 @@
+"""The Controller client: requests with ids, replies matched to them, events to callbacks.
+
+It speaks the fixed core of the protocol (docs/protocol-core.md) over any Transport. On connect
+it sends hello and refuses a controller of another protocol major. Every request gets an id; a
+reply with another id (a late answer to a request that already timed out) is dropped. Only
+idempotent requests are retried after a timeout: resending a move could start it twice.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections import defaultdict
+from dataclasses import dataclass
+from typing import Any, Callable
+
+from miura.constants import PROTO_MAJOR
+from miura.transport.base import Transport
+
+Event = dict[str, Any]
+EventCallback = Callable[[Event], None]
+
+# Requests whose repetition does no harm (pure queries, or a state that a second copy repeats).
+IDEMPOTENT = frozenset(
+    {"hello", "ik", "fk", "status", "heartbeat", "stop", "disable", "config_get", "watchdog", "telemetry"}
+)
+ID_MAX = 2**31 - 1
+
+
+class ClientError(Exception):
+    """Base of the client's errors."""
+
+
+class ControllerError(ClientError):
+    """The controller answered ok: false."""
+
+    def __init__(self, code: str, msg: str, reply: dict[str, Any]) -> None:
+        super().__init__(f"{code}: {msg}")
+        self.code = code
+        self.msg = msg
+        self.reply = reply
+
+
+class RequestTimeout(ClientError, TimeoutError):
+    pass
+
+
+class VersionMismatch(ClientError):
+    pass
+
+
+@dataclass(frozen=True)
+class Hello:
+    proto: int
+    fw: str
+    segments: int
+    max_line: int
+    raw: dict[str, Any]
+
+
+class Client:
+    def __init__(self, transport: Transport, timeout: float = 1.0, retries: int = 2) -> None:
+        self.t = transport
+        self.timeout = timeout
+        self.retries = retries
+        self._next_id = 1
+        self._callbacks: dict[str, list[EventCallback]] = defaultdict(list)
+        self.events: list[Event] = []  # every event received, for whoever wants to look
+        self.max_events = 10000
+        self.stale_replies = 0
+        self.hello_info: Hello | None = None
+
+    # -- plumbing --------------------------------------------------------------------------------
+    def on_event(self, evt: str, callback: EventCallback) -> None:
+        """Call `callback(event)` for every event named `evt` ("*" = every event)."""
+        self._callbacks[evt].append(callback)
+
+    def _dispatch(self, msg: Event) -> None:
+        self.events.append(msg)
+        if len(self.events) > self.max_events:
+            del self.events[: self.max_events // 2]
+        for cb in self._callbacks.get(str(msg.get("evt")), []) + self._callbacks.get("*", []):
+            cb(msg)
+
+    def _take_id(self) -> int:
+        rid = self._next_id
+        self._next_id = 1 if rid >= ID_MAX else rid + 1
+        return rid
+
+    def exchange(self, line: str, timeout: float | None = None, rid: int | None = None) -> dict[str, Any]:
+        """Send one raw line, return the reply that belongs to it (id `rid`, or the next without id)."""
+        self.t.send_line(line)
+        return self._await(rid, self.timeout if timeout is None else timeout)
+
+    def _await(self, rid: int | None, timeout: float) -> dict[str, Any]:
+        deadline = self.t.now() + timeout
+        while True:
+            remaining = deadline - self.t.now()
+            line = self.t.recv_line(max(0.0, remaining))
+            if line is None:
+                raise RequestTimeout(f"no reply within {timeout:g} s")
+            try:
+                msg = json.loads(line)
+            except json.JSONDecodeError:
+                continue  # noise on the link (a reset controller's boot bytes, say)
+            if not isinstance(msg, dict):
+                continue
+            if "evt" in msg:
+                self._dispatch(msg)
+                continue
+            if msg.get("id") == rid:
+                return msg
+            self.stale_replies += 1
+
+    def request(self, cmd: str, timeout: float | None = None, **args: Any) -> dict[str, Any]:
+        """One request; the reply on success, ControllerError on ok: false, RequestTimeout."""
+        for k, v in args.items():
+            if isinstance(v, float) and not math.isfinite(v):
+                raise ValueError(f"{cmd}: {k} must be finite, got {v}")
+        attempts = 1 + (self.retries if cmd in IDEMPOTENT else 0)
+        for attempt in range(attempts):
+            rid = self._take_id()
+            line = json.dumps({"id": rid, "cmd": cmd, **args}, separators=(",", ":"))
+            try:
+                reply = self.exchange(line, timeout, rid)
+            except RequestTimeout:
+                if attempt + 1 == attempts:
+                    raise RequestTimeout(f"{cmd}: no reply after {attempts} attempt(s)") from None
+                continue
+            if reply.get("ok") is True:
+                return reply
+            raise ControllerError(str(reply.get("error", "?")), str(reply.get("msg", "")), reply)
+        raise AssertionError("unreachable")
+
+    def poll_events(self, seconds: float = 0.0) -> None:
+        """Take in events that arrive within `seconds` (on the transport's clock)."""
+        deadline = self.t.now() + seconds
+        while True:
+            line = self.t.recv_line(max(0.0, deadline - self.t.now()))
+            if line is None:
+                return
+            try:
+                msg = json.loads(line)
+            except json.JSONDecodeError:
+                continue
+            if isinstance(msg, dict) and "evt" in msg:
+                self._dispatch(msg)
+            else:
+                self.stale_replies += 1
+
+    # -- the core commands -----------------------------------------------------------------------
+    def connect(self) -> Hello:
+        """hello, and refuse a controller of another protocol major."""
+        self.t.drain()
+        r = self.request("hello")
+        proto = r.get("proto")
+        if proto != PROTO_MAJOR:
+            raise VersionMismatch(f"controller speaks protocol {proto!r}, this host speaks {PROTO_MAJOR}")
+        self.hello_info = Hello(int(proto), str(r.get("fw", "")), int(r.get("segments", 0)), int(r.get("max_line", 0)), r)
+        return self.hello_info
+
+    def ik(self, seg: int, x: float, y: float) -> tuple[float, float]:
+        b = self.request("ik", seg=seg, x=x, y=y)["beta"]
+        return float(b[0]), float(b[1])
+
+    def fk(self, seg: int, beta1: float, beta2: float) -> dict[str, Any]:
+        return self.request("fk", seg=seg, beta=[beta1, beta2])
+
+    def enable(self) -> None:
+        self.request("enable")
+
+    def disable(self) -> None:
+        self.request("disable")
+
+    def stop(self) -> None:
+        self.request("stop")
+
+    def clear(self) -> None:
+        self.request("clear")
+
+    def heartbeat(self) -> None:
+        self.request("heartbeat")
+
+    def _timed(self, cmd: str, ms: int | None, **args: Any) -> int:
+        if ms is not None:
+            args["ms"] = int(ms)
+        return int(self.request(cmd, **args).get("ms", 0))
+
+    def move(self, seg: int, x: float, y: float, ms: int | None = None) -> int:
+        return self._timed("move", ms, seg=seg, x=x, y=y)
+
+    def beta(self, seg: int, beta1: float, beta2: float, ms: int | None = None) -> int:
+        return self._timed("beta", ms, seg=seg, beta=[beta1, beta2])
+
+    def bend(self, seg: int, theta: float, ms: int | None = None) -> int:
+        return self._timed("bend", ms, seg=seg, theta=theta)
+
+    def grasp(self, action: str, **params: Any) -> dict[str, Any]:
+        return self.request("grasp", action=action, **params)
+
+    def status(self) -> dict[str, Any]:
+        return self.request("status")
+
+    def wait_state(self, done: Callable[[dict[str, Any]], bool], timeout: float, poll: float = 0.02) -> dict[str, Any]:
+        """Poll status (which also feeds the watchdog) until done(status), or RequestTimeout."""
+        deadline = self.t.now() + timeout
+        while True:
+            st = self.status()
+            if done(st):
+                return st
+            if self.t.now() >= deadline:
+                raise RequestTimeout(f"state still {st.get('state')!r} after {timeout:g} s")
+            self.t.wait(poll)
+
+    def wait_idle(self, timeout: float = 10.0, poll: float = 0.02) -> dict[str, Any]:
+        """Wait until the controller leaves moving/grasping; the final status."""
+        return self.wait_state(lambda s: s.get("state") not in ("moving", "grasping"), timeout, poll)

@@ -1,0 +1,304 @@
+"""Forward and inverse kinematics of one segment (model.md sections 3 and 4), numpy-vectorized.
+
+Forward: S_i = sin(beta_i/2), s = m h (S1 + S2), Theta = m h (S2 - S1) / r_d, and with
+u = Theta/2 the chord c = s sin(u)/u gives the tip
+
+    x = c sin(u) = s (1 - cos Theta) / Theta,   y = c cos(u) = s sin(Theta) / Theta,
+
+which needs no series at Theta = 0: sin(u)/u is accurate to an ulp for any tiny u != 0, and the
+single 0/0 at u = 0 is replaced by its limit 1 (sin(u)/u <= 1 everywhere, so ``fmin(., 1)`` does
+it without a mask). Sign: x > 0 exactly when beta2 > beta1.
+
+Inverse: Theta = 2 atan2(x, y), s = hypot(x, y) u / sin(u), S_{1,2} = (s -+ r_d Theta)/(2 m h).
+
+Reachability, checked in the order of ``IkStatus`` (the firmware's enum class, same names and
+codes) and reported as the first that fails:
+
+1. origin: (0, 0); 2. behind_base: x = 0, y < 0;
+3. theta_max: |Theta| above the Theta of the tolerance-widened extreme pose
+   (beta1, beta2) = (beta_min - tol, beta_max + tol), before anything divides;
+4-7. S1 or S2 outside [0, 1];
+8-11. beta1 or beta2 outside [beta_min - tol, beta_max + tol], tol = BOUNDARY_TOL_DEG.
+
+A folding angle within tol outside the range is clamped onto the limit: the returned beta then
+lies exactly on the limit, and FK of it differs from the target by at most ~tol * m h.
+"""
+
+from __future__ import annotations
+
+import math
+from enum import IntEnum
+from typing import Generic, NamedTuple, TypeVar, overload
+
+import numpy as np
+import numpy.typing as npt
+
+from miura.constants import BOUNDARY_TOL_RAD
+from miura.model.design import Design
+
+FloatArray = npt.NDArray[np.float64]
+T = TypeVar("T", float, FloatArray)
+
+# fk_xy_into needs this many float64 scratch rows of the output's shape.
+FK_SCRATCH_ROWS = 2
+
+
+class IkStatus(IntEnum):
+    """Result of IK; names, order and codes match the firmware's enum class IkStatus."""
+
+    ok = 0
+    origin = 1
+    behind_base = 2
+    theta_max = 3
+    s1_below_0 = 4
+    s1_above_1 = 5
+    s2_below_0 = 6
+    s2_above_1 = 7
+    beta1_below_min = 8
+    beta1_above_max = 9
+    beta2_below_min = 10
+    beta2_above_max = 11
+
+
+class Unreachable(ValueError):
+    """A target outside the workspace; ``limit`` is the IkStatus name it crosses."""
+
+    def __init__(self, limit: str, message: str) -> None:
+        super().__init__(f"unreachable ({limit}): {message}")
+        self.limit = limit
+
+
+class FK(NamedTuple, Generic[T]):
+    """Tip (x, y) in mm, bending angle theta (rad), arc length s (mm), curvature kappa (1/mm)."""
+
+    x: T
+    y: T
+    theta: T
+    s: T
+    kappa: T
+
+
+def _sinc_into(sin_u: FloatArray, u: FloatArray, out: FloatArray) -> None:
+    """out = sin(u)/u with the limit 1 at u = 0 (see the module docstring)."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        np.divide(sin_u, u, out=out)
+    np.fmin(out, 1.0, out=out)
+
+
+def fk_xy_into(
+    design: Design,
+    beta1: FloatArray,
+    beta2: FloatArray,
+    x_out: FloatArray,
+    y_out: FloatArray,
+    scratch: FloatArray | None = None,
+) -> None:
+    """Tip (x, y) of many poses, written into preallocated float64 buffers.
+
+    beta1, beta2, x_out and y_out share one shape; scratch, if given, is a float64 array of
+    shape (FK_SCRATCH_ROWS, *shape), reused so that nothing is allocated per call. Meant for
+    cache-sized chunks of a Monte Carlo run; ``fk`` is the convenient form.
+    """
+    if scratch is None:
+        scratch = np.empty((FK_SCRATCH_ROWS, *x_out.shape))
+    a, b = scratch[0, ...], scratch[1, ...]
+    np.multiply(beta1, 0.5, out=a)
+    np.sin(a, out=a)  # S1
+    np.multiply(beta2, 0.5, out=b)
+    np.sin(b, out=b)  # S2
+    np.add(a, b, out=x_out)  # S1 + S2 = s / (m h)
+    np.subtract(b, a, out=a)
+    np.multiply(a, 0.5 * design.mh / design.r_d, out=a)  # u = Theta / 2
+    np.sin(a, out=b)
+    np.cos(a, out=y_out)
+    _sinc_into(b, a, a)
+    np.multiply(x_out, a, out=x_out)
+    np.multiply(x_out, design.mh, out=x_out)  # chord c
+    np.multiply(y_out, x_out, out=y_out)
+    np.multiply(x_out, b, out=x_out)
+
+
+def arc(design: Design, beta1: T, beta2: T) -> tuple[T, T]:
+    """Arc parameters (s, Theta) of the folding angles (the paper's f2)."""
+    s1 = np.sin(np.multiply(beta1, 0.5))
+    s2 = np.sin(np.multiply(beta2, 0.5))
+    s = design.mh * (s1 + s2)
+    theta = design.mh * (s2 - s1) / design.r_d
+    return s, theta
+
+
+@overload
+def fk(design: Design, beta1: float, beta2: float) -> FK[float]: ...
+
+
+@overload
+def fk(design: Design, beta1: FloatArray, beta2: FloatArray) -> FK[FloatArray]: ...
+
+
+def fk(design: Design, beta1: float | FloatArray, beta2: float | FloatArray) -> FK[float] | FK[FloatArray]:
+    """Tip and arc parameters of folding angles (rad); arrays broadcast, floats give floats."""
+    b1, b2 = np.broadcast_arrays(np.asarray(beta1, dtype=np.float64), np.asarray(beta2, dtype=np.float64))
+    x = np.empty(b1.shape)
+    y = np.empty(b1.shape)
+    fk_xy_into(design, b1, b2, x, y)
+    s, theta = arc(design, b1, b2)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        kappa = theta / s
+    if np.ndim(beta1) == 0 and np.ndim(beta2) == 0:
+        return FK(float(x), float(y), float(theta), float(s), float(kappa))
+    return FK(x, y, np.asarray(theta), np.asarray(s), np.asarray(kappa))
+
+
+def theta_limit(design: Design) -> float:
+    """|Theta| above which IK refuses first: Theta of the tolerance-widened extreme pose."""
+    lo = max(design.beta_min - BOUNDARY_TOL_RAD, 0.0)
+    hi = min(design.beta_max + BOUNDARY_TOL_RAD, math.pi)
+    return design.mh * (math.sin(hi / 2.0) - math.sin(lo / 2.0)) / design.r_d
+
+
+class IkSolution(NamedTuple):
+    """Everything IK computes before the checks: arc parameters, sines, unclamped betas, status."""
+
+    theta: FloatArray
+    s: FloatArray
+    s1: FloatArray
+    s2: FloatArray
+    beta1: FloatArray  # before clamping
+    beta2: FloatArray
+    status: npt.NDArray[np.int8]
+
+
+def ik_solve(design: Design, x: FloatArray, y: FloatArray) -> IkSolution:
+    """The closed-form IK of model.md s.4 for arrays of targets, with every intermediate."""
+    u = np.arctan2(x, y)
+    theta = 2.0 * u
+    sin_u = np.sin(u)
+    ratio = np.empty(u.shape)
+    _sinc_into(sin_u, u, ratio)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        s = np.hypot(x, y) / ratio
+    k = 1.0 / (2.0 * design.mh)
+    s1 = (s - design.r_d * theta) * k
+    s2 = (s + design.r_d * theta) * k
+    with np.errstate(invalid="ignore"):
+        beta1 = 2.0 * np.arcsin(s1)
+        beta2 = 2.0 * np.arcsin(s2)
+    lo = design.beta_min - BOUNDARY_TOL_RAD
+    hi = design.beta_max + BOUNDARY_TOL_RAD
+    on_axis = x == 0.0
+    # Later conditions first, so that the earliest failing one in IkStatus order wins.
+    status = np.zeros(u.shape, dtype=np.int8)
+    checks = (
+        (IkStatus.beta2_above_max, beta2 > hi),
+        (IkStatus.beta2_below_min, beta2 < lo),
+        (IkStatus.beta1_above_max, beta1 > hi),
+        (IkStatus.beta1_below_min, beta1 < lo),
+        (IkStatus.s2_above_1, s2 > 1.0),
+        (IkStatus.s2_below_0, s2 < 0.0),
+        (IkStatus.s1_above_1, s1 > 1.0),
+        (IkStatus.s1_below_0, s1 < 0.0),
+        (IkStatus.theta_max, np.abs(theta) > theta_limit(design)),
+        (IkStatus.behind_base, on_axis & (y < 0.0)),
+        (IkStatus.origin, on_axis & (y == 0.0)),
+    )
+    for code, cond in checks:
+        status[cond] = code
+    # NaN inputs fail every comparison above; refuse them rather than report ok.
+    status[(status == 0) & ~(np.isfinite(beta1) & np.isfinite(beta2))] = IkStatus.origin
+    return IkSolution(theta, s, s1, s2, beta1, beta2, status)
+
+
+def ik_array(design: Design, x: FloatArray, y: FloatArray) -> tuple[FloatArray, FloatArray, npt.NDArray[np.int8]]:
+    """(beta1, beta2, status) of many targets; betas are NaN where status != IkStatus.ok."""
+    xa, ya = np.broadcast_arrays(np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64))
+    sol = ik_solve(design, xa, ya)
+    bad = sol.status != 0
+    beta1 = np.clip(sol.beta1, design.beta_min, design.beta_max)
+    beta2 = np.clip(sol.beta2, design.beta_min, design.beta_max)
+    beta1[bad] = np.nan
+    beta2[bad] = np.nan
+    return beta1, beta2, sol.status
+
+
+def _deg(v: float) -> str:
+    return f"{math.degrees(v):.6g} deg"
+
+
+def _explain(design: Design, x: float, y: float, sol: IkSolution, code: IkStatus) -> str:
+    theta, s1, s2 = float(sol.theta), float(sol.s1), float(sol.s2)
+    b = {1: float(sol.beta1), 2: float(sol.beta2)}
+    sv = {1: s1, 2: s2}
+    target = f"target ({x:.6g}, {y:.6g}) mm"
+    if code is IkStatus.origin:
+        return f"{target} is the base itself (or not a number)"
+    if code is IkStatus.behind_base:
+        return f"{target} lies on the axis behind the base, {-y:.6g} mm below it"
+    if code is IkStatus.theta_max:
+        lim = theta_limit(design)
+        return (
+            f"{target} needs |Theta| = {_deg(abs(theta))}, {_deg(abs(theta) - lim)} beyond "
+            f"Theta_max = {_deg(lim)}"
+        )
+    name = code.name
+    i = int(name[1]) if name[0] == "s" else int(name[4])
+    if name.startswith("s"):
+        if name.endswith("below_0"):
+            return f"{target} needs S{i} = {sv[i]:.6g}, {-sv[i]:.6g} below 0"
+        return f"{target} needs S{i} = {sv[i]:.6g}, {sv[i] - 1.0:.6g} above 1"
+    if name.endswith("below_min"):
+        return f"{target} needs beta{i} = {_deg(b[i])}, {_deg(design.beta_min - b[i])} below beta_min = {_deg(design.beta_min)}"
+    return f"{target} needs beta{i} = {_deg(b[i])}, {_deg(b[i] - design.beta_max)} above beta_max = {_deg(design.beta_max)}"
+
+
+def ik(design: Design, x: float, y: float) -> tuple[float, float]:
+    """(beta1, beta2) in rad of a tip target (mm); raises Unreachable naming the limit."""
+    xa, ya = np.asarray(float(x)), np.asarray(float(y))
+    sol = ik_solve(design, xa, ya)
+    code = IkStatus(int(sol.status))
+    if code is not IkStatus.ok:
+        raise Unreachable(code.name, _explain(design, float(x), float(y), sol, code))
+    b1 = min(max(float(sol.beta1), design.beta_min), design.beta_max)
+    b2 = min(max(float(sol.beta2), design.beta_min), design.beta_max)
+    return b1, b2
+
+
+def beta_status(design: Design, beta1: FloatArray, beta2: FloatArray) -> npt.NDArray[np.int8]:
+    """IkStatus of folding angles against the folding range (ok or beta{1,2}_below_min/_above_max).
+
+    The vectorized form of check_betas: the first failing limit in IkStatus order wins.
+    """
+    b1, b2 = np.broadcast_arrays(np.asarray(beta1, dtype=np.float64), np.asarray(beta2, dtype=np.float64))
+    lo = design.beta_min - BOUNDARY_TOL_RAD
+    hi = design.beta_max + BOUNDARY_TOL_RAD
+    status = np.zeros(b1.shape, dtype=np.int8)
+    for code, cond in (
+        (IkStatus.beta2_above_max, b2 > hi),
+        (IkStatus.beta2_below_min, ~(b2 >= lo)),
+        (IkStatus.beta1_above_max, b1 > hi),
+        (IkStatus.beta1_below_min, ~(b1 >= lo)),
+    ):
+        status[cond] = code
+    return status
+
+
+def check_betas(design: Design, beta1: float, beta2: float) -> tuple[float, float]:
+    """Folding angles checked against the folding range with the tolerance, clamped onto it.
+
+    Raises Unreachable(beta{i}_below_min / _above_max) like IK does for the same angles.
+    """
+    lo = design.beta_min - BOUNDARY_TOL_RAD
+    hi = design.beta_max + BOUNDARY_TOL_RAD
+    out = []
+    for i, b in ((1, beta1), (2, beta2)):
+        if not b >= lo:
+            raise Unreachable(
+                f"beta{i}_below_min",
+                f"beta{i} = {_deg(b)} is {_deg(design.beta_min - b)} below beta_min = {_deg(design.beta_min)}",
+            )
+        if b > hi:
+            raise Unreachable(
+                f"beta{i}_above_max",
+                f"beta{i} = {_deg(b)} is {_deg(b - design.beta_max)} above beta_max = {_deg(design.beta_max)}",
+            )
+        out.append(min(max(b, design.beta_min), design.beta_max))
+    return out[0], out[1]

@@ -1,0 +1,89 @@
+"""Find (and if needed build) the simulated controller: the miura_sil program and libmiura_sil.so.
+
+Both come from firmware/src/native/ through PlatformIO (`pio run -e sil` and `pio run -e sil_so`).
+MIURA_SIL_PROGRAM and MIURA_SIL_LIB override where they are looked for; with MIURA_SIL_NO_BUILD
+set a missing or stale artefact is an error instead of a build.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+ENVS = {"program": ("sil", "program"), "library": ("sil_so", "libmiura_sil.so")}
+
+
+class NativeBuildError(RuntimeError):
+    pass
+
+
+def repo_root() -> Path:
+    here = Path(__file__).resolve()
+    for p in here.parents:
+        if (p / "firmware" / "platformio.ini").is_file():
+            return p
+    raise NativeBuildError("cannot find the repository (firmware/platformio.ini) above " + str(here))
+
+
+def _artefact(kind: str) -> Path:
+    env, name = ENVS[kind]
+    return repo_root() / "firmware" / ".pio" / "build" / env / name
+
+
+def _newest_source(root: Path) -> float:
+    newest = 0.0
+    for sub in ("src/native", "lib"):
+        for p in (root / "firmware" / sub).rglob("*"):
+            if p.suffix in (".cpp", ".h", ".c") and "test" not in p.parts:
+                newest = max(newest, p.stat().st_mtime)
+    ini = root / "firmware" / "platformio.ini"
+    return max(newest, ini.stat().st_mtime)
+
+
+def _pio() -> list[str]:
+    exe = Path(sys.executable).with_name("pio")
+    if exe.is_file():
+        return [str(exe)]
+    found = shutil.which("pio")
+    if found:
+        return [found]
+    return [sys.executable, "-m", "platformio"]
+
+
+def build(kind: str) -> Path:
+    """Build one artefact through PlatformIO and return its path."""
+    env, _ = ENVS[kind]
+    root = repo_root()
+    environ = dict(os.environ)
+    environ.setdefault("PLATFORMIO_CORE_DIR", str(root / ".pio-core"))
+    proc = subprocess.run(
+        [*_pio(), "run", "-s", "-e", env, "-d", str(root / "firmware")],
+        capture_output=True,
+        text=True,
+        env=environ,
+    )
+    out = _artefact(kind)
+    if proc.returncode != 0 or not out.is_file():
+        tail = "\n".join((proc.stdout + proc.stderr).strip().splitlines()[-30:])
+        raise NativeBuildError(f"`pio run -e {env}` failed (exit {proc.returncode}):\n{tail}")
+    return out
+
+
+def locate(kind: str, rebuild: bool = True) -> Path:
+    """Path of the program ("program") or the shared library ("library"), built when stale."""
+    override = os.environ.get("MIURA_SIL_PROGRAM" if kind == "program" else "MIURA_SIL_LIB")
+    if override:
+        p = Path(override)
+        if not p.is_file():
+            raise NativeBuildError(f"{p} (from the environment) does not exist")
+        return p
+    path = _artefact(kind)
+    stale = not path.is_file() or path.stat().st_mtime < _newest_source(repo_root())
+    if stale:
+        if not rebuild or os.environ.get("MIURA_SIL_NO_BUILD"):
+            raise NativeBuildError(f"{path} is missing or older than its sources; run `pio run -e {ENVS[kind][0]}`")
+        path = build(kind)
+    return path

@@ -1,0 +1,82 @@
+"""The simulated rig without its controller: servos on their bus, the origami plant, an object.
+
+A driver (lockstep.py in-process, realtime.py against the native program) hands the bytes that
+the controller puts on the servo bus to `bus_feed` and delivers what `bus_take` returns back to
+it. Time is whatever the driver says it is (seconds), so the same world runs in lockstep or in
+real time.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from miura.model.design import Design, load_design
+from miura.sim.bus import ServoBus
+from miura.sim.objects import SimObject, make_object
+from miura.sim.payload import Payload
+from miura.sim.plant import Imperfections, Plant
+from miura.sim.servo import Fault, SimServo
+from miura.sim.sts import StsBus
+from miura.sim.zp import ZpBus
+
+RIGS = ("continuum", "gripper")
+SERVO_KINDS = ("zp", "sts")
+
+
+@dataclass
+class WorldConfig:
+    rig: str = "gripper"
+    servo: str = "zp"
+    design_path: str | None = None
+    obj: str | None = None  # "sphere", "prism:20", ... (gripper only)
+    imperfections: Imperfections = field(default_factory=Imperfections)
+    payload_g: float | None = None
+    latency_s: float | None = None  # servo reply latency; None = the family's default
+    seed: int = 0
+
+    def design(self) -> Design:
+        if self.rig not in RIGS:
+            raise ValueError(f"unknown rig {self.rig!r}; known: {', '.join(RIGS)}")
+        d = load_design(self.design_path, kind=self.rig)
+        if d.kind != self.rig:
+            raise ValueError(f"design {d.name!r} is a {d.kind}, not a {self.rig}")
+        return d
+
+
+class World:
+    def __init__(self, cfg: WorldConfig) -> None:
+        if cfg.servo not in SERVO_KINDS:
+            raise ValueError(f"unknown servo family {cfg.servo!r}; known: {', '.join(SERVO_KINDS)}")
+        self.cfg = cfg
+        self.design = cfg.design()
+        self.servo_list = [
+            SimServo(sid=s.id, min_deg=s.min_deg, max_deg=s.max_deg, angle=s.zero_deg, goal=s.zero_deg, torque=False)
+            for s in self.design.servos
+        ]
+        lat = {} if cfg.latency_s is None else {"latency_s": cfg.latency_s}
+        self.bus: ServoBus = (ZpBus if cfg.servo == "zp" else StsBus)(self.servo_list, seed=cfg.seed, **lat)
+        self.obj: SimObject | None = None
+        if cfg.obj and self.design.kind == "gripper":
+            self.obj = make_object(cfg.obj)
+        self.payload = Payload(cfg.payload_g) if cfg.payload_g else None
+        self.plant = Plant(self.design, self.bus.servos, cfg.imperfections, self.obj, self.payload)
+        self.now = 0.0
+
+    def step(self, now: float) -> None:
+        if now > self.now:
+            self.now = now
+            self.plant.step(now)
+
+    def bus_feed(self, data: bytes, now: float) -> None:
+        self.step(now)
+        self.bus.feed(data, now)
+
+    def bus_take(self, now: float) -> bytes:
+        self.step(now)
+        return self.bus.take(now)
+
+    def inject(self, sid: int, fault: Fault | str) -> None:
+        self.bus.servos[sid].inject(Fault(fault), self.now)
+
+    def servo(self, seg: int, side: int = 0) -> SimServo:
+        return self.bus.servos[self.design.servo(seg, side).id]

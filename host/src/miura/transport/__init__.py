@@ -1,0 +1,39 @@
+"""Transports to a controller: one base class (base.py) and small backends, chosen by URL.
+
+| spec | backend |
+|---|---|
+| `sim`, `sim:RIG`, `sim:RIG:SERVO` (RIG continuum/gripper, SERVO zp/sts) | in-process lockstep (inproc.py) |
+| `can:INTERFACE:CHANNEL`, e.g. `can:slcan:/dev/pts/3`, `can:slcan:socket://127.0.0.1:5000` | python-can (can_backend.py) |
+| anything else: a device path, `socket://HOST:PORT`, `loop://`, any pyserial URL | pyserial (serial_backend.py) |
+"""
+
+from __future__ import annotations
+
+from miura.transport.base import Transport, TransportError
+
+__all__ = ["Transport", "TransportError", "open_transport"]
+
+
+def open_transport(spec: str, **options: object) -> Transport:
+    """A connected transport for `spec` (see the table above)."""
+    if spec == "sim" or spec.startswith("sim:"):
+        from miura.sim.world import WorldConfig
+        from miura.transport.inproc import InprocTransport
+
+        parts = spec.split(":")[1:]
+        cfg = WorldConfig(rig=parts[0] if parts else "gripper", servo=parts[1] if len(parts) > 1 else "zp")
+        obj = options.get("obj")
+        if isinstance(obj, str):
+            cfg.obj = obj
+        return InprocTransport(cfg=cfg)
+    if spec.startswith("can:"):
+        from miura.transport.can_backend import CanTransport
+
+        interface, sep, channel = spec[4:].partition(":")
+        if not sep or not interface or not channel:
+            raise TransportError(f"CAN needs can:INTERFACE:CHANNEL, got {spec!r}")
+        node = options.get("node", 1)
+        return CanTransport(interface, channel, node=int(node) if isinstance(node, int) else 1)
+    from miura.transport.serial_backend import SerialTransport
+
+    return SerialTransport(spec)

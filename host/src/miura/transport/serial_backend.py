@@ -1,0 +1,61 @@
+"""Serial backend: any pyserial URL (a real port, a pty path, socket://host:port, loop://)."""
+
+from __future__ import annotations
+
+import select
+
+import serial
+
+from miura.transport.base import Transport, TransportError
+
+DEFAULT_BAUD = 115200
+
+
+class SerialTransport(Transport):
+    def __init__(self, url: str, baudrate: int = DEFAULT_BAUD) -> None:
+        super().__init__()
+        self.url = url
+        try:
+            self._port = serial.serial_for_url(url, baudrate=baudrate, timeout=0, write_timeout=2.0)
+        except (serial.SerialException, ValueError) as exc:
+            raise TransportError(f"cannot open {url}: {exc}") from exc
+        # select() on the descriptor where there is one: changing pyserial's timeout on every
+        # read costs a tcsetattr each time, which halves the round-trip rate on a pty.
+        self._fd: int | None = None
+        sock = getattr(self._port, "_socket", None)
+        if sock is not None:
+            self._fd = sock.fileno()
+        else:
+            try:
+                self._fd = self._port.fileno()
+            except (AttributeError, serial.SerialException, OSError):
+                self._fd = None
+
+    def _write(self, data: bytes) -> None:
+        try:
+            self._port.write(data)
+            self._port.flush()
+        except serial.SerialException as exc:
+            raise TransportError(f"{self.url}: write failed: {exc}") from exc
+
+    def _read(self, timeout: float) -> bytes:
+        try:
+            if self._fd is not None:
+                ready, _, _ = select.select([self._fd], [], [], max(0.0, timeout))
+                if not ready:
+                    return b""
+                data: bytes = self._port.read(4096)  # timeout 0: what is there, at once
+                return data
+            self._port.timeout = max(0.0, timeout)
+            first: bytes = self._port.read(1)
+            if not first:
+                return b""
+            # Whatever else is already there, without waiting again.
+            self._port.timeout = 0
+            rest: bytes = self._port.read(4096)
+            return first + rest
+        except serial.SerialException as exc:
+            raise TransportError(f"{self.url}: read failed: {exc}") from exc
+
+    def _close(self) -> None:
+        self._port.close()
