@@ -32,8 +32,9 @@ REF_END = "<!-- END GENERATED REFERENCE -->"
 
 # Default CAN width per type when a field does not name one.
 CAN_DEFAULT = {"int": "u16", "mm": "i24", "deg": "i24", "deg2": "i24", "bool": "u8", "enum": "u8"}
-CAN_WIDTHS = {"u8": 1, "i8": 1, "u16": 2, "i16": 2, "u24": 3, "i24": 3, "u32": 4, "i32": 4}
-TYPE_C = {"int": "int_", "mm": "mm", "deg": "deg", "deg2": "deg2", "bool": "bool_", "enum": "enum_"}
+CAN_WIDTHS = {"none": 0, "u8": 1, "i8": 1, "u16": 2, "i16": 2, "u24": 3, "i24": 3, "u32": 4, "i32": 4}
+TYPE_C = {"int": "int_", "mm": "mm", "deg": "deg", "deg2": "deg2", "bool": "bool_", "enum": "enum_", "str": "str_",
+          "list": "list_"}
 
 
 def load() -> dict[str, Any]:
@@ -64,7 +65,7 @@ def load() -> dict[str, Any]:
 def check(spec: dict[str, Any]) -> None:
     seen_can: set[int] = set()
     for c in spec["command"]:
-        if not 0 < c["can"] < spec["can"]["reply_base"] or c["can"] in seen_can:
+        if not 0 < c["can"] < spec["can"]["event_base"] - spec["can"]["reply_base"] or c["can"] in seen_can:
             raise SystemExit(f"{c['name']}: bad or duplicate can type {c['can']}")
         seen_can.add(c["can"])
         names = [a["name"] for a in c["arg"]]
@@ -107,7 +108,8 @@ def gen_fw_h(spec: dict[str, Any]) -> str:
            "#pragma once", "", "#include <stddef.h>", "#include <stdint.h>", ""]
     for k in ("major", "minor", "max_line", "max_reply", "max_tokens", "id_max", "ms_max"):
         out.append(f"#define PROTO_{k.upper()} {p[k]}")
-    out += [f"#define PROTO_MAX_ARGS {maxargs}", f"#define PROTO_CMD_COUNT {len(cmds)}",
+    out += [f"#define PROTO_LIMIT_COUNT {len(p['limits'])}",
+            f"#define PROTO_MAX_ARGS {maxargs}", f"#define PROTO_CMD_COUNT {len(cmds)}",
             f"#define PROTO_CAN_NODE_BITS {spec['can']['node_bits']}",
             f"#define PROTO_CAN_REPLY_BASE 0x{spec['can']['reply_base']:02X}",
             f"#define PROTO_CAN_EVENT_BASE 0x{spec['can']['event_base']:02X}", "",
@@ -126,18 +128,29 @@ def gen_fw_h(spec: dict[str, Any]) -> str:
     out += ["};", f"#define PROTO_EVT_COUNT {len(ev)}",
             "extern const char* const proto_evt_names[PROTO_EVT_COUNT];",
             "extern const uint8_t proto_evt_can[PROTO_EVT_COUNT];", ""]
-    out += ["enum class ProtoType : uint8_t { int_, mm, deg, deg2, bool_, enum_ };", "",
+    out += ["// str_ and list_ only occur in replies and events.",
+            "enum class ProtoType : uint8_t { int_, mm, deg, deg2, bool_, enum_, str_, list_ };", "",
             "// An exact decimal mant * 10^exp: limits are compared with the literal, not its rounding.",
             "struct ProtoDec {", "    int64_t mant;", "    int8_t exp;", "};", "",
             "struct ProtoArgSpec {", "    const char* name;", "    ProtoType type;", "    bool optional;",
-            "    uint8_t can_bytes;   // CAN payload width", "    bool can_signed;",
+            "    uint8_t can_bytes;   // CAN payload width per value; 0 = not carried on CAN", "    bool can_signed;",
+            "    uint16_t can_scale;  // int_: wire value = value / can_scale",
             "    ProtoDec min, max;   // int_: integers; mm/deg/deg2: decimal mm or degrees",
             "    int32_t raw_min, raw_max;  // the same limits as raw fixed point (int_: the integers)",
             "    const char* const* values;  // enum_", "    uint8_t nvalues;", "};", "",
+            "// A reply or event field: what the CAN encoder needs to lay it out.",
+            "struct ProtoFieldSpec {", "    const char* name;", "    ProtoType type;", "    uint8_t can_bytes;",
+            "    bool can_signed;", "    const ProtoFieldSpec* item;  // list_: the fields of one entry", "    uint8_t nitem;", "};", "",
             "struct ProtoCmdSpec {", "    const char* name;", "    uint8_t can_type;", "    uint8_t nargs;",
-            "    const ProtoArgSpec* args;", "};", "",
+            "    const ProtoArgSpec* args;", "    uint8_t nreply;", "    const ProtoFieldSpec* reply;",
+            "    bool can_keyvalue;  // config_get/config_set: one field per frame", "};", "",
+            "struct ProtoEvtSpec {", "    const char* name;", "    uint8_t can_type;", "    uint8_t nfields;",
+            "    const ProtoFieldSpec* fields;", "};", "",
+            "extern const ProtoEvtSpec proto_evt_specs[PROTO_EVT_COUNT];",
             "extern const ProtoCmdSpec proto_cmd_specs[PROTO_CMD_COUNT];",
-            "extern const char* const proto_err_names[PROTO_ERR_MAX + 1];", ""]
+            "extern const char* const proto_err_names[PROTO_ERR_MAX + 1];",
+            "// Names of the limits an unreachable error reports; index = IkStatus - 1.",
+            "extern const char* const proto_limit_names[PROTO_LIMIT_COUNT];", ""]
     out.append("// Argument indices, in declaration (and CAN payload) order.")
     out.append("namespace proto_arg {")
     for c in cmds:
@@ -212,7 +225,25 @@ def arg_spec_c(a: dict[str, Any]) -> str:
         vals = f"proto_values_{a['_owner']}_{a['name']}, {len(a['values'])}"
     opt = "true" if a.get("optional") else "false"
     return (f'    {{"{a["name"]}", ProtoType::{TYPE_C[t]}, {opt}, {CAN_WIDTHS[w]}, {str(w[0] == "i").lower()}, '
-            f"{dmin}, {dmax}, {rmin}, {rmax}, {vals}}},")
+            f"{a.get('can_scale', 1)}, {dmin}, {dmax}, {rmin}, {rmax}, {vals}}},")
+
+
+def field_arrays(fields: list[dict[str, Any]], cname: str, out: list[str]) -> None:
+    """Emits the ProtoFieldSpec array `cname` (and those of nested lists first)."""
+    for f in fields:
+        if f["type"] == "list":
+            field_arrays(f["item"], f"{cname}_{f['name']}", out)
+    out.append(f"static const ProtoFieldSpec {cname}[] = {{")
+    for f in fields:
+        t = f["type"]
+        if t == "list":
+            out.append(f'    {{"{f["name"]}", ProtoType::list_, 1, false, {cname}_{f["name"]}, {len(f["item"])}}},')
+        elif t == "str":
+            out.append(f'    {{"{f["name"]}", ProtoType::str_, 0, false, nullptr, 0}},')
+        else:
+            w = can_of(f)
+            out.append(f'    {{"{f["name"]}", ProtoType::{TYPE_C[t]}, {CAN_WIDTHS[w]}, {str(w[0] == "i").lower()}, nullptr, 0}},')
+    out.append("};")
 
 
 def gen_fw_cpp(spec: dict[str, Any]) -> str:
@@ -230,15 +261,29 @@ def gen_fw_cpp(spec: dict[str, Any]) -> str:
             out.append(f"static const ProtoArgSpec proto_args_{c['name']}[] = {{")
             out += [arg_spec_c(a) for a in c["arg"]]
             out.append("};")
+    for c in cmds:
+        if c["reply"]:
+            field_arrays(c["reply"], f"proto_reply_{c['name']}", out)
+    for e in spec["event"]:
+        if e["field"]:
+            field_arrays(e["field"], f"proto_evtf_{e['name']}", out)
     out += ["", "const ProtoCmdSpec proto_cmd_specs[PROTO_CMD_COUNT] = {"]
     for c in cmds:
         args = f"proto_args_{c['name']}" if c["arg"] else "nullptr"
-        out.append(f'    {{"{c["name"]}", 0x{c["can"]:02X}, {len(c["arg"])}, {args}}},')
+        rep = f"proto_reply_{c['name']}" if c["reply"] else "nullptr"
+        kv = "true" if c.get("can_layout") == "keyvalue" else "false"
+        out.append(f'    {{"{c["name"]}", 0x{c["can"]:02X}, {len(c["arg"])}, {args}, {len(c["reply"])}, {rep}, {kv}}},')
+    out += ["};", "", "const ProtoEvtSpec proto_evt_specs[PROTO_EVT_COUNT] = {"]
+    for e in spec["event"]:
+        fl = f"proto_evtf_{e['name']}" if e["field"] else "nullptr"
+        out.append(f'    {{"{e["name"]}", 0x{e["can"]:02X}, {len(e["field"])}, {fl}}},')
     out += ["};", "", "const char* const proto_err_names[PROTO_ERR_MAX + 1] = {"]
     names = {e["can"]: e["code"] for e in spec["error"]}
     out.append('    "ok",')
     out += [f'    "{names[i]}",' for i in range(1, max(names) + 1)]
     out += ["};", ""]
+    out.append("const char* const proto_limit_names[PROTO_LIMIT_COUNT] = {" +
+               ", ".join(f'"{v}"' for v in spec["protocol"]["limits"]) + "};")
     for name, values in collect_enums(spec).items():
         vals = ", ".join(f'"{v}"' for v in values)
         out.append(f"const char* const proto_enum_{name}[{len(values)}] = {{{vals}}};")
@@ -306,6 +351,8 @@ def gen_host(spec: dict[str, Any]) -> str:
               f"CAN_REPLY_BASE: int = {spec['can']['reply_base']}",
               f"CAN_EVENT_BASE: int = {spec['can']['event_base']}",
               f"CAN_BROADCAST_NODE: int = {spec['can']['broadcast_node']}", "",
+              "# the limits an unreachable error names, in IkStatus order (IkStatus = index + 1)",
+              "LIMITS: list[str] = " + json.dumps(p["limits"]), "",
               "# error code -> CAN status byte (0 = ok)",
               "ERRORS: dict[str, int] = " + json.dumps(errors, indent=4), "",
               "COMMANDS: dict[str, dict[str, Any]] = " + json.dumps(cmds, indent=1), "",
@@ -385,7 +432,9 @@ def gen_schemas(spec: dict[str, Any]) -> dict[str, str]:
     err = {"$schema": "https://json-schema.org/draft/2020-12/schema", "$id": f"{base}error.reply.json",
            "title": "error reply", "type": "object",
            "properties": {"id": idp, "ok": {"const": False}, "error": {"enum": [e["code"] for e in spec["error"]]},
-                          "msg": {"type": "string"}},
+                          "msg": {"type": "string"},
+                          "limit": {"enum": list(p["limits"]),
+                                    "description": "unreachable only: the limit the target crosses"}},
            "required": ["ok", "error", "msg"], "additionalProperties": False}
     out["error.reply.json"] = err
     for e in spec["event"]:
@@ -441,6 +490,9 @@ def gen_reference(spec: dict[str, Any]) -> str:
     L += ["", "### Error codes", "", "| error | CAN status | meaning |", "|---|---|---|"]
     for e in spec["error"]:
         L.append(f"| {e['code']} | {e['can']} | {e['doc']} |")
+    L += ["", "### Limits named by unreachable", "", "| limit | CAN detail byte |", "|---|---|"]
+    for i, lim in enumerate(spec["protocol"]["limits"]):
+        L.append(f"| {lim} | {i + 1} |")
     L += ["", REF_END]
     return "\n".join(L)
 

@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 
 from miura import codegen, constants
+from miura.model.kinematics import IkStatus
 from miura.model.design import load_design
 
 
@@ -71,3 +72,17 @@ def test_rounding_is_symmetric() -> None:
     assert codegen.qang(-math.pi) == -codegen.qang(math.pi)
     with pytest.raises(ValueError):
         codegen.q16(40000.0)
+
+
+def test_firmware_ik_status_enum_matches() -> None:
+    """Until the firmware builds its enum from MIURA_IK_STATUSES, compare the two spellings."""
+    header = codegen.repo_root() / "firmware/lib/miura_core/src/kinematics.h"
+    if not header.exists():
+        pytest.skip("firmware kinematics.h not present")
+    m = re.search(r"enum class IkStatus[^{]*\{(.*?)\};", header.read_text(), flags=re.S)
+    assert m, "enum class IkStatus not found in kinematics.h"
+    body = re.sub(r"//[^\n]*|/\*.*?\*/", "", m.group(1), flags=re.S)
+    names = [n.split("=")[0].strip() for n in body.split(",") if n.strip()]
+    if any("MIURA_IK_STATUSES" in n for n in names):
+        return  # generated from the X-macro: nothing to compare
+    assert names == [s.name for s in IkStatus]

@@ -260,3 +260,9 @@ def test_widest_pose_within_tolerance_is_clamped(d: Design) -> None:
 def test_nan_targets_are_refused(d: Design) -> None:
     _, _, status = ik_array(d, np.array([np.nan, 10.0]), np.array([100.0, np.nan]))
     assert np.all(status != 0)
+
+
+def test_theta_max_is_the_extreme_pose(d: Design) -> None:
+    assert fk(d, d.beta_min, d.beta_max).theta == pytest.approx(d.theta_max, rel=1e-14)
+    assert fk(d, d.beta_max, d.beta_min).theta == pytest.approx(-d.theta_max, rel=1e-14)
+    assert theta_limit(d) == pytest.approx(fk(d, d.beta_min - TOL, d.beta_max + TOL).theta, rel=1e-14)

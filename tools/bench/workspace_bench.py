@@ -90,16 +90,15 @@ def main() -> int:
         return 1
 
     print(f"# cpus {os.cpu_count()} threads {a.threads} grid {a.grid} mm load {os.getloadavg()[0]:.2f}")
-    lib_rates = []
+    # Alternate the two sides so that both see the same share of a busy machine.
+    lib_rates: list[float] = []
+    loop_rates: list[float] = []
     for i in range(a.repeats):
         run = montecarlo.planar(design, a.samples, a.grid, seed=i, threads=a.threads)
         lib_rates.append(run.samples / run.seconds)
         print(f"# library  {run.samples:>11,d} samples {run.seconds:7.3f} s  {lib_rates[-1] / 1e6:7.2f} M/s  "
               f"area {run.value:.1f} mm^2 (outline {run.reference:.1f})")
-    grid = run.grid
-    loop_rates = []
-    for i in range(a.repeats):
-        occ, secs = loop_run(mh, k, design.beta_min, design.beta_max - design.beta_min, grid, a.loop_samples, i)
+        occ, secs = loop_run(mh, k, design.beta_min, design.beta_max - design.beta_min, run.grid, a.loop_samples, i)
         loop_rates.append(a.loop_samples / secs)
         print(f"# loop     {a.loop_samples:>11,d} samples {secs:7.3f} s  {loop_rates[-1] / 1e6:7.3f} M/s  "
               f"occupied {sum(occ):,d} cells")

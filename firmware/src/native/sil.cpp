@@ -7,7 +7,7 @@
 
 #include "config.h"
 #include "controller.h"
-#include "proto.h"
+#include "proto/proto.h"
 #include "sil_hal.h"
 
 #ifndef MIURA_FW_VERSION

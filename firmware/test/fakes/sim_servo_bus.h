@@ -35,10 +35,13 @@ class SimServoBus final : public miura::HalfDuplex {
 public:
     enum class Kind { zp, sts, scs };
 
-    SimServoBus(FakeClock* clock, Kind kind) : clock_(clock), kind_(kind) {}
+    SimServoBus(FakeClock* clock, Kind kind)
+        : reply_delay_us(kind == Kind::zp ? 6000 : 500), clock_(clock), kind_(kind) {}
+    double goal_min = 1e9, goal_max = -1e9;  // every goal ever commanded, rad
 
     std::map<int, SimServo> servo;
     double speed = 6.0;        // rad/s each servo can turn
+    uint32_t reply_delay_us;   // the servo's turn-around before its reply starts
     int frames = 0;
     int move_frames = 0;
     int read_frames = 0;
@@ -48,8 +51,8 @@ public:
     size_t read(uint8_t* buf, size_t max) override {
         step();
         size_t n = 0;
-        while (n < max && !rx_.empty()) {
-            buf[n++] = rx_.front();
+        while (n < max && !rx_.empty() && static_cast<int32_t>(clock_->us - rx_.front().first) >= 0) {
+            buf[n++] = rx_.front().second;
             rx_.pop_front();
         }
         return n;
@@ -63,7 +66,12 @@ public:
     }
     size_t available() override {
         step();
-        return rx_.size();
+        size_t n = 0;
+        for (const auto& b : rx_) {
+            if (static_cast<int32_t>(clock_->us - b.first) < 0) break;
+            ++n;
+        }
+        return n;
     }
     void set_direction(bool tx) override {
         step();
@@ -76,6 +84,21 @@ public:
 
 private:
     uint32_t baud() const { return kind_ == Kind::zp ? 115200 : 1000000; }
+
+    template <class It>
+    void send_reply(It b, It e) {
+        uint32_t t = clock_->us + reply_delay_us;
+        const uint32_t byte_us = static_cast<uint32_t>(10 * 1000000ull / baud());
+        for (It i = b; i != e; ++i) {
+            t += byte_us;
+            rx_.push_back({t, static_cast<uint8_t>(*i)});
+        }
+    }
+
+    void note_goal(double g) {
+        goal_min = g < goal_min ? g : goal_min;
+        goal_max = g > goal_max ? g : goal_max;
+    }
 
     void step() {
         const uint32_t now = clock_->us;
@@ -127,6 +150,7 @@ private:
             ++move_frames;
             if (it == servo.end()) return;
             it->second.goal = zp_q(std::stoi(body.substr(1, 4)));
+            note_goal(it->second.goal);
             it->second.moves++;
             return;
         }
@@ -148,7 +172,7 @@ private:
             }
             std::string r(out);
             if (s.garble) r[4] = 'X';
-            rx_.insert(rx_.end(), r.begin(), r.end());
+            send_reply(r.begin(), r.end());
             return;
         }
         ++bad_frames;
@@ -207,7 +231,7 @@ private:
         f.insert(f.end(), params.begin(), params.end());
         f.push_back(chk(f));
         if (servo[id].garble) f.back() ^= 0x55;
-        rx_.insert(rx_.end(), f.begin(), f.end());
+        send_reply(f.begin(), f.end());
     }
 
     void ft_process(std::vector<uint8_t> f) {
@@ -231,6 +255,7 @@ private:
                     ++move_frames;
                     const int st = word(&f[k + 1], kind_ == Kind::sts ? 15 : 0);
                     it->second.goal = (st - centre()) * span() / steps();
+                    note_goal(it->second.goal);
                     it->second.moves++;
                 } else if (addr == 40 && dlen == 1) {
                     it->second.torque = f[k + 1] != 0;
@@ -282,7 +307,7 @@ private:
 
     FakeClock* clock_;
     Kind kind_;
-    std::deque<uint8_t> rx_;
+    std::deque<std::pair<uint32_t, uint8_t>> rx_;  // byte and the time it has arrived
     std::vector<uint8_t> tx_;
     bool dir_tx_ = false;
     uint32_t tx_end_us_ = 0;

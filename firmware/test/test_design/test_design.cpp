@@ -51,15 +51,12 @@ void check_derived(const DesignParams& p) {
     CHECK(std::fabs(to_mm(d.h) - e.h) < 2e-5);
     CHECK(std::fabs(to_mm(d.r_d) - e.r_d) < 2e-5);
     CHECK(std::fabs(to_mm(d.r1) - e.r1) < 2e-5);
-    CHECK(std::fabs(to_mm(d.mh) - p.m * to_mm(d.h)) < 1e-9);
-    CHECK(d.two_mh == 2 * d.mh);
+    // m*h and 2mh are rounded from h held to 2^-32 mm, not from the rounded h.
+    CHECK(std::fabs(to_mm(d.mh) - p.m * e.h) < 1e-5);
+    CHECK(std::fabs(to_mm(d.two_mh) - 2 * p.m * e.h) < 1e-5);
     CHECK(std::fabs(d.alpha / 268435456.0 - e.alpha) < 1e-8);
-    // Theta_max from the design's own (rounded) m*h and r_d: h carries its Q16.16 rounding m times.
-    const double bmin = p.beta_min / 268435456.0, bmax = p.beta_max / 268435456.0;
-    const double th = to_mm(d.mh) * (std::sin(bmax / 2) - std::sin(bmin / 2)) / to_mm(d.r_d);
     // sin(beta/2) to ~2 LSB of Q1.30 each, amplified by m h / r_d.
-    CHECK(std::fabs(d.theta_max / 268435456.0 - th) < 1e-8 + 4e-9 * to_mm(d.mh) / to_mm(d.r_d));
-    CHECK(std::fabs(th - e.theta_max) < 1e-5 * e.theta_max);
+    CHECK(std::fabs(d.theta_max / 268435456.0 - e.theta_max) < 1e-8 + 4e-9 * p.m * e.h / e.r_d);
     CHECK(d.theta_lim >= d.theta_max);  // equal only for the full range [0, pi]
     CHECK(d.beta_lo == p.beta_min - MIURA_BOUNDARY_TOL_QANG);
     CHECK(d.beta_hi == p.beta_max + MIURA_BOUNDARY_TOL_QANG);
@@ -153,16 +150,33 @@ TEST_CASE("rectangle tolerance is the rounding of decimal inputs") {
     CHECK_EQ(static_cast<int>(design_init(p, &d)), static_cast<int>(DesignError::rectangle));
 }
 
-TEST_CASE("reciprocals of the hot path agree with the lengths they stand for") {
+TEST_CASE("scales of the hot path agree with the exact geometry") {
+    const DesignParams p = design_default_params();
+    Design d{};
+    REQUIRE_EQ(static_cast<int>(design_init(p, &d)), 0);
+    const Expect e = expected(p);
+    const double mh = p.m * e.h;
+    // S of a side of length L (Q16.16) is L / 2mh.
+    CHECK(std::fabs(fx_scale(mm(100), d.inv_two_mh) - 100 / (2 * mh) * 1073741824.0) <= 1);
+    // The same with the IK's normalised lengths.
+    const int64_t l_n = static_cast<int64_t>(mm(100)) << d.len_shift;
+    CHECK(std::fabs(fx_scale(l_n, d.inv_two_mh_n) - 100 / (2 * mh) * 1073741824.0) <= 1);
+    CHECK((static_cast<int64_t>(d.two_mh) << d.len_shift) > (1 << 29));
+    CHECK((static_cast<int64_t>(d.two_mh) << d.len_shift) <= (1 << 30));
+    // Theta = mh (S2 - S1) / r_d for S2 - S1 = 1/2.
+    CHECK(std::fabs(fx_scale(Q30_ONE / 2, d.theta_per_ds) - mh * 0.5 / e.r_d * 268435456.0) <= 1);
+    // r_d Theta / 2mh for Theta = 1 rad.
+    CHECK(std::fabs(fx_scale(QANG_ONE, d.rd_over_two_mh) - e.r_d / (2 * mh) * 1073741824.0) <= 1);
+    // m h S for S = 1/2.
+    CHECK(std::fabs(fx_scale(Q30_ONE / 2, d.mh_per_s) - mh * 0.5 * 65536.0) <= 1);
+}
+
+TEST_CASE("derived values agree with the host's generated constants") {
     Design d{};
     REQUIRE_EQ(static_cast<int>(design_init(design_default_params(), &d)), 0);
-    // S of a side of length 2mh is one; of half that, one half.
-    CHECK(std::abs(fx_scale(d.two_mh, d.inv_two_mh) - Q30_ONE) <= 1);
-    CHECK(std::abs(fx_scale(d.mh, d.inv_two_mh) - Q30_ONE / 2) <= 1);
-    // Theta = mh (S2 - S1) / r_d for S2 - S1 = 1/2.
-    const double want = to_mm(d.mh) * 0.5 / to_mm(d.r_d) * 268435456.0;
-    CHECK(std::fabs(fx_scale(Q30_ONE / 2, d.theta_per_ds) - want) <= 2);
-    // r_d Theta / 2mh for Theta = 1 rad.
-    const double want2 = to_mm(d.r_d) / to_mm(d.two_mh) * 1073741824.0;
-    CHECK(std::fabs(fx_scale(QANG_ONE, d.rd_over_two_mh) - want2) <= 2);
+    CHECK(std::abs(d.h - MIURA_DEFAULT_H_Q16) <= 1);
+    CHECK(std::abs(d.mh - MIURA_DEFAULT_MH_Q16) <= 8);  // host: decimal a1, b1; here rounded
+    CHECK(std::abs(d.r_d - MIURA_DEFAULT_R_D_Q16) <= 1);
+    CHECK(std::abs(d.theta_max - MIURA_DEFAULT_THETA_MAX_QANG) <= 2000);
+    CHECK(std::abs(d.theta_lim - MIURA_DEFAULT_THETA_LIMIT_QANG) <= 2000);
 }

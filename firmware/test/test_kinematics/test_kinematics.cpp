@@ -36,10 +36,15 @@ DesignParams unit(int n, int m, double e_out, double h, double len, double bmin,
     return DesignParams{n, m, mm(a0), mm(b0), mm(a0 - dd), mm(b0 + dd), rad(deg(bmin)), rad(deg(bmax))};
 }
 
-// Reference model in double, on the design's own (rounded) m*h and r_d.
+// Reference model in double (model.md sections 1-4) for the design's parameters as given.
 struct Ref {
     double mh, rd;
-    explicit Ref(const Design& d) : mh(d.mh / kQ16), rd(d.r_d / kQ16) {}
+    explicit Ref(const Design& d) {
+        const double half = kPi / d.p.n;
+        const double e_out = (d.p.a0 - d.p.b0) / kQ16, e_in = (d.p.a1 - d.p.b1) / kQ16;
+        mh = d.p.m * (e_out - e_in) / (2 * std::tan(half));
+        rd = e_out / (2 * std::sin(half));
+    }
     void fk(double b1, double b2, double* x, double* y) const {
         const double s1 = std::sin(b1 / 2), s2 = std::sin(b2 / 2);
         const double s = mh * (s1 + s2), th = mh * (s2 - s1) / rd;
@@ -92,7 +97,7 @@ IkStatus ik_of(const Design& d, double b1, double b2, double* g1 = nullptr, doub
 TEST_CASE("straight tube: Theta = 0 gives equal angles and x = 0") {
     const Design d = make(design_default_params());
     for (double b = deg(5); b <= deg(120); b += deg(0.5)) {
-        const double y = 2 * d.mh / kQ16 * std::sin(b / 2);
+        const double y = 2 * Ref(d).mh * std::sin(b / 2);
         qang_t q1 = 0, q2 = 0;
         CHECK_STATUS(kin_ik(d, 0, mm(y), &q1, &q2), ok);
         CHECK(q1 == q2);
@@ -243,7 +248,7 @@ TEST_CASE("just inside and just outside each folding limit") {
 
 TEST_CASE("S limits and Theta_max name the limit crossed") {
     const Design d = make(design_default_params());
-    const double mh = d.mh / kQ16, rd = d.r_d / kQ16;
+    const double mh = Ref(d).mh, rd = Ref(d).rd;
     // Target of a pair of S values (possibly outside [0, 1]) through s and Theta.
     auto target = [&](double s1, double s2, double* x, double* y) {
         const double s = mh * (s1 + s2), th = mh * (s2 - s1) / rd;
@@ -293,14 +298,20 @@ TEST_CASE("status texts and beta range check") {
     CHECK_STATUS(kin_check_beta(d, mid, d.beta_hi + 1), beta2_above_max);
 }
 
-TEST_CASE("FK saturates out-of-range angles onto the widened range") {
+TEST_CASE("FK clamps angles onto the folding range, as the host does within the tolerance") {
     const Design d = make(design_default_params());
-    q16_t x1, y1, x2, y2;
+    q16_t x1, y1, x2, y2, x3, y3;
     kin_fk(d, INT32_MIN, INT32_MAX, &x1, &y1, nullptr, nullptr);
-    kin_fk(d, d.beta_lo, d.beta_hi, &x2, &y2, nullptr, nullptr);
+    kin_fk(d, d.p.beta_min, d.p.beta_max, &x2, &y2, nullptr, nullptr);
+    kin_fk(d, d.beta_lo, d.beta_hi, &x3, &y3, nullptr, nullptr);
     CHECK(x1 == x2);
     CHECK(y1 == y2);
+    CHECK(x3 == x2);
+    CHECK(y3 == y2);
     CHECK(x1 > 0);
+    // One LSB inside the range is not clamped.
+    kin_fk(d, d.p.beta_min + (1 << 12), d.p.beta_max, &x3, &y3, nullptr, nullptr);
+    CHECK(x3 != x2);
 }
 
 TEST_CASE("a folding range reaching 0 and 180 deg: reachable to the ends, resolution as documented") {
@@ -333,6 +344,7 @@ TEST_CASE("a folding range reaching 0 and 180 deg: reachable to the ends, resolu
     // Exactly straight and fully unfolded: S = 1 on both sides.
     qang_t q1 = 0, q2 = 0;
     CHECK_STATUS(kin_ik(d, 0, d.two_mh, &q1, &q2), ok);
-    CHECK(std::abs(q1 - QANG_PI) < rad(1e-4));
+    CHECK(std::abs(q1 - QANG_PI) <= 1);  // 2 * round(pi/2), one LSB from round(pi)
+    CHECK(std::abs(q2 - QANG_PI) <= 1);
     CHECK_STATUS(kin_ik(d, 0, d.two_mh + 64, &q1, &q2), s1_above_1);
 }

@@ -1,5 +1,6 @@
 // The jsmn wrapper: what must be refused as not-JSON (jsmn itself lets much of it through) and
 // what must be accepted.
+#define DOCTEST_CONFIG_NO_EXCEPTIONS_BUT_WITH_ALL_ASSERTS
 #include <doctest/doctest.h>
 
 #include <string.h>

@@ -1,4 +1,5 @@
 // Line assembly: limits counted with the newline, CRLF, and recovery after an overlong line.
+#define DOCTEST_CONFIG_NO_EXCEPTIONS_BUT_WITH_ALL_ASSERTS
 #include <doctest/doctest.h>
 
 #include <string>

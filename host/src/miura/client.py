@@ -12,7 +12,7 @@ import json
 import math
 from collections import defaultdict
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any, Callable, Iterable
 
 from miura.constants import PROTO_MAJOR
 from miura.transport.base import Transport
@@ -215,3 +215,22 @@ class Client:
     def wait_idle(self, timeout: float = 10.0, poll: float = 0.02) -> dict[str, Any]:
         """Wait until the controller leaves moving/grasping; the final status."""
         return self.wait_state(lambda s: s.get("state") not in ("moving", "grasping"), timeout, poll)
+
+    def play(self, requests: Iterable[dict[str, Any]], sample: Callable[[float], None] | None = None,
+             period: float = 0.01) -> None:
+        """Send timed motion requests ({"cmd": "beta", ..., "ms": N}) back to back, each when the
+        previous one's planned time is up, calling sample(now) every `period` seconds meanwhile.
+        Requests go out on time, so they feed the watchdog; a heartbeat covers longer gaps."""
+        last = self.t.now()
+        for req in requests:
+            args = {k: v for k, v in req.items() if k != "cmd"}
+            planned = self.request(str(req["cmd"]), **args).get("ms", 0)
+            last = self.t.now()
+            end = last + int(planned) / 1000.0
+            while self.t.now() < end:
+                self.t.wait(min(period, end - self.t.now()))
+                if sample is not None:
+                    sample(self.t.now())
+                if self.t.now() - last > 0.4:
+                    self.heartbeat()
+                    last = self.t.now()

@@ -45,6 +45,7 @@ from pathlib import Path
 
 import numpy as np
 import numpy.typing as npt
+from tqdm import tqdm
 
 from miura.constants import BOUNDARY_TOL_DEG
 from miura.model.design import Design, DesignError, load_design
@@ -58,6 +59,7 @@ DEFAULT_SEED = 20240607
 GRID_POINTS = 41  # per axis of the folding box
 PLANE_POINTS = 61  # per axis of the plane grid
 NEAR_DIAGONAL_RAD = (1e-6, -1e-6, 1e-9, -1e-9)
+PROGRESS_MIN_ROWS = 100_000
 # Offsets from a limit in tolerances, positive = outward.
 LIMIT_STEPS = (0.0, 0.5, 2.0, -0.5, -2.0)
 
@@ -128,9 +130,17 @@ def _fmt(v: float) -> str:
 
 def _rows(case: str, cols: list[FloatArray], status: npt.NDArray[np.int8], tags: list[str]) -> list[str]:
     out = []
-    for i, tag in enumerate(tags):
-        vals = ",".join(_fmt(float(c[i])) for c in cols)
-        out.append(f"{case},{vals},{int(status[i])},{tag}")
+    table = np.column_stack(cols).tolist()
+    codes = status.tolist()
+    # Formatting is the slow part (~8 us a case): show progress for large --count.
+    for vals, code, tag in tqdm(
+        zip(table, codes, tags, strict=True),
+        total=len(tags),
+        desc=f"{case} cases",
+        unit="case",
+        disable=len(tags) < PROGRESS_MIN_ROWS,
+    ):
+        out.append(f"{case},{','.join(_fmt(v) for v in vals)},{code},{tag}")
     return out
 
 

@@ -10,7 +10,7 @@ q30_t design_half_sine(qang_t beta) {
 }
 
 q16_t design_side_length(const Design& d, qang_t beta) {
-    return fx_mul_shift(d.two_mh, design_half_sine(beta), 30);
+    return fx_scale(2 * static_cast<int64_t>(design_half_sine(beta)), d.mh_per_s);
 }
 
 namespace {
@@ -19,18 +19,24 @@ bool length_ok(q16_t v) {
     return v > 0 && v <= DESIGN_MAX_LENGTH;
 }
 
-// m h (S_hi - S_lo) / r_d in Q3.28 (64-bit division: configuration time only).
-qang_t bend_range(q16_t mh, q16_t r_d, qang_t beta_lo, qang_t beta_hi) {
+// m h (S_hi - S_lo) / r_d in Q3.28, through the same scale as the FK's Theta.
+qang_t bend_range(const Scale& theta_per_ds, qang_t beta_lo, qang_t beta_hi) {
     const q30_t s_lo = beta_lo <= 0 ? 0 : design_half_sine(beta_lo);
     const q30_t s_hi = beta_hi >= QANG_PI ? Q30_ONE : design_half_sine(beta_hi);
-    const int64_t num = static_cast<int64_t>(mh) * (s_hi - s_lo);  // Q.46
-    return static_cast<qang_t>((num / r_d + 2) >> 2);                 // Q.30 -> Q3.28
+    return fx_scale(static_cast<int64_t>(s_hi) - s_lo, theta_per_ds);
 }
 
-// v / (2 sin) with sin in Q1.30: Q16.16 lengths of the polygon (configuration time only).
-q16_t over_two_sin(int64_t v_q46, q30_t sin_half) {
+// v / (2 sin) to 2^-32 mm, for v in Q.46 (a Q16.16 length times a Q1.30 factor) and sin in Q1.30;
+// two 64-bit divisions so that nothing overflows (configuration time only).
+int64_t over_two_sin_q32(int64_t v_q46, q30_t sin_half) {
     const int64_t den = 2 * static_cast<int64_t>(sin_half);
-    return fx_sat32((v_q46 + den / 2) / den);
+    const int64_t q = v_q46 / den;
+    const int64_t r = v_q46 % den;
+    return (q << 16) + ((r << 16) + den / 2) / den;
+}
+
+q16_t q32_to_q16(int64_t v) {
+    return fx_sat32(fx_rshift_round(v, 16));
 }
 
 }  // namespace
@@ -62,34 +68,40 @@ DesignError design_init(const DesignParams& p, Design* out) {
     q30_t sin_h;
     q30_t cos_h;
     fx_sincos(half, &sin_h, &cos_h);
-    // h = (e_out - e_in) / (2 tan(pi/n)) = (e_out - e_in) cos / (2 sin)
-    d.h = over_two_sin(static_cast<int64_t>(e_out - e_in) * cos_h, sin_h);
-    d.r_d = over_two_sin(static_cast<int64_t>(e_out) << 30, sin_h);
-    d.r1 = over_two_sin(static_cast<int64_t>(e_in) << 30, sin_h);
-    const int64_t two_mh = 2 * static_cast<int64_t>(p.m) * d.h;
-    if (two_mh < DESIGN_MIN_SIZE || two_mh > DESIGN_MAX_SIZE) return DesignError::size;
-    if (d.r_d < DESIGN_MIN_SIZE || d.r_d > DESIGN_MAX_SIZE) return DesignError::radius;
-    d.two_mh = static_cast<q16_t>(two_mh);
-    d.mh = static_cast<q16_t>(two_mh / 2);
+    // h = (e_out - e_in) / (2 tan(pi/n)) = (e_out - e_in) cos / (2 sin); lengths here are Q.32.
+    const int64_t h32 = over_two_sin_q32(static_cast<int64_t>(e_out - e_in) * cos_h, sin_h);
+    const int64_t rd32 = over_two_sin_q32(static_cast<int64_t>(e_out) << 30, sin_h);
+    const int64_t r1_32 = over_two_sin_q32(static_cast<int64_t>(e_in) << 30, sin_h);
+    const int64_t mh32 = p.m * h32;  // <= 1000 * 2^43: no overflow
+    constexpr int64_t kMin32 = static_cast<int64_t>(DESIGN_MIN_SIZE) << 16;
+    constexpr int64_t kMax32 = static_cast<int64_t>(DESIGN_MAX_SIZE) << 16;
+    if (2 * mh32 < kMin32 || 2 * mh32 > kMax32) return DesignError::size;
+    if (rd32 < kMin32 || rd32 > kMax32) return DesignError::radius;
+    d.h = q32_to_q16(h32);
+    d.r_d = q32_to_q16(rd32);
+    d.r1 = q32_to_q16(r1_32);
+    d.mh = q32_to_q16(mh32);
+    d.two_mh = q32_to_q16(2 * mh32);
+
+    d.len_shift = 0;
+    while ((2 * mh32 >> 16 << (d.len_shift + 1)) <= (static_cast<int64_t>(1) << 30)) {
+        ++d.len_shift;  // at most 14: 2mh >= 1 mm
+    }
+    // Sizes are bounded, so every scale lies well inside fx_make_scale's range.
+    const uint64_t two_mh32 = static_cast<uint64_t>(2 * mh32);
+    const bool scales_ok =
+        fx_make_scale(static_cast<uint64_t>(1) << (46 - d.len_shift), two_mh32, 0, &d.inv_two_mh_n) &&
+        fx_make_scale(static_cast<uint64_t>(1) << 46, two_mh32, 0, &d.inv_two_mh) &&
+        fx_make_scale(static_cast<uint64_t>(rd32), two_mh32, 2, &d.rd_over_two_mh) &&
+        fx_make_scale(static_cast<uint64_t>(mh32), static_cast<uint64_t>(rd32), -2, &d.theta_per_ds) &&
+        fx_make_scale(static_cast<uint64_t>(mh32), static_cast<uint64_t>(1) << 46, 0, &d.mh_per_s);
+    if (!scales_ok) return DesignError::size;
 
     d.beta_lo = p.beta_min - MIURA_BOUNDARY_TOL_QANG;
     d.beta_hi = p.beta_max + MIURA_BOUNDARY_TOL_QANG;
-    d.theta_max = bend_range(d.mh, d.r_d, p.beta_min, p.beta_max);
-    d.theta_lim = bend_range(d.mh, d.r_d, d.beta_lo, d.beta_hi);
+    d.theta_max = bend_range(d.theta_per_ds, p.beta_min, p.beta_max);
+    d.theta_lim = bend_range(d.theta_per_ds, d.beta_lo, d.beta_hi);
     if (d.theta_lim > 2 * FX_ARC_U_MAX) return DesignError::theta_max;
-
-    d.len_shift = 0;
-    while ((static_cast<int64_t>(d.two_mh) << (d.len_shift + 1)) <= (static_cast<int64_t>(1) << 30)) {
-        ++d.len_shift;  // at most 14: two_mh >= 2^16
-    }
-    // Sizes are bounded above, so every scale lies well inside fx_make_scale's range.
-    const bool scales_ok =
-        fx_make_scale(static_cast<uint64_t>(1) << 30, static_cast<uint64_t>(d.two_mh) << d.len_shift, 0,
-                      &d.inv_two_mh_n) &&
-        fx_make_scale(static_cast<uint64_t>(1) << 30, static_cast<uint64_t>(d.two_mh), 0, &d.inv_two_mh) &&
-        fx_make_scale(static_cast<uint64_t>(d.r_d), static_cast<uint64_t>(d.two_mh), 2, &d.rd_over_two_mh) &&
-        fx_make_scale(static_cast<uint64_t>(d.mh), static_cast<uint64_t>(d.r_d), -2, &d.theta_per_ds);
-    if (!scales_ok) return DesignError::size;
     *out = d;
     return DesignError::ok;
 }

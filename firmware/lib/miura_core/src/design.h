@@ -58,7 +58,10 @@ struct Design {
     Scale inv_two_mh_n;  // S (Q1.30) = L (Q16.(16+len_shift)) * inv_two_mh_n
     Scale rd_over_two_mh;  // (r_d Theta / 2mh) (Q1.30) = Theta (Q3.28) * this
     Scale theta_per_ds;    // Theta (Q3.28) = (S2 - S1) (Q1.30) * this, i.e. m h / r_d / 4
+    Scale mh_per_s;        // m h S (Q16.16) = S (Q1.30) * this
 };
+// The scales are derived from h and r_d held to 2^-32 mm, not from the Q16.16 fields above: m
+// times the rounding of h would move m*h by up to 1e-4 mm and beta by 3e-6 rad near beta_max.
 
 enum class DesignError : uint8_t {
     ok,

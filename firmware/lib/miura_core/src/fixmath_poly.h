@@ -1,7 +1,8 @@
 // Minimax polynomial coefficients of fixmath.cpp, and the one Horner evaluator they share.
 // Internal header: include fixmath.h instead.
 //
-// Every polynomial is in t = (reduced argument)^2 scaled into [0, 1], given in Q2.30; the
+// Every polynomial is in t = (reduced argument)^2 scaled into [0, 1], given in Q2.30, and has its
+// value at t = 0 pinned to exactly 1 (no error for a straight tube or a tiny angle); the
 // coefficients are Q2.30 (value = raw / 2^30) except kUOverSinU, which is Q3.29 because u/sin(u)
 // reaches 2.2. The literals are printed by firmware/lib/miura_core/tools/fit_poly.py (Lawson's
 // weighted minimax fit, then rounding and an exact emulation of fx_horner); its printed error is
@@ -14,21 +15,18 @@
 namespace miura {
 namespace poly {
 
-// atan(r)/r, t = r^2 in [0, 1]; degree 9, |atan error| <= 3.4e-9 rad.
-constexpr int32_t kAtan[] = {1073741803, -357912299, 214710105, -152978388, 116801741,
-                             -88194591,  59085968,   -30591733, 10272851,   -1620601};
-// asin(w)/w, t = w^2 in [0, 1/4]; degree 6, |asin error| <= 4.4e-10 rad.
-constexpr int32_t kAsin[] = {1073741826, 178956653, 80543897, 47692383,
-                             34867057,   13224360,  43082305};
-// sin(r)/r, t = r^2 in [0, (pi/4)^2]; degree 4, |sin error| <= 6.8e-10.
-constexpr int32_t kSin[] = {1073741824, -178956970, 8947841, -213016, 2914};
-// cos(r), t = r^2 in [0, (pi/4)^2]; degree 4, |cos error| <= 8.9e-10.
-constexpr int32_t kCos[] = {1073741824, -536870908, 44739189, -1491064, 26178};
-// u/sin(u) (Q3.29), t = u^2 / 4 in [0, 1]; degree 9, relative error <= 6.0e-9.
-constexpr int32_t kUOverSinU[] = {536870910, 357914431, 167010177, 70655169, 27525254,
-                                  16555683,  -5618925,  15236205,  -8837530, 3536375};
-// sin(u)/u, t = u^2 / 4 in [0, 1]; degree 5, |error| <= 2.1e-9.
-constexpr int32_t kSinc[] = {1073741824, -715827859, 143165304, -13633648, 755220, -25502};
+// atan(r)/r, t = r^2 in [0, 1]; degree 9, |atan error| <= 2.6e-9 rad.
+constexpr int32_t kAtan[] = {1073741824, -357913185, 214722809, -153066861, 117148186, -89010511, 60266103, -31617782, 10764851, -1720579};
+// asin(w)/w, t = w^2 in [0, 1/4]; degree 6, |asin error| <= 4.0e-10 rad.
+constexpr int32_t kAsin[] = {1073741824, 178956827, 80539381, 47746271, 34542525, 14184975, 41970975};
+// sin(r)/r, t = r^2 in [0, (pi/4)^2]; degree 4, |sin error| <= 7.1e-10.
+constexpr int32_t kSin[] = {1073741824, -178956970, 8947843, -213020, 2916};
+// cos(r), t = r^2 in [0, (pi/4)^2]; degree 4, |cos error| <= 9.6e-10.
+constexpr int32_t kCos[] = {1073741824, -536870909, 44739196, -1491080, 26189};
+// u/sin(u) (Q3.29), t = u^2 / 4 in [0, 1]; degree 9, relative error <= 6.2e-9.
+constexpr int32_t kUOverSinU[] = {536870912, 357914268, 167013245, 70629382, 27641336, 16250923, -5137782, 14786486, -8608327, 3487305};
+// sin(u)/u, t = u^2 / 4 in [0, 1]; degree 5, |error| <= 2.2e-9.
+constexpr int32_t kSinc[] = {1073741824, -715827866, 143165344, -13633741, 755314, -25536};
 
 // Sum of |c|: bounds every partial Horner sum for t in [0, 1], so below 2^31 nothing overflows.
 template <int N>

@@ -88,10 +88,10 @@ IkStatus kin_ik(const Design& d, q16_t x, q16_t y, qang_t* beta1, qang_t* beta2)
 }
 
 void kin_fk(const Design& d, qang_t beta1, qang_t beta2, q16_t* x, q16_t* y, qang_t* theta, q16_t* s) {
-    const q30_t s1 = design_half_sine(saturate(beta1, d.beta_lo, d.beta_hi));
-    const q30_t s2 = design_half_sine(saturate(beta2, d.beta_lo, d.beta_hi));
+    const q30_t s1 = design_half_sine(saturate(beta1, d.p.beta_min, d.p.beta_max));
+    const q30_t s2 = design_half_sine(saturate(beta2, d.p.beta_min, d.p.beta_max));
     // s = m h (S1 + S2); Theta = m h (S2 - S1) / r_d.
-    const q16_t arc = fx_sat32(fx_rshift_round(static_cast<int64_t>(d.mh) * (static_cast<int64_t>(s1) + s2), 30));
+    const q16_t arc = fx_scale(static_cast<int64_t>(s1) + s2, d.mh_per_s);
     const qang_t th = fx_scale(static_cast<int64_t>(s2) - s1, d.theta_per_ds);  // odd in (s2 - s1)
     // With u = Theta/2: x = s (1 - cos Theta)/Theta = s sinc(u) sin(u), y = s sin(Theta)/Theta =
     // s sinc(u) cos(u); s sinc(u) is the chord, finite and smooth through Theta = 0.

@@ -51,8 +51,9 @@ IkStatus kin_ik(const Design& d, q16_t x, q16_t y, qang_t* beta1, qang_t* beta2)
 IkStatus kin_check_beta(const Design& d, qang_t beta1, qang_t beta2);
 
 // Tip (x, y) (Q16.16), bending angle Theta (Q3.28) and arc length s (Q16.16) of a pair of folding
-// angles. Angles outside [beta_min - tol, beta_max + tol] are saturated to it (check them first with
-// kin_check_beta): that keeps |Theta| inside the domain of the arc polynomials. Outs may be null.
+// angles. Angles are saturated to [beta_min, beta_max]: within the tolerance that is the clamping
+// the host and the protocol apply; beyond it the caller must refuse them first (kin_check_beta).
+// The saturation also keeps |Theta| inside the domain of the arc polynomials. Outs may be null.
 void kin_fk(const Design& d, qang_t beta1, qang_t beta2, q16_t* x, q16_t* y, qang_t* theta, q16_t* s);
 
 }  // namespace miura

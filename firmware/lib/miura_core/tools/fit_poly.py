@@ -38,8 +38,11 @@ def horner_fixed(coef, t_raw):
 
 
 def fit(name, f, w, hi, deg, frac_bits, scale):
-    """f(t) on t in [0, hi]; stored polynomial is in x = t / scale (scale a power of two)."""
-    c = lawson(lambda x: f(x * scale), w=lambda x: w(x * scale), lo=0.0, hi=hi / scale, deg=deg)
+    """f(t) on t in [0, hi], f(0) = 1 kept exact (so a straight tube and tiny angles carry no
+    polynomial error); stored polynomial is in x = t / scale (scale a power of two)."""
+    g = lambda x: (f(x * scale) - 1.0) / np.maximum(x, 1e-300)
+    c = lawson(g, w=lambda x: w(x * scale) * x, lo=1e-9, hi=hi / scale, deg=deg - 1)
+    c = np.concatenate([[1.0], c])
     raw = [int(round(v * (1 << frac_bits))) for v in c]
     x = np.linspace(0, hi / scale, 3001)
     xr = np.array([int(round(v * Q30)) for v in x], dtype=object)

@@ -12,10 +12,15 @@
 #include "fixed.h"
 #include "hal.h"
 #include "kinematics.h"
+#include "grasp/grasp.h"
+#include "motion/traj.h"
+#include "safety/safety.h"
+#include "servo/servo_bus.h"
+#include "servo/servo_feetech.h"
+#include "servo/servo_sched.h"
+#include "servo/servo_zp.h"
 
 namespace miura {
-
-class ControllerImpl;
 
 class Controller {
 public:
@@ -54,10 +59,61 @@ public:
     const Design& design() const;
 
 private:
-    // Fixed-size storage for the implementation, so that the header needs no internals and
-    // nothing is allocated. Checked with a static_assert in controller.cpp.
-    alignas(8) uint8_t impl_buf_[4096];
-    ControllerImpl* impl_;
+    // Per servo: what the loop decided from its feedback.
+    struct ServoRt {
+        qang_t set_q;          // last target handed to the scheduler
+        ServoFault fault;
+        bool cond;             // contact condition (error or load beyond threshold)
+        uint32_t cond_since_ms;
+        uint32_t seen_reads;
+    };
+    struct SegRt {
+        bool moving;
+        bool contact;
+        bool est_ok;
+        qang_t est[2];
+    };
+
+    Err apply_config(const Config& c, bool initial);
+    bool structure_same(const Config& a, const Config& b) const;
+    const ServoProtocol* protocol() const;
+    Err motion_gate(uint8_t seg) const;
+    Err check_targets(uint8_t seg, qang_t b1, qang_t b2) const;
+    Err start_move(uint8_t seg, qang_t b1, qang_t b2, int32_t ms, int32_t* planned_ms);
+    void plan_internal(uint8_t seg, qang_t b1, qang_t b2, int32_t ms);
+    void on_read(uint8_t i, uint32_t now_ms);
+    void servo_fault(uint8_t i, ServoFault f);
+    void trip(FaultReason r, uint8_t servo_id);
+    void hold_all();
+    void loop_step(uint32_t now_ms);
+    void grasp_step(uint32_t now_ms);
+    void update_estimates();
+    void emit_simple(EventKind k, int8_t seg, bool flag, int32_t value);
+    void grasp_limits(GraspLimits* lim) const;
+
+    Clock* clock_ = nullptr;
+    HalfDuplex* io_ = nullptr;
+    Storage* storage_ = nullptr;
+    EventSink* events_ = nullptr;
+    bool began_ = false;
+    Config cfg_{};
+    Design design_{};
+    bool defaulted_ = false;
+    ZpProtocol zp_;
+    FeetechProtocol ft_;
+    ServoBus bus_;
+    ServoScheduler sched_;
+    Safety safety_;
+    Grasp grasp_;
+    Traj traj_[MIURA_MAX_SEG];
+    SegRt seg_[MIURA_MAX_SEG] = {};
+    ServoRt srv_[MIURA_MAX_SERVO] = {};
+    uint32_t period_us_ = 10000;
+    uint32_t next_step_us_ = 0;
+    uint32_t overruns_ = 0;
+    uint32_t start_ms_ = 0;
+    uint32_t now_ms_ = 0;
+    uint32_t last_telemetry_ms_ = 0;
 };
 
 }  // namespace miura

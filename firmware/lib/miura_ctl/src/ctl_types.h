@@ -41,12 +41,16 @@ struct GraspParams {
     uint8_t fingers;    // bit mask of fingers taking part; 0 = all
 };
 
+// close_theta meaning "the finger's limit".
+constexpr qang_t GRASP_CLOSE_AT_LIMIT = INT32_MIN;
+
 // Fills p with the defaults: config values, open at Theta 0, close at the finger's limit.
 void grasp_params_default(GraspParams* p);
 
 struct SegStatus {
     qang_t beta[2];     // estimate from servo feedback
     qang_t target[2];   // folding angles of the final target
+    qang_t setpoint[2]; // where the trajectory is now
     q16_t x, y;         // tip from beta
     bool contact;
     bool moving;

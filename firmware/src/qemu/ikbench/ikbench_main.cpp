@@ -12,6 +12,7 @@
 #include "design.h"
 #include "ik_double.h"
 #include "ikbench_input.h"
+#include "ikbench_profile.h"
 #include "kinematics.h"
 #include "systick.h"
 
@@ -56,7 +57,7 @@ void write_field(int32_t v) {
     qemu::uart0_write_i32(v);
 }
 
-void write_hex_field(double v) {
+[[maybe_unused]] void write_hex_field(double v) {
     uint64_t bits;
     memcpy(&bits, &v, sizeof bits);
     qemu::uart0_put(' ');
@@ -97,6 +98,8 @@ int main() {
     for (uint32_t i = 0; i < count; ++i) {
         [[maybe_unused]] const miura::q16_t x = in->target[i][0];
         [[maybe_unused]] const miura::q16_t y = in->target[i][1];
+        [[maybe_unused]] bool profile_after = false;
+        [[maybe_unused]] miura::qang_t pb1 = 0, pb2 = 0;
         uart0_write("R");
         write_field(static_cast<int32_t>(i));
 #if IKB_WITH_FIXED
@@ -111,6 +114,13 @@ int main() {
             write_field(b1);
             write_field(b2);
             write_field(static_cast<int32_t>(qemu::systick_elapsed(t0, t1)));
+#if IKB_WITH_DOUBLE
+            if (st == miura::IkStatus::ok) {
+                profile_after = true;
+                pb1 = b1;
+                pb2 = b2;
+            }
+#endif
         }
 #endif
 #if IKB_WITH_DOUBLE
@@ -133,6 +143,11 @@ int main() {
         }
 #endif
         uart0_write("\r\n");
+#if IKB_WITH_FIXED && IKB_WITH_DOUBLE
+        if (profile_after) {
+            ikbench::profile_components(i, x, y, pb1, pb2);
+        }
+#endif
     }
     uart0_write("D\r\n");
     return 0;

@@ -19,6 +19,9 @@ from miura.planning.plan import Limits, PlanError, beta_commands, check_plannabl
 from miura.planning.timing import TimingError
 from miura.planning.waypoints import PathUnreachable
 
+# Warn when whole-ms rounding of the steps lengthens the plan by more than this fraction.
+ROUNDING_WARN = 0.05
+
 
 def point(text: str) -> tuple[float, float]:
     parts = text.split(",")
@@ -100,6 +103,12 @@ def _handler(args: argparse.Namespace) -> int:
 
         plot_plan(design, plan, args.plot, title=f"{design.name}: plan {args.shape}")
     result = plan_to_dict(design, plan, args.seg)
+    stretch = result["commands_ms_total"] / 1000.0 - plan.duration
+    if plan.duration > 0.0 and stretch > ROUNDING_WARN * plan.duration:
+        sys.stderr.write(
+            f"miura: warning: rounding each step up to whole ms adds {stretch:.3f} s to the {plan.duration:.3f} s plan; "
+            "fewer --steps keeps the commands closer to it\n"
+        )
     if wants_json(args):
         sys.stdout.write(json.dumps(result) + "\n")
     elif args.csv:
@@ -135,11 +144,11 @@ def _common(p: argparse.ArgumentParser) -> None:
 
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    plan = subparsers.add_parser("plan", help="timed folding-angle plan of a line or arc path")
+    plan = subparsers.add_parser("plan", help="timed folding-angle plan of a line or arc path", description=__doc__)
     shapes = plan.add_subparsers(dest="shape", metavar="SHAPE", required=True)
     line = shapes.add_parser("line", help="straight line from --from to --to")
-    line.add_argument("--from", dest="start", type=point, required=True, metavar="X,Y")
-    line.add_argument("--to", dest="end", type=point, required=True, metavar="X,Y")
+    line.add_argument("--from", dest="start", type=point, required=True, metavar="X,Y", help="start (mm); negative: --from=-20,150")
+    line.add_argument("--to", dest="end", type=point, required=True, metavar="X,Y", help="end (mm)")
     _common(line)
     arc = shapes.add_parser("arc", help="arc by --center/--radius/--start/--end, or --from/--through/--to")
     arc.add_argument("--center", type=point, metavar="X,Y")

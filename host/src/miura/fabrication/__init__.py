@@ -6,4 +6,5 @@ dxf_writer      the pattern as DXF, one layer per line kind
 folded_mesh     the tube folded to a folding angle, as a triangle mesh
 mesh_io         STL (binary, ASCII) and OBJ writers and readers
 mesh_topology   welding and edge counts: is the mesh closed
+preview         PNG previews of both (matplotlib)
 """

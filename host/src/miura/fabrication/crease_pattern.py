@@ -99,8 +99,8 @@ class _Builder:
         self.role += [role] * len(p2)
 
 
-def _pts(x: FloatArray, y: FloatArray) -> FloatArray:
-    xx, yy = np.broadcast_arrays(x, y)
+def _pts(x: npt.ArrayLike, y: npt.ArrayLike) -> FloatArray:
+    xx, yy = np.broadcast_arrays(np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64))
     return np.column_stack([xx.ravel(), yy.ravel()])
 
 

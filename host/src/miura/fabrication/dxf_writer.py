@@ -9,8 +9,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import ezdxf
 from ezdxf import units
+from ezdxf.document import Drawing
+from ezdxf.filemanagement import new
 
 from miura.fabrication.crease_pattern import CreasePattern, LineKind
 from miura.model.design import Design
@@ -24,8 +25,8 @@ LAYERS: dict[LineKind, tuple[int, str]] = {
 LTSCALE = 2.5
 
 
-def pattern_dxf(design: Design, cp: CreasePattern) -> ezdxf.document.Drawing:
-    doc = ezdxf.new("R2010", setup=True)
+def pattern_dxf(design: Design, cp: CreasePattern) -> Drawing:
+    doc = new("R2010", setup=True)
     doc.units = units.MM
     doc.header["$MEASUREMENT"] = 1
     doc.header["$LTSCALE"] = LTSCALE

@@ -71,10 +71,10 @@ def folded_tube(design: Design, beta: float, caps: bool = False) -> TriMesh:
     turn = design.facet_rotation(b)
     phi = 2.0 * np.pi * np.arange(n) / n
     rings = []
-    for j in range(m + 1):
-        rings.append(_ring(design.r_d, phi, j * dz))
-        if j < m:
-            rings.append(_ring(design.r1, phi + turn, (j + 0.5) * dz))
+    for row in range(m + 1):
+        rings.append(_ring(design.r_d, phi, row * dz))
+        if row < m:
+            rings.append(_ring(design.r1, phi + turn, (row + 0.5) * dz))
     vertices = np.vstack(rings)
 
     i = np.arange(n)[None, :]

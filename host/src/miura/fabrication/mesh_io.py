@@ -27,7 +27,7 @@ class MeshFormatError(ValueError):
 def face_normals(triangles: FloatArray) -> FloatArray:
     n = np.cross(triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0])
     norm = np.linalg.norm(n, axis=1, keepdims=True)
-    return np.divide(n, norm, out=np.zeros_like(n), where=norm > 0.0)
+    return np.asarray(np.divide(n, norm, out=np.zeros_like(n), where=norm > 0.0), dtype=np.float64)
 
 
 def write_stl(mesh: TriMesh, out: str | Path, ascii: bool = False, name: str = "miura_tube") -> None:

@@ -37,7 +37,7 @@ def undirected_edges(faces: IntArray) -> tuple[IntArray, IntArray]:
 
 def boundary_edges(faces: IntArray) -> IntArray:
     edges, counts = undirected_edges(faces)
-    return edges[counts == 1]
+    return np.asarray(edges[counts == 1], dtype=np.int64)
 
 
 def consistently_oriented(faces: IntArray) -> bool:

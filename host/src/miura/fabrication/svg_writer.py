@@ -16,6 +16,7 @@ from miura.model.design import Design
 
 MARGIN_MM = 10.0
 LEGEND_MM = 26.0
+LEGEND_ENTRY_MM = 80.0  # four entries side by side: the three line kinds and the glue tab
 STROKE_MM = 0.35
 
 STYLES: dict[LineKind, dict[str, str]] = {
@@ -49,7 +50,7 @@ def _text(parent: ET.Element, x: float, y: float, text: str, size: float = 3.5) 
 
 def pattern_svg(design: Design, cp: CreasePattern) -> ET.ElementTree:
     ox = oy = MARGIN_MM
-    total_w = cp.width + cp.tab + 2.0 * MARGIN_MM
+    total_w = max(cp.width + cp.tab, 4.0 * LEGEND_ENTRY_MM) + 2.0 * MARGIN_MM
     total_h = cp.height + 2.0 * MARGIN_MM + LEGEND_MM
     svg = ET.Element(
         "svg",
@@ -84,12 +85,12 @@ def pattern_svg(design: Design, cp: CreasePattern) -> ET.ElementTree:
     legend = ET.SubElement(svg, "g", {"id": "legend"})
     ly = oy + cp.height + 8.0
     for i, kind in enumerate(LineKind):
-        x = ox + i * 70.0
+        x = ox + i * LEGEND_ENTRY_MM
         style = {"fill": "none", "stroke-width": _f(STROKE_MM), **STYLES[kind]}
         sample = ET.SubElement(legend, "g", style)
         _line(sample, x, ly, x + 14.0, ly)
         _text(legend, x + 17.0, ly + 1.2, LABELS[kind])
-    swatch_x = ox + 3 * 70.0
+    swatch_x = ox + 3 * LEGEND_ENTRY_MM
     ET.SubElement(
         legend,
         "rect",

@@ -387,7 +387,11 @@ def default_design_text(kind: str = "gripper") -> str:
 
 
 def load_design(path: str | Path | None = None, kind: str = "gripper") -> Design:
-    """Load and validate a design file; None loads the packaged default for ``kind``."""
+    """Load and validate a design file; None loads the packaged default for ``kind``.
+
+    ``kind`` only picks the packaged file: a given file says its own kind. A missing or
+    unreadable file raises OSError; a malformed or invalid one DesignError.
+    """
     if path is None:
         text = default_design_text(kind)
     else:

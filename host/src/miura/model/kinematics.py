@@ -110,6 +110,8 @@ def fk_xy_into(
     np.subtract(b, a, out=a)
     np.multiply(a, 0.5 * design.mh / design.r_d, out=a)  # u = Theta / 2
     np.sin(a, out=b)
+    # np.cos, not sqrt(1 - sin^2): the latter is only 12% faster overall, and would make a
+    # pose's last bits depend on the rest of its chunk (the shortcut needs |u| < pi/2).
     np.cos(a, out=y_out)
     _sinc_into(b, a, a)
     np.multiply(x_out, a, out=x_out)
@@ -183,28 +185,21 @@ def ik_solve(design: Design, x: FloatArray, y: FloatArray) -> IkSolution:
     with np.errstate(invalid="ignore"):
         beta1 = 2.0 * np.arcsin(s1)
         beta2 = 2.0 * np.arcsin(s2)
-    lo = design.beta_min - BOUNDARY_TOL_RAD
-    hi = design.beta_max + BOUNDARY_TOL_RAD
     on_axis = x == 0.0
-    # Later conditions first, so that the earliest failing one in IkStatus order wins.
-    status = np.zeros(u.shape, dtype=np.int8)
+    # Later conditions overwrite earlier ones, so that the first failing one in IkStatus order wins.
+    status = beta_status(design, beta1, beta2)
     checks = (
-        (IkStatus.beta2_above_max, beta2 > hi),
-        (IkStatus.beta2_below_min, beta2 < lo),
-        (IkStatus.beta1_above_max, beta1 > hi),
-        (IkStatus.beta1_below_min, beta1 < lo),
         (IkStatus.s2_above_1, s2 > 1.0),
         (IkStatus.s2_below_0, s2 < 0.0),
         (IkStatus.s1_above_1, s1 > 1.0),
         (IkStatus.s1_below_0, s1 < 0.0),
         (IkStatus.theta_max, np.abs(theta) > theta_limit(design)),
         (IkStatus.behind_base, on_axis & (y < 0.0)),
-        (IkStatus.origin, on_axis & (y == 0.0)),
+        # A NaN coordinate is no target at all; the protocol refuses it as bad_arg before IK.
+        (IkStatus.origin, (on_axis & (y == 0.0)) | np.isnan(x) | np.isnan(y)),
     )
     for code, cond in checks:
         status[cond] = code
-    # NaN inputs fail every comparison above; refuse them rather than report ok.
-    status[(status == 0) & ~(np.isfinite(beta1) & np.isfinite(beta2))] = IkStatus.origin
     return IkSolution(theta, s, s1, s2, beta1, beta2, status)
 
 
@@ -286,19 +281,16 @@ def check_betas(design: Design, beta1: float, beta2: float) -> tuple[float, floa
 
     Raises Unreachable(beta{i}_below_min / _above_max) like IK does for the same angles.
     """
-    lo = design.beta_min - BOUNDARY_TOL_RAD
-    hi = design.beta_max + BOUNDARY_TOL_RAD
-    out = []
-    for i, b in ((1, beta1), (2, beta2)):
-        if not b >= lo:
-            raise Unreachable(
-                f"beta{i}_below_min",
-                f"beta{i} = {_deg(b)} is {_deg(design.beta_min - b)} below beta_min = {_deg(design.beta_min)}",
-            )
-        if b > hi:
-            raise Unreachable(
-                f"beta{i}_above_max",
-                f"beta{i} = {_deg(b)} is {_deg(b - design.beta_max)} above beta_max = {_deg(design.beta_max)}",
-            )
-        out.append(min(max(b, design.beta_min), design.beta_max))
-    return out[0], out[1]
+    code = IkStatus(int(beta_status(design, np.asarray(float(beta1)), np.asarray(float(beta2)))))
+    if code is not IkStatus.ok:
+        i = int(code.name[4])
+        b = beta1 if i == 1 else beta2
+        if code.name.endswith("below_min"):
+            why = f"{_deg(design.beta_min - b)} below beta_min = {_deg(design.beta_min)}"
+        else:
+            why = f"{_deg(b - design.beta_max)} above beta_max = {_deg(design.beta_max)}"
+        raise Unreachable(code.name, f"beta{i} = {_deg(b)} is {why}")
+    return (
+        min(max(beta1, design.beta_min), design.beta_max),
+        min(max(beta2, design.beta_min), design.beta_max),
+    )

@@ -26,6 +26,7 @@ import numpy.typing as npt
 from miura.model.design import Design
 from miura.model.kinematics import fk
 from miura.planning.paths import PathSamples
+from miura.protocol.generated import PROTO_MS_MAX
 from miura.planning.timing import time_scale
 from miura.planning.waypoints import solve_path
 
@@ -141,6 +142,9 @@ def beta_commands(plan: Plan, seg: int = 0, include_start: bool = False) -> list
     b2 = np.degrees(plan.beta2).tolist()
     # The 1e-9 keeps an exact millisecond from rounding up to the next one through float noise.
     ms = [int(v) for v in np.ceil(plan.tau * 1000.0 - 1e-9)]
+    if ms and max(ms) > PROTO_MS_MAX:
+        k = ms.index(max(ms))
+        raise PlanError(f"step {k} takes {ms[k]} ms, beyond the protocol's {PROTO_MS_MAX} ms: raise the limits or add steps")
     out = [BetaCommand(seg, b1[0], b2[0], None)] if include_start else []
     out += [BetaCommand(seg, b1[k + 1], b2[k + 1], max(ms[k], 1)) for k in range(len(ms))]
     return out
@@ -175,6 +179,7 @@ def plan_to_dict(design: Design, plan: Plan, seg: int = 0) -> dict[str, Any]:
             "tendon_amax_mm_s2": lim.tendon_amax_mm_s2,
         },
         "duration_s": plan.duration,
+        "commands_ms_total": sum(ms),
         "waypoints": waypoints,
         "commands": [c.request() for c in beta_commands(plan, seg)],
     }

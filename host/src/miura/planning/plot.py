@@ -73,7 +73,18 @@ def plot_plan(design: Design, plan: Plan, out: str | Path, title: str = "") -> N
         ax_v.axhline(sign * vmax, color="k", ls="--", lw=0.8)
     ax_v.set_xlabel("time (s)")
     ax_v.set_ylabel("rate (deg/s)")
-    ax_v.legend(fontsize=8)
+    ax_v.legend(fontsize=8, loc="upper left")
+    if plan.limits.tendon_vmax_mm_s is not None and len(plan.tau):
+        # With tendon limits the tendons may be what binds: show their rates against their limit.
+        ax_l = ax_v.twinx()
+        lengths = plan.joints(design)[:, 2:]
+        vl = segment_velocities(lengths, plan.tau)
+        for j, name in enumerate(("dL1/dt", "dL2/dt")):
+            ax_l.stairs(vl[:, j], np.concatenate([t[:1], t[1:]]), label=name, color=f"C{j + 2}", ls=":")
+        for sign in (1.0, -1.0):
+            ax_l.axhline(sign * plan.limits.tendon_vmax_mm_s, color="C2", ls="-.", lw=0.8)
+        ax_l.set_ylabel("tendon rate (mm/s)")
+        ax_l.legend(fontsize=8, loc="lower right")
     if title:
         fig.suptitle(title)
     fig.savefig(out, dpi=110)

@@ -21,6 +21,9 @@ CAN_REPLY_BASE: int = 64
 CAN_EVENT_BASE: int = 112
 CAN_BROADCAST_NODE: int = 0
 
+# the limits an unreachable error names, in IkStatus order (IkStatus = index + 1)
+LIMITS: list[str] = ["origin", "behind_base", "theta_max", "s1_below_0", "s1_above_1", "s2_below_0", "s2_above_1", "beta1_below_min", "beta1_above_max", "beta2_below_min", "beta2_above_max"]
+
 # error code -> CAN status byte (0 = ok)
 ERRORS: dict[str, int] = {
     "parse_error": 1,
@@ -207,7 +210,8 @@ COMMANDS: dict[str, dict[str, Any]] = {
     "min": 0,
     "max": 600000,
     "optional": True,
-    "can": "u24"
+    "can": "u8",
+    "can_scale": 100
    }
   ],
   "reply": [
@@ -242,7 +246,8 @@ COMMANDS: dict[str, dict[str, Any]] = {
     "min": 0,
     "max": 600000,
     "optional": True,
-    "can": "u24"
+    "can": "u8",
+    "can_scale": 100
    }
   ],
   "reply": [
@@ -308,7 +313,7 @@ COMMANDS: dict[str, dict[str, Any]] = {
     "min": 0,
     "max": 60000,
     "optional": True,
-    "can": "u24"
+    "can": "u16"
    },
    {
     "name": "preload",
@@ -324,7 +329,7 @@ COMMANDS: dict[str, dict[str, Any]] = {
     "min": "-180",
     "max": "180",
     "optional": True,
-    "can": "i24"
+    "can": "none"
    },
    {
     "name": "close",
@@ -332,7 +337,7 @@ COMMANDS: dict[str, dict[str, Any]] = {
     "min": "-180",
     "max": "180",
     "optional": True,
-    "can": "i24"
+    "can": "none"
    },
    {
     "name": "fingers",

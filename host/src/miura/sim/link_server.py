@@ -70,8 +70,8 @@ class LinkServer:
             except (ValueError, TypeError, AttributeError):
                 return b'{"sim":"error","msg":"expected {\\"sim\\":\\"advance\\",\\"ms\\":0..600000}"}\n'
             self.sim.advance(ms / 1000.0)
-            out = self.sim.read_link()
-            return out + b'{"sim":"advanced","now_ms":%d}\n' % int(self.sim.now * 1000)
+            said = self.sim.read_link()
+            return said + b'{"sim":"advanced","now_ms":%d}\n' % int(self.sim.now * 1000)
         self.sim.feed_link(line)
         if not text:
             return b""
@@ -118,7 +118,7 @@ class LinkServer:
                 self._conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
                 continue
             try:
-                data = os.read(self._master, 4096) if isinstance(r, int) else r.recv(4096)  # type: ignore[union-attr]
+                data = os.read(r, 4096) if isinstance(r, int) else r.recv(4096)
             except OSError:
                 data = b""
             if not data:

@@ -58,7 +58,8 @@ def load_library(path: Path | None = None) -> ctypes.CDLL:
 class LockstepSim:
     """One simulated controller with its rig; `advance` is the only way time passes."""
 
-    def __init__(self, cfg: WorldConfig | None = None, step_us: int = 1000, lib: ctypes.CDLL | None = None) -> None:
+    def __init__(self, cfg: WorldConfig | None = None, step_us: int = 1000, lib: ctypes.CDLL | None = None,
+                 boot_s: float = 0.25) -> None:
         self.cfg = cfg or WorldConfig()
         self.world = World(self.cfg)
         self.lib = lib or load_library()
@@ -71,6 +72,10 @@ class LockstepSim:
         self._buf = (ctypes.c_uint8 * _BUF)()
         self.link_out = bytearray()
         self.bus_log: list[tuple[float, str, bytes]] | None = None  # (t, "tx"/"rx", bytes) when enabled
+        # A board has been powered for a moment before a host connects: its servos are online.
+        if boot_s > 0:
+            self.advance(boot_s)
+            self.link_out.clear()
 
     @property
     def handle(self) -> int:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 import numpy.typing as npt
@@ -110,5 +111,5 @@ def make_object(spec: str, centre_z: float = DEFAULT_CENTRE_Z_MM) -> SimObject:
         size_mm = float(size) if size else DEFAULT_SIZE_MM[kind]
     except ValueError:
         raise ValueError(f"object size must be a number of mm, got {size!r}") from None
-    cls: type[SimObject] = {"sphere": Sphere, "prism": Prism, "irregular": Irregular}[kind]
-    return cls(size_mm, centre_z)
+    makers: dict[str, Callable[[float, float], SimObject]] = {"sphere": Sphere, "prism": Prism, "irregular": Irregular}
+    return makers[kind](size_mm, centre_z)

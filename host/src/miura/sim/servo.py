@@ -25,7 +25,7 @@ class Fault(str, Enum):
 # e.g. a finger stopped by an object. Returning `wanted` means no obstacle.
 Constraint = Callable[[float, float], float]
 
-RESET_SILENT_S = 0.05  # how long a rebooting servo answers nothing
+RESET_SILENT_S = 0.3  # how long a rebooting servo answers nothing (a bus servo boots in a few 100 ms)
 
 
 @dataclass

@@ -37,6 +37,9 @@ class InprocTransport(Transport):
             return self.sim.read_link()
         return self.sim.advance_until_output(timeout)
 
+    def __enter__(self) -> InprocTransport:
+        return self
+
     def _close(self) -> None:
         if self._own:
             self.sim.close()

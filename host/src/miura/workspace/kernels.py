@@ -97,7 +97,8 @@ class GripperWorker(_Base):
 
     Finger j's plane is spanned by its radial unit vector e_j (towards its base point) and the
     gripper axis; the grid holds the three planes one after another (coordinates rho = tip . e_j
-    and z), so a tip that left its plane would land in a wrong cell rather than vanish.
+    and z). finger_tip_in_gripper allocates its results per chunk: the gripper run is slower for
+    it, which keeps the finger-frame formula in miura.model.gripper alone.
     """
 
     def __init__(

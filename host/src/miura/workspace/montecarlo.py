@@ -18,11 +18,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from miura.model.design import Design
-from miura.model.gripper import finger_azimuths
+from miura.model.gripper import finger_azimuths, finger_tip_in_gripper
 from miura.model.kinematics import fk_xy_into
 from miura.workspace.boundary import OutlineFigures, outline_figures
 from miura.workspace.engine import CHUNK, Pool, checkpoints, default_threads, progress_bar, spawn_generators
-from miura.workspace.grid import Grid, Measure, grid_around, measure
+from miura.workspace.grid import Grid, Measure, boundary_mask, grid_around, measure
 from miura.workspace.kernels import GripperWorker, PlanarWorker, SpatialWorker
 
 Occ = NDArray[np.uint8]
@@ -85,7 +85,6 @@ class Run:
 
 def _drive(
     pool: Pool,
-    grid: Grid,
     samples: int,
     convergence: bool,
     progress: bool,
@@ -132,7 +131,7 @@ def planar(
     grid = grid_around((ref.x_min, ref.y_min), (ref.x_max, ref.y_max), cell)
     k = threads or default_threads()
     pool = Pool([PlanarWorker(design, grid, g, chunk) for g in spawn_generators(seed, k)], chunk)
-    steps, occ, secs = _drive(pool, grid, samples, convergence, progress, "planar", lambda o: measure(o, grid))
+    steps, occ, secs = _drive(pool, samples, convergence, progress, "planar", lambda o: measure(o, grid))
     return Run("planar", grid, occ, steps, ref.area, ref, k, secs)
 
 
@@ -140,14 +139,13 @@ def revolved_volume(occ: Occ, grid: Grid) -> float:
     """Volume (mm^3) swept by the occupied planar cells with x > 0 about the y axis.
 
     A cheap stand-in for a spatial run where only the figure is wanted (sensitivity sweeps):
-    each cell contributes 2 pi x_c dA, with the same half-weight for boundary cells as measure().
+    each cell contributes 2 pi x_c dA, boundary cells at one half as in measure().
     """
     full = occ.reshape(grid.shape).astype(np.float64)
-    m = measure(occ, grid)
-    weight = 1.0 - 0.5 * m.boundary / m.occupied if m.occupied else 0.0
+    full -= 0.5 * boundary_mask(occ, grid)
     xc = grid.centres(0)
     ring = np.where(xc > 0.0, 2.0 * np.pi * xc, 0.0)
-    return float((full.sum(axis=0) * ring).sum() * grid.cell**2 * weight)
+    return float((full.sum(axis=0) * ring).sum() * grid.cell**2)
 
 
 def spatial(
@@ -168,7 +166,7 @@ def spatial(
     grid = grid_around((-r, -r, ref.y_min), (r, r, ref.y_max), cell)
     k = threads or default_threads()
     pool = Pool([SpatialWorker(design, grid, g, chunk) for g in spawn_generators(seed, k)], chunk)
-    steps, occ, secs = _drive(pool, grid, samples, convergence, progress, "spatial", lambda o: measure(o, grid))
+    steps, occ, secs = _drive(pool, samples, convergence, progress, "spatial", lambda o: measure(o, grid))
     return Run("spatial", grid, occ, steps, ref.pappus_volume, ref, k, secs)
 
 
@@ -208,7 +206,7 @@ def gripper(
             sum(p.corrected for p in parts),
         )
 
-    steps, occ, secs = _drive(pool, grid, samples, convergence, progress, "gripper", total)
+    steps, occ, secs = _drive(pool, samples, convergence, progress, "gripper", total)
     areas = [measure(occ[j * grid.size : (j + 1) * grid.size], grid).corrected for j in range(nf)]
     run = Run("gripper", grid, occ, steps, nf * ref.area, ref, k, secs)
     run.extra["finger_areas"] = areas
@@ -223,3 +221,13 @@ def sample_tips(design: Design, n: int, seed: int | None = 0) -> tuple[NDArray[n
     y = np.empty(n)
     fk_xy_into(design, b[0], b[1], x, y)
     return x, y
+
+
+def gripper_tips(design: Design, n: int, seed: int | None = 0) -> NDArray[np.float64]:
+    """Tips of n uniform poses for every finger in the gripper frame, shape (fingers, n, 3)."""
+    x, y = sample_tips(design, n, seed)
+    out = np.empty((design.segments, n, 3))
+    for j in range(design.segments):
+        gx, gy, gz = finger_tip_in_gripper(design, j, x, y)
+        out[j, :, 0], out[j, :, 1], out[j, :, 2] = gx, gy, gz
+    return out

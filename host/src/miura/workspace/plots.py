@@ -17,10 +17,9 @@ from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
 from miura.model.design import Design
-from miura.model.gripper import finger_azimuths, finger_tip_in_gripper
 from miura.workspace.boundary import outline
 from miura.workspace.enclosure import Enclosure
-from miura.workspace.montecarlo import Run, sample_tips
+from miura.workspace.montecarlo import Run, gripper_tips, sample_tips
 from miura.workspace.sensitivity import Sweep
 from miura.workspace.variants import LABELS
 
@@ -126,10 +125,8 @@ def gripper_figure(design: Design, run: Run, spheres: list[Enclosure], path: str
     """The three fingertip sets in the gripper frame, and one finger's plane with the spheres."""
     fig = Figure(figsize=(12, 5.5))
     ax3 = fig.add_subplot(1, 2, 1, projection="3d")
-    x, y = sample_tips(design, CLOUD // 2)
-    for j, _ in enumerate(finger_azimuths(design)):
-        gx, gy, gz = finger_tip_in_gripper(design, j, x, y)
-        ax3.scatter(gx, gy, gz, s=1, alpha=0.4, color=FINGER_COLOURS[j % 3], label=f"finger {j}")
+    for j, tips in enumerate(gripper_tips(design, CLOUD // 2)):
+        ax3.scatter(tips[:, 0], tips[:, 1], tips[:, 2], s=1, alpha=0.4, color=FINGER_COLOURS[j % 3], label=f"finger {j}")
     t = np.linspace(0, 2 * math.pi, 100)
     ax3.plot(design.base_radius * np.cos(t), design.base_radius * np.sin(t), 0 * t, "k-", lw=0.8)
     if spheres:

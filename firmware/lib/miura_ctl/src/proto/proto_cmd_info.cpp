@@ -20,6 +20,18 @@ bool proto_seg_ok(ProtoCtx& ctx, int32_t seg, ProtoOut& out) {
     return false;
 }
 
+static_assert(PROTO_LIMIT_COUNT == static_cast<int>(IkStatus::beta2_above_max), "IkStatus = limit index + 1");
+
+ProtoErr proto_unreachable(ProtoOut& out, IkStatus st, const char* what) {
+    const uint8_t i = static_cast<uint8_t>(static_cast<uint8_t>(st) - 1);
+    out.limit = i < PROTO_LIMIT_COUNT ? i : PROTO_NO_LIMIT;
+    out.msg.clear();
+    out.msg.add(what);
+    if (out.limit != PROTO_NO_LIMIT) out.msg.add(" (").add(proto_limit_names[out.limit]).add(")");
+    out.msg.add(": ").add(ik_status_text(st));
+    return ProtoErr::unreachable;
+}
+
 static ProtoErr cmd_hello(ProtoCtx& ctx, const ProtoArgs&, ProtoOut& out) {
     const Config& c = ctx.ctl->config();
     out.put_int("proto", PROTO_MAJOR);
@@ -37,7 +49,7 @@ static ProtoErr cmd_ik(ProtoCtx& ctx, const ProtoArgs& a, ProtoOut& out) {
     if (!proto_seg_ok(ctx, a.get(A::seg), out)) return ProtoErr::bad_arg;
     qang_t b1 = 0, b2 = 0;
     const IkStatus st = kin_ik(ctx.ctl->design(), a.get(A::x), a.get(A::y), &b1, &b2);
-    if (st != IkStatus::ok) return out.fail(ProtoErr::unreachable, "unreachable: ", ik_status_text(st));
+    if (st != IkStatus::ok) return proto_unreachable(out, st, "unreachable");
     out.put_deg2("beta", b1, b2);
     return ProtoErr::ok;
 }
@@ -49,7 +61,7 @@ static ProtoErr cmd_fk(ProtoCtx& ctx, const ProtoArgs& a, ProtoOut& out) {
     const Design& d = ctx.ctl->design();
     const qang_t b1 = a.get(A::beta), b2 = a.get2(A::beta);
     const IkStatus st = kin_check_beta(d, b1, b2);
-    if (st != IkStatus::ok) return out.fail(ProtoErr::unreachable, "outside the folding range: ", ik_status_text(st));
+    if (st != IkStatus::ok) return proto_unreachable(out, st, "outside the folding range");
     q16_t x = 0, y = 0, s = 0;
     qang_t theta = 0;
     kin_fk(d, b1, b2, &x, &y, &theta, &s);
@@ -122,6 +134,8 @@ void proto_put_typed(ProtoOut& out, const char* key, const ProtoArgSpec& spec, i
     case ProtoType::deg2: out.put_deg(key, raw); break;
     case ProtoType::bool_: out.put_bool(key, raw != 0); break;
     case ProtoType::enum_: out.put_enum(key, spec.values, spec.nvalues, static_cast<uint8_t>(raw)); break;
+    case ProtoType::str_:
+    case ProtoType::list_: break;  // never an argument type
     }
 }
 

@@ -37,7 +37,7 @@ static ProtoErr cmd_move(ProtoCtx& ctx, const ProtoArgs& a, ProtoOut& out) {
     IkStatus why = IkStatus::ok;
     const Err e = ctx.ctl->move_xy(static_cast<uint8_t>(a.get(A::seg)), a.get(A::x), a.get(A::y),
                                    a.get(A::ms, -1), &planned, &why);
-    if (e == Err::unreachable) return out.fail(ProtoErr::unreachable, "unreachable: ", ik_status_text(why));
+    if (e == Err::unreachable && why != IkStatus::ok) return proto_unreachable(out, why, "unreachable");
     if (e != Err::ok) return proto_from_err(e, out);
     out.put_int("ms", planned);
     return ProtoErr::ok;
@@ -49,7 +49,7 @@ static ProtoErr cmd_beta(ProtoCtx& ctx, const ProtoArgs& a, ProtoOut& out) {
     if (!proto_seg_ok(ctx, a.get(A::seg), out)) return ProtoErr::bad_arg;
     const qang_t b1 = a.get(A::beta), b2 = a.get2(A::beta);
     const IkStatus st = kin_check_beta(ctx.ctl->design(), b1, b2);
-    if (st != IkStatus::ok) return out.fail(ProtoErr::unreachable, "outside the folding range: ", ik_status_text(st));
+    if (st != IkStatus::ok) return proto_unreachable(out, st, "outside the folding range");
     int32_t planned = 0;
     const Err e = ctx.ctl->move_beta(static_cast<uint8_t>(a.get(A::seg)), b1, b2, a.get(A::ms, -1), &planned);
     if (e != Err::ok) return proto_from_err(e, out);

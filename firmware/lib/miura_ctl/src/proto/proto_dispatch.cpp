@@ -7,7 +7,7 @@ namespace miura {
 
 namespace {
 
-const char* const kUnit[] = {"", " mm", " deg", " deg", "", ""};
+const char* const kUnit[] = {"", " mm", " deg", " deg", "", "", "", ""};
 
 bool name_is_safe(const ProtoJson& j, int k) {
     const ProtoTok& t = j.tok[k];
@@ -101,6 +101,9 @@ ProtoErr parse_value(const ProtoJson& j, int v, const ProtoArgSpec& a, ProtoVal*
         out.msg.add(a.name).add(": expected one of ");
         for (uint8_t k = 0; k < a.nvalues; ++k) out.msg.add(k ? ", " : "").add(a.values[k]);
         return ProtoErr::bad_arg;
+    case ProtoType::str_:
+    case ProtoType::list_:
+        break;  // never an argument type
     }
     return ProtoErr::bad_arg;
 }
@@ -257,7 +260,7 @@ size_t proto_handle_line(Proto& p, const char* line, size_t len, char* reply, si
     r = proto_dispatch(p.ctx, cmd, args, out);
     if (r != ProtoErr::ok) {
         ProtoMsg m = out.msg;
-        return out.error_line(id, r, m.len != 0 ? m.text : proto_err_names[static_cast<uint8_t>(r)]);
+        return out.error_line(id, r, m.len != 0 ? m.text : proto_err_names[static_cast<uint8_t>(r)], out.limit);
     }
     const size_t n = out.finish();
     if (n == 0) return out.error_line(id, ProtoErr::internal, "reply too long");

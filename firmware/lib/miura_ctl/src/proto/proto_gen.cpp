@@ -11,110 +11,274 @@ static const char* const proto_values_config_set_routing[] = {"antagonistic", "s
 static const char* const proto_values_config_set_bus[] = {"zp", "sts", "scs"};
 
 static const ProtoArgSpec proto_args_ik[] = {
-    {"seg", ProtoType::int_, false, 1, false, {0LL, 0}, {7LL, 0}, 0, 7, nullptr, 0},
-    {"x", ProtoType::mm, false, 3, true, {-1LL, 4}, {1LL, 4}, -655360000, 655360000, nullptr, 0},
-    {"y", ProtoType::mm, false, 3, true, {-1LL, 4}, {1LL, 4}, -655360000, 655360000, nullptr, 0},
+    {"seg", ProtoType::int_, false, 1, false, 1, {0LL, 0}, {7LL, 0}, 0, 7, nullptr, 0},
+    {"x", ProtoType::mm, false, 3, true, 1, {-1LL, 4}, {1LL, 4}, -655360000, 655360000, nullptr, 0},
+    {"y", ProtoType::mm, false, 3, true, 1, {-1LL, 4}, {1LL, 4}, -655360000, 655360000, nullptr, 0},
 };
 static const ProtoArgSpec proto_args_fk[] = {
-    {"seg", ProtoType::int_, false, 1, false, {0LL, 0}, {7LL, 0}, 0, 7, nullptr, 0},
-    {"beta", ProtoType::deg2, false, 3, true, {0, 0}, {18LL, 1}, 0, 843314857, nullptr, 0},
+    {"seg", ProtoType::int_, false, 1, false, 1, {0LL, 0}, {7LL, 0}, 0, 7, nullptr, 0},
+    {"beta", ProtoType::deg2, false, 3, true, 1, {0, 0}, {18LL, 1}, 0, 843314857, nullptr, 0},
 };
 static const ProtoArgSpec proto_args_move[] = {
-    {"seg", ProtoType::int_, false, 1, false, {0LL, 0}, {7LL, 0}, 0, 7, nullptr, 0},
-    {"x", ProtoType::mm, false, 3, true, {-1LL, 4}, {1LL, 4}, -655360000, 655360000, nullptr, 0},
-    {"y", ProtoType::mm, false, 3, true, {-1LL, 4}, {1LL, 4}, -655360000, 655360000, nullptr, 0},
-    {"ms", ProtoType::int_, true, 3, false, {0LL, 0}, {600000LL, 0}, 0, 600000, nullptr, 0},
+    {"seg", ProtoType::int_, false, 1, false, 1, {0LL, 0}, {7LL, 0}, 0, 7, nullptr, 0},
+    {"x", ProtoType::mm, false, 3, true, 1, {-1LL, 4}, {1LL, 4}, -655360000, 655360000, nullptr, 0},
+    {"y", ProtoType::mm, false, 3, true, 1, {-1LL, 4}, {1LL, 4}, -655360000, 655360000, nullptr, 0},
+    {"ms", ProtoType::int_, true, 1, false, 100, {0LL, 0}, {600000LL, 0}, 0, 600000, nullptr, 0},
 };
 static const ProtoArgSpec proto_args_beta[] = {
-    {"seg", ProtoType::int_, false, 1, false, {0LL, 0}, {7LL, 0}, 0, 7, nullptr, 0},
-    {"beta", ProtoType::deg2, false, 3, true, {0, 0}, {18LL, 1}, 0, 843314857, nullptr, 0},
-    {"ms", ProtoType::int_, true, 3, false, {0LL, 0}, {600000LL, 0}, 0, 600000, nullptr, 0},
+    {"seg", ProtoType::int_, false, 1, false, 1, {0LL, 0}, {7LL, 0}, 0, 7, nullptr, 0},
+    {"beta", ProtoType::deg2, false, 3, true, 1, {0, 0}, {18LL, 1}, 0, 843314857, nullptr, 0},
+    {"ms", ProtoType::int_, true, 1, false, 100, {0LL, 0}, {600000LL, 0}, 0, 600000, nullptr, 0},
 };
 static const ProtoArgSpec proto_args_bend[] = {
-    {"seg", ProtoType::int_, false, 1, false, {0LL, 0}, {7LL, 0}, 0, 7, nullptr, 0},
-    {"theta", ProtoType::deg, false, 3, true, {-18LL, 1}, {18LL, 1}, -843314857, 843314857, nullptr, 0},
-    {"ms", ProtoType::int_, true, 3, false, {0LL, 0}, {600000LL, 0}, 0, 600000, nullptr, 0},
+    {"seg", ProtoType::int_, false, 1, false, 1, {0LL, 0}, {7LL, 0}, 0, 7, nullptr, 0},
+    {"theta", ProtoType::deg, false, 3, true, 1, {-18LL, 1}, {18LL, 1}, -843314857, 843314857, nullptr, 0},
+    {"ms", ProtoType::int_, true, 3, false, 1, {0LL, 0}, {600000LL, 0}, 0, 600000, nullptr, 0},
 };
 static const ProtoArgSpec proto_args_grasp[] = {
-    {"action", ProtoType::enum_, false, 1, false, {0, 0}, {2, 0}, 0, 2, proto_values_grasp_action, 3},
-    {"ms", ProtoType::int_, true, 3, false, {0LL, 0}, {60000LL, 0}, 0, 60000, nullptr, 0},
-    {"preload", ProtoType::deg, true, 3, true, {0, 0}, {9LL, 1}, 0, 421657428, nullptr, 0},
-    {"open", ProtoType::deg, true, 3, true, {-18LL, 1}, {18LL, 1}, -843314857, 843314857, nullptr, 0},
-    {"close", ProtoType::deg, true, 3, true, {-18LL, 1}, {18LL, 1}, -843314857, 843314857, nullptr, 0},
-    {"fingers", ProtoType::int_, true, 1, false, {0LL, 0}, {7LL, 0}, 0, 7, nullptr, 0},
+    {"action", ProtoType::enum_, false, 1, false, 1, {0, 0}, {2, 0}, 0, 2, proto_values_grasp_action, 3},
+    {"ms", ProtoType::int_, true, 2, false, 1, {0LL, 0}, {60000LL, 0}, 0, 60000, nullptr, 0},
+    {"preload", ProtoType::deg, true, 3, true, 1, {0, 0}, {9LL, 1}, 0, 421657428, nullptr, 0},
+    {"open", ProtoType::deg, true, 0, false, 1, {-18LL, 1}, {18LL, 1}, -843314857, 843314857, nullptr, 0},
+    {"close", ProtoType::deg, true, 0, false, 1, {-18LL, 1}, {18LL, 1}, -843314857, 843314857, nullptr, 0},
+    {"fingers", ProtoType::int_, true, 1, false, 1, {0LL, 0}, {7LL, 0}, 0, 7, nullptr, 0},
 };
 static const ProtoArgSpec proto_args_watchdog[] = {
-    {"ms", ProtoType::int_, true, 2, false, {0LL, 0}, {60000LL, 0}, 0, 60000, nullptr, 0},
+    {"ms", ProtoType::int_, true, 2, false, 1, {0LL, 0}, {60000LL, 0}, 0, 60000, nullptr, 0},
 };
 static const ProtoArgSpec proto_args_telemetry[] = {
-    {"ms", ProtoType::int_, true, 2, false, {0LL, 0}, {60000LL, 0}, 0, 60000, nullptr, 0},
+    {"ms", ProtoType::int_, true, 2, false, 1, {0LL, 0}, {60000LL, 0}, 0, 60000, nullptr, 0},
 };
 static const ProtoArgSpec proto_args_calibrate[] = {
-    {"seg", ProtoType::int_, true, 1, false, {0LL, 0}, {7LL, 0}, 0, 7, nullptr, 0},
+    {"seg", ProtoType::int_, true, 1, false, 1, {0LL, 0}, {7LL, 0}, 0, 7, nullptr, 0},
 };
 static const ProtoArgSpec proto_args_config_set[] = {
-    {"servo", ProtoType::int_, true, 1, false, {0LL, 0}, {5LL, 0}, 0, 5, nullptr, 0},
-    {"n", ProtoType::int_, true, 1, false, {3LL, 0}, {64LL, 0}, 3, 64, nullptr, 0},
-    {"m", ProtoType::int_, true, 2, false, {1LL, 0}, {1000LL, 0}, 1, 1000, nullptr, 0},
-    {"a0", ProtoType::mm, true, 3, true, {0, 0}, {2048LL, 0}, 0, 134217728, nullptr, 0},
-    {"b0", ProtoType::mm, true, 3, true, {0, 0}, {2048LL, 0}, 0, 134217728, nullptr, 0},
-    {"a1", ProtoType::mm, true, 3, true, {0, 0}, {2048LL, 0}, 0, 134217728, nullptr, 0},
-    {"b1", ProtoType::mm, true, 3, true, {0, 0}, {2048LL, 0}, 0, 134217728, nullptr, 0},
-    {"beta_min", ProtoType::deg, true, 3, true, {0, 0}, {18LL, 1}, 0, 843314857, nullptr, 0},
-    {"beta_max", ProtoType::deg, true, 3, true, {0, 0}, {18LL, 1}, 0, 843314857, nullptr, 0},
-    {"kind", ProtoType::enum_, true, 1, false, {0, 0}, {1, 0}, 0, 1, proto_values_config_set_kind, 2},
-    {"nseg", ProtoType::int_, true, 2, false, {1LL, 0}, {3LL, 0}, 1, 3, nullptr, 0},
-    {"nservo", ProtoType::int_, true, 2, false, {1LL, 0}, {6LL, 0}, 1, 6, nullptr, 0},
-    {"pulley_r", ProtoType::mm, true, 3, true, {0, 0}, {1LL, 3}, 0, 65536000, nullptr, 0},
-    {"base_radius", ProtoType::mm, true, 3, true, {0, 0}, {1LL, 3}, 0, 65536000, nullptr, 0},
-    {"routing", ProtoType::enum_, true, 1, false, {0, 0}, {1, 0}, 0, 1, proto_values_config_set_routing, 2},
-    {"beta_rest", ProtoType::deg, true, 3, true, {0, 0}, {18LL, 1}, 0, 843314857, nullptr, 0},
-    {"bus", ProtoType::enum_, true, 1, false, {0, 0}, {2, 0}, 0, 2, proto_values_config_set_bus, 3},
-    {"bus_baud", ProtoType::int_, true, 4, false, {1200LL, 0}, {4000000LL, 0}, 1200, 4000000, nullptr, 0},
-    {"bus_echo", ProtoType::bool_, true, 1, false, {0, 0}, {1, 0}, 0, 1, nullptr, 0},
-    {"reply_timeout_us", ProtoType::int_, true, 2, false, {0LL, 0}, {65535LL, 0}, 0, 65535, nullptr, 0},
-    {"retries", ProtoType::int_, true, 2, false, {0LL, 0}, {255LL, 0}, 0, 255, nullptr, 0},
-    {"loop_hz", ProtoType::int_, true, 2, false, {0LL, 0}, {65535LL, 0}, 0, 65535, nullptr, 0},
-    {"vel_max", ProtoType::deg, true, 3, true, {0, 0}, {45LL, 1}, 0, 2108287141, nullptr, 0},
-    {"acc_max", ProtoType::deg, true, 3, true, {0, 0}, {45LL, 1}, 0, 2108287141, nullptr, 0},
-    {"contact_err", ProtoType::deg, true, 3, true, {0, 0}, {18LL, 1}, 0, 843314857, nullptr, 0},
-    {"contact_load", ProtoType::int_, true, 2, false, {0LL, 0}, {1000LL, 0}, 0, 1000, nullptr, 0},
-    {"preload", ProtoType::deg, true, 3, true, {0, 0}, {9LL, 1}, 0, 421657428, nullptr, 0},
-    {"stall_ms", ProtoType::int_, true, 2, false, {0LL, 0}, {65535LL, 0}, 0, 65535, nullptr, 0},
-    {"grasp_ms", ProtoType::int_, true, 2, false, {0LL, 0}, {65535LL, 0}, 0, 65535, nullptr, 0},
-    {"watchdog_ms", ProtoType::int_, true, 2, false, {0LL, 0}, {60000LL, 0}, 0, 60000, nullptr, 0},
-    {"telemetry_ms", ProtoType::int_, true, 2, false, {0LL, 0}, {60000LL, 0}, 0, 60000, nullptr, 0},
-    {"servo_id", ProtoType::int_, true, 2, false, {0LL, 0}, {254LL, 0}, 0, 254, nullptr, 0},
-    {"seg", ProtoType::int_, true, 2, false, {0LL, 0}, {2LL, 0}, 0, 2, nullptr, 0},
-    {"side", ProtoType::int_, true, 2, false, {0LL, 0}, {2LL, 0}, 0, 2, nullptr, 0},
-    {"sign", ProtoType::int_, true, 1, true, {-1LL, 0}, {1LL, 0}, -1, 1, nullptr, 0},
-    {"q0", ProtoType::deg, true, 3, true, {-36LL, 1}, {36LL, 1}, -1686629713, 1686629713, nullptr, 0},
-    {"q_min", ProtoType::deg, true, 3, true, {-36LL, 1}, {36LL, 1}, -1686629713, 1686629713, nullptr, 0},
-    {"q_max", ProtoType::deg, true, 3, true, {-36LL, 1}, {36LL, 1}, -1686629713, 1686629713, nullptr, 0},
+    {"servo", ProtoType::int_, true, 1, false, 1, {0LL, 0}, {5LL, 0}, 0, 5, nullptr, 0},
+    {"n", ProtoType::int_, true, 1, false, 1, {3LL, 0}, {64LL, 0}, 3, 64, nullptr, 0},
+    {"m", ProtoType::int_, true, 2, false, 1, {1LL, 0}, {1000LL, 0}, 1, 1000, nullptr, 0},
+    {"a0", ProtoType::mm, true, 3, true, 1, {0, 0}, {2048LL, 0}, 0, 134217728, nullptr, 0},
+    {"b0", ProtoType::mm, true, 3, true, 1, {0, 0}, {2048LL, 0}, 0, 134217728, nullptr, 0},
+    {"a1", ProtoType::mm, true, 3, true, 1, {0, 0}, {2048LL, 0}, 0, 134217728, nullptr, 0},
+    {"b1", ProtoType::mm, true, 3, true, 1, {0, 0}, {2048LL, 0}, 0, 134217728, nullptr, 0},
+    {"beta_min", ProtoType::deg, true, 3, true, 1, {0, 0}, {18LL, 1}, 0, 843314857, nullptr, 0},
+    {"beta_max", ProtoType::deg, true, 3, true, 1, {0, 0}, {18LL, 1}, 0, 843314857, nullptr, 0},
+    {"kind", ProtoType::enum_, true, 1, false, 1, {0, 0}, {1, 0}, 0, 1, proto_values_config_set_kind, 2},
+    {"nseg", ProtoType::int_, true, 2, false, 1, {1LL, 0}, {3LL, 0}, 1, 3, nullptr, 0},
+    {"nservo", ProtoType::int_, true, 2, false, 1, {1LL, 0}, {6LL, 0}, 1, 6, nullptr, 0},
+    {"pulley_r", ProtoType::mm, true, 3, true, 1, {0, 0}, {1LL, 3}, 0, 65536000, nullptr, 0},
+    {"base_radius", ProtoType::mm, true, 3, true, 1, {0, 0}, {1LL, 3}, 0, 65536000, nullptr, 0},
+    {"routing", ProtoType::enum_, true, 1, false, 1, {0, 0}, {1, 0}, 0, 1, proto_values_config_set_routing, 2},
+    {"beta_rest", ProtoType::deg, true, 3, true, 1, {0, 0}, {18LL, 1}, 0, 843314857, nullptr, 0},
+    {"bus", ProtoType::enum_, true, 1, false, 1, {0, 0}, {2, 0}, 0, 2, proto_values_config_set_bus, 3},
+    {"bus_baud", ProtoType::int_, true, 4, false, 1, {1200LL, 0}, {4000000LL, 0}, 1200, 4000000, nullptr, 0},
+    {"bus_echo", ProtoType::bool_, true, 1, false, 1, {0, 0}, {1, 0}, 0, 1, nullptr, 0},
+    {"reply_timeout_us", ProtoType::int_, true, 2, false, 1, {0LL, 0}, {65535LL, 0}, 0, 65535, nullptr, 0},
+    {"retries", ProtoType::int_, true, 2, false, 1, {0LL, 0}, {255LL, 0}, 0, 255, nullptr, 0},
+    {"loop_hz", ProtoType::int_, true, 2, false, 1, {0LL, 0}, {65535LL, 0}, 0, 65535, nullptr, 0},
+    {"vel_max", ProtoType::deg, true, 3, true, 1, {0, 0}, {45LL, 1}, 0, 2108287141, nullptr, 0},
+    {"acc_max", ProtoType::deg, true, 3, true, 1, {0, 0}, {45LL, 1}, 0, 2108287141, nullptr, 0},
+    {"contact_err", ProtoType::deg, true, 3, true, 1, {0, 0}, {18LL, 1}, 0, 843314857, nullptr, 0},
+    {"contact_load", ProtoType::int_, true, 2, false, 1, {0LL, 0}, {1000LL, 0}, 0, 1000, nullptr, 0},
+    {"preload", ProtoType::deg, true, 3, true, 1, {0, 0}, {9LL, 1}, 0, 421657428, nullptr, 0},
+    {"stall_ms", ProtoType::int_, true, 2, false, 1, {0LL, 0}, {65535LL, 0}, 0, 65535, nullptr, 0},
+    {"grasp_ms", ProtoType::int_, true, 2, false, 1, {0LL, 0}, {65535LL, 0}, 0, 65535, nullptr, 0},
+    {"watchdog_ms", ProtoType::int_, true, 2, false, 1, {0LL, 0}, {60000LL, 0}, 0, 60000, nullptr, 0},
+    {"telemetry_ms", ProtoType::int_, true, 2, false, 1, {0LL, 0}, {60000LL, 0}, 0, 60000, nullptr, 0},
+    {"servo_id", ProtoType::int_, true, 2, false, 1, {0LL, 0}, {254LL, 0}, 0, 254, nullptr, 0},
+    {"seg", ProtoType::int_, true, 2, false, 1, {0LL, 0}, {2LL, 0}, 0, 2, nullptr, 0},
+    {"side", ProtoType::int_, true, 2, false, 1, {0LL, 0}, {2LL, 0}, 0, 2, nullptr, 0},
+    {"sign", ProtoType::int_, true, 1, true, 1, {-1LL, 0}, {1LL, 0}, -1, 1, nullptr, 0},
+    {"q0", ProtoType::deg, true, 3, true, 1, {-36LL, 1}, {36LL, 1}, -1686629713, 1686629713, nullptr, 0},
+    {"q_min", ProtoType::deg, true, 3, true, 1, {-36LL, 1}, {36LL, 1}, -1686629713, 1686629713, nullptr, 0},
+    {"q_max", ProtoType::deg, true, 3, true, 1, {-36LL, 1}, {36LL, 1}, -1686629713, 1686629713, nullptr, 0},
+};
+static const ProtoFieldSpec proto_reply_hello[] = {
+    {"proto", ProtoType::int_, 1, false, nullptr, 0},
+    {"minor", ProtoType::int_, 1, false, nullptr, 0},
+    {"segments", ProtoType::int_, 1, false, nullptr, 0},
+    {"max_line", ProtoType::int_, 2, false, nullptr, 0},
+    {"kind", ProtoType::enum_, 1, false, nullptr, 0},
+    {"fw", ProtoType::str_, 0, false, nullptr, 0},
+};
+static const ProtoFieldSpec proto_reply_ik[] = {
+    {"beta", ProtoType::deg2, 3, true, nullptr, 0},
+};
+static const ProtoFieldSpec proto_reply_fk[] = {
+    {"x", ProtoType::mm, 3, true, nullptr, 0},
+    {"y", ProtoType::mm, 3, true, nullptr, 0},
+    {"theta", ProtoType::deg, 3, true, nullptr, 0},
+    {"s", ProtoType::mm, 3, true, nullptr, 0},
+};
+static const ProtoFieldSpec proto_reply_move[] = {
+    {"ms", ProtoType::int_, 3, false, nullptr, 0},
+};
+static const ProtoFieldSpec proto_reply_beta[] = {
+    {"ms", ProtoType::int_, 3, false, nullptr, 0},
+};
+static const ProtoFieldSpec proto_reply_bend[] = {
+    {"ms", ProtoType::int_, 3, false, nullptr, 0},
+};
+static const ProtoFieldSpec proto_reply_status_segs[] = {
+    {"beta", ProtoType::deg2, 3, true, nullptr, 0},
+    {"target", ProtoType::deg2, 3, true, nullptr, 0},
+    {"x", ProtoType::mm, 3, true, nullptr, 0},
+    {"y", ProtoType::mm, 3, true, nullptr, 0},
+    {"contact", ProtoType::bool_, 1, false, nullptr, 0},
+    {"moving", ProtoType::bool_, 1, false, nullptr, 0},
+};
+static const ProtoFieldSpec proto_reply_status_servos[] = {
+    {"id", ProtoType::int_, 1, false, nullptr, 0},
+    {"pos", ProtoType::deg, 3, true, nullptr, 0},
+    {"load", ProtoType::int_, 2, true, nullptr, 0},
+    {"fault", ProtoType::enum_, 1, false, nullptr, 0},
+    {"online", ProtoType::bool_, 1, false, nullptr, 0},
+};
+static const ProtoFieldSpec proto_reply_status[] = {
+    {"state", ProtoType::enum_, 1, false, nullptr, 0},
+    {"fault", ProtoType::enum_, 1, false, nullptr, 0},
+    {"phase", ProtoType::enum_, 1, false, nullptr, 0},
+    {"enabled", ProtoType::bool_, 1, false, nullptr, 0},
+    {"config_defaulted", ProtoType::bool_, 1, false, nullptr, 0},
+    {"uptime_ms", ProtoType::int_, 4, false, nullptr, 0},
+    {"overruns", ProtoType::int_, 4, false, nullptr, 0},
+    {"segs", ProtoType::list_, 1, false, proto_reply_status_segs, 6},
+    {"servos", ProtoType::list_, 1, false, proto_reply_status_servos, 5},
+};
+static const ProtoFieldSpec proto_reply_heartbeat[] = {
+    {"uptime_ms", ProtoType::int_, 4, false, nullptr, 0},
+};
+static const ProtoFieldSpec proto_reply_watchdog[] = {
+    {"ms", ProtoType::int_, 2, false, nullptr, 0},
+};
+static const ProtoFieldSpec proto_reply_telemetry[] = {
+    {"ms", ProtoType::int_, 2, false, nullptr, 0},
+};
+static const ProtoFieldSpec proto_reply_config_get_servos[] = {
+    {"servo_id", ProtoType::int_, 2, false, nullptr, 0},
+    {"seg", ProtoType::int_, 2, false, nullptr, 0},
+    {"side", ProtoType::int_, 2, false, nullptr, 0},
+    {"sign", ProtoType::int_, 1, true, nullptr, 0},
+    {"q0", ProtoType::deg, 3, true, nullptr, 0},
+    {"q_min", ProtoType::deg, 3, true, nullptr, 0},
+    {"q_max", ProtoType::deg, 3, true, nullptr, 0},
+};
+static const ProtoFieldSpec proto_reply_config_get[] = {
+    {"n", ProtoType::int_, 1, false, nullptr, 0},
+    {"m", ProtoType::int_, 2, false, nullptr, 0},
+    {"a0", ProtoType::mm, 3, true, nullptr, 0},
+    {"b0", ProtoType::mm, 3, true, nullptr, 0},
+    {"a1", ProtoType::mm, 3, true, nullptr, 0},
+    {"b1", ProtoType::mm, 3, true, nullptr, 0},
+    {"beta_min", ProtoType::deg, 3, true, nullptr, 0},
+    {"beta_max", ProtoType::deg, 3, true, nullptr, 0},
+    {"kind", ProtoType::enum_, 1, false, nullptr, 0},
+    {"nseg", ProtoType::int_, 2, false, nullptr, 0},
+    {"nservo", ProtoType::int_, 2, false, nullptr, 0},
+    {"pulley_r", ProtoType::mm, 3, true, nullptr, 0},
+    {"base_radius", ProtoType::mm, 3, true, nullptr, 0},
+    {"routing", ProtoType::enum_, 1, false, nullptr, 0},
+    {"beta_rest", ProtoType::deg, 3, true, nullptr, 0},
+    {"bus", ProtoType::enum_, 1, false, nullptr, 0},
+    {"bus_baud", ProtoType::int_, 4, false, nullptr, 0},
+    {"bus_echo", ProtoType::bool_, 1, false, nullptr, 0},
+    {"reply_timeout_us", ProtoType::int_, 2, false, nullptr, 0},
+    {"retries", ProtoType::int_, 2, false, nullptr, 0},
+    {"loop_hz", ProtoType::int_, 2, false, nullptr, 0},
+    {"vel_max", ProtoType::deg, 3, true, nullptr, 0},
+    {"acc_max", ProtoType::deg, 3, true, nullptr, 0},
+    {"contact_err", ProtoType::deg, 3, true, nullptr, 0},
+    {"contact_load", ProtoType::int_, 2, false, nullptr, 0},
+    {"preload", ProtoType::deg, 3, true, nullptr, 0},
+    {"stall_ms", ProtoType::int_, 2, false, nullptr, 0},
+    {"grasp_ms", ProtoType::int_, 2, false, nullptr, 0},
+    {"watchdog_ms", ProtoType::int_, 2, false, nullptr, 0},
+    {"telemetry_ms", ProtoType::int_, 2, false, nullptr, 0},
+    {"servos", ProtoType::list_, 1, false, proto_reply_config_get_servos, 7},
+};
+static const ProtoFieldSpec proto_evtf_grasp[] = {
+    {"phase", ProtoType::enum_, 1, false, nullptr, 0},
+};
+static const ProtoFieldSpec proto_evtf_fault[] = {
+    {"reason", ProtoType::enum_, 1, false, nullptr, 0},
+    {"servo", ProtoType::int_, 1, false, nullptr, 0},
+};
+static const ProtoFieldSpec proto_evtf_scan_result[] = {
+    {"servo", ProtoType::int_, 1, false, nullptr, 0},
+};
+static const ProtoFieldSpec proto_evtf_scan_done[] = {
+    {"count", ProtoType::int_, 1, false, nullptr, 0},
+};
+static const ProtoFieldSpec proto_evtf_contact[] = {
+    {"seg", ProtoType::int_, 1, false, nullptr, 0},
+    {"contact", ProtoType::bool_, 1, false, nullptr, 0},
+};
+static const ProtoFieldSpec proto_evtf_done[] = {
+    {"seg", ProtoType::int_, 1, false, nullptr, 0},
+};
+static const ProtoFieldSpec proto_evtf_calibrated[] = {
+    {"seg", ProtoType::int_, 1, true, nullptr, 0},
+    {"success", ProtoType::bool_, 1, false, nullptr, 0},
+};
+static const ProtoFieldSpec proto_evtf_status_segs[] = {
+    {"beta", ProtoType::deg2, 3, true, nullptr, 0},
+    {"target", ProtoType::deg2, 3, true, nullptr, 0},
+    {"x", ProtoType::mm, 3, true, nullptr, 0},
+    {"y", ProtoType::mm, 3, true, nullptr, 0},
+    {"contact", ProtoType::bool_, 1, false, nullptr, 0},
+    {"moving", ProtoType::bool_, 1, false, nullptr, 0},
+};
+static const ProtoFieldSpec proto_evtf_status_servos[] = {
+    {"id", ProtoType::int_, 1, false, nullptr, 0},
+    {"pos", ProtoType::deg, 3, true, nullptr, 0},
+    {"load", ProtoType::int_, 2, true, nullptr, 0},
+    {"fault", ProtoType::enum_, 1, false, nullptr, 0},
+    {"online", ProtoType::bool_, 1, false, nullptr, 0},
+};
+static const ProtoFieldSpec proto_evtf_status[] = {
+    {"state", ProtoType::enum_, 1, false, nullptr, 0},
+    {"fault", ProtoType::enum_, 1, false, nullptr, 0},
+    {"phase", ProtoType::enum_, 1, false, nullptr, 0},
+    {"enabled", ProtoType::bool_, 1, false, nullptr, 0},
+    {"config_defaulted", ProtoType::bool_, 1, false, nullptr, 0},
+    {"uptime_ms", ProtoType::int_, 4, false, nullptr, 0},
+    {"overruns", ProtoType::int_, 4, false, nullptr, 0},
+    {"segs", ProtoType::list_, 1, false, proto_evtf_status_segs, 6},
+    {"servos", ProtoType::list_, 1, false, proto_evtf_status_servos, 5},
 };
 
 const ProtoCmdSpec proto_cmd_specs[PROTO_CMD_COUNT] = {
-    {"hello", 0x01, 0, nullptr},
-    {"ik", 0x02, 3, proto_args_ik},
-    {"fk", 0x03, 2, proto_args_fk},
-    {"enable", 0x04, 0, nullptr},
-    {"disable", 0x05, 0, nullptr},
-    {"stop", 0x06, 0, nullptr},
-    {"clear", 0x07, 0, nullptr},
-    {"move", 0x08, 4, proto_args_move},
-    {"beta", 0x09, 3, proto_args_beta},
-    {"bend", 0x0A, 3, proto_args_bend},
-    {"grasp", 0x0B, 6, proto_args_grasp},
-    {"status", 0x0C, 0, nullptr},
-    {"heartbeat", 0x0D, 0, nullptr},
-    {"watchdog", 0x0E, 1, proto_args_watchdog},
-    {"telemetry", 0x0F, 1, proto_args_telemetry},
-    {"calibrate", 0x10, 1, proto_args_calibrate},
-    {"scan", 0x11, 0, nullptr},
-    {"config_get", 0x12, 0, nullptr},
-    {"config_set", 0x13, 38, proto_args_config_set},
-    {"config_save", 0x14, 0, nullptr},
-    {"config_load", 0x15, 0, nullptr},
+    {"hello", 0x01, 0, nullptr, 6, proto_reply_hello, false},
+    {"ik", 0x02, 3, proto_args_ik, 1, proto_reply_ik, false},
+    {"fk", 0x03, 2, proto_args_fk, 4, proto_reply_fk, false},
+    {"enable", 0x04, 0, nullptr, 0, nullptr, false},
+    {"disable", 0x05, 0, nullptr, 0, nullptr, false},
+    {"stop", 0x06, 0, nullptr, 0, nullptr, false},
+    {"clear", 0x07, 0, nullptr, 0, nullptr, false},
+    {"move", 0x08, 4, proto_args_move, 1, proto_reply_move, false},
+    {"beta", 0x09, 3, proto_args_beta, 1, proto_reply_beta, false},
+    {"bend", 0x0A, 3, proto_args_bend, 1, proto_reply_bend, false},
+    {"grasp", 0x0B, 6, proto_args_grasp, 0, nullptr, false},
+    {"status", 0x0C, 0, nullptr, 9, proto_reply_status, false},
+    {"heartbeat", 0x0D, 0, nullptr, 1, proto_reply_heartbeat, false},
+    {"watchdog", 0x0E, 1, proto_args_watchdog, 1, proto_reply_watchdog, false},
+    {"telemetry", 0x0F, 1, proto_args_telemetry, 1, proto_reply_telemetry, false},
+    {"calibrate", 0x10, 1, proto_args_calibrate, 0, nullptr, false},
+    {"scan", 0x11, 0, nullptr, 0, nullptr, false},
+    {"config_get", 0x12, 0, nullptr, 31, proto_reply_config_get, true},
+    {"config_set", 0x13, 38, proto_args_config_set, 0, nullptr, true},
+    {"config_save", 0x14, 0, nullptr, 0, nullptr, false},
+    {"config_load", 0x15, 0, nullptr, 0, nullptr, false},
+};
+
+const ProtoEvtSpec proto_evt_specs[PROTO_EVT_COUNT] = {
+    {"grasp", 0x70, 1, proto_evtf_grasp},
+    {"fault", 0x71, 2, proto_evtf_fault},
+    {"scan_result", 0x72, 1, proto_evtf_scan_result},
+    {"scan_done", 0x73, 1, proto_evtf_scan_done},
+    {"contact", 0x74, 2, proto_evtf_contact},
+    {"done", 0x75, 1, proto_evtf_done},
+    {"calibrated", 0x76, 2, proto_evtf_calibrated},
+    {"status", 0x77, 9, proto_evtf_status},
 };
 
 const char* const proto_err_names[PROTO_ERR_MAX + 1] = {
@@ -131,6 +295,7 @@ const char* const proto_err_names[PROTO_ERR_MAX + 1] = {
     "internal",
 };
 
+const char* const proto_limit_names[PROTO_LIMIT_COUNT] = {"origin", "behind_base", "theta_max", "s1_below_0", "s1_above_1", "s2_below_0", "s2_above_1", "beta1_below_min", "beta1_above_max", "beta2_below_min", "beta2_above_max"};
 const char* const proto_enum_hello_kind[2] = {"continuum", "gripper"};
 const char* const proto_enum_grasp_action[3] = {"close", "open", "release"};
 const char* const proto_enum_status_state[5] = {"idle", "moving", "grasping", "fault", "disabled"};

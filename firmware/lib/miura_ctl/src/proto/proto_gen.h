@@ -12,6 +12,7 @@
 #define PROTO_MAX_TOKENS 48
 #define PROTO_ID_MAX 2147483647
 #define PROTO_MS_MAX 600000
+#define PROTO_LIMIT_COUNT 11
 #define PROTO_MAX_ARGS 38
 #define PROTO_CMD_COUNT 21
 #define PROTO_CAN_NODE_BITS 4
@@ -74,7 +75,8 @@ enum class ProtoEvt : uint8_t {
 extern const char* const proto_evt_names[PROTO_EVT_COUNT];
 extern const uint8_t proto_evt_can[PROTO_EVT_COUNT];
 
-enum class ProtoType : uint8_t { int_, mm, deg, deg2, bool_, enum_ };
+// str_ and list_ only occur in replies and events.
+enum class ProtoType : uint8_t { int_, mm, deg, deg2, bool_, enum_, str_, list_ };
 
 // An exact decimal mant * 10^exp: limits are compared with the literal, not its rounding.
 struct ProtoDec {
@@ -86,12 +88,23 @@ struct ProtoArgSpec {
     const char* name;
     ProtoType type;
     bool optional;
-    uint8_t can_bytes;   // CAN payload width
+    uint8_t can_bytes;   // CAN payload width per value; 0 = not carried on CAN
     bool can_signed;
+    uint16_t can_scale;  // int_: wire value = value / can_scale
     ProtoDec min, max;   // int_: integers; mm/deg/deg2: decimal mm or degrees
     int32_t raw_min, raw_max;  // the same limits as raw fixed point (int_: the integers)
     const char* const* values;  // enum_
     uint8_t nvalues;
+};
+
+// A reply or event field: what the CAN encoder needs to lay it out.
+struct ProtoFieldSpec {
+    const char* name;
+    ProtoType type;
+    uint8_t can_bytes;
+    bool can_signed;
+    const ProtoFieldSpec* item;  // list_: the fields of one entry
+    uint8_t nitem;
 };
 
 struct ProtoCmdSpec {
@@ -99,10 +112,23 @@ struct ProtoCmdSpec {
     uint8_t can_type;
     uint8_t nargs;
     const ProtoArgSpec* args;
+    uint8_t nreply;
+    const ProtoFieldSpec* reply;
+    bool can_keyvalue;  // config_get/config_set: one field per frame
 };
 
+struct ProtoEvtSpec {
+    const char* name;
+    uint8_t can_type;
+    uint8_t nfields;
+    const ProtoFieldSpec* fields;
+};
+
+extern const ProtoEvtSpec proto_evt_specs[PROTO_EVT_COUNT];
 extern const ProtoCmdSpec proto_cmd_specs[PROTO_CMD_COUNT];
 extern const char* const proto_err_names[PROTO_ERR_MAX + 1];
+// Names of the limits an unreachable error reports; index = IkStatus - 1.
+extern const char* const proto_limit_names[PROTO_LIMIT_COUNT];
 
 // Argument indices, in declaration (and CAN payload) order.
 namespace proto_arg {

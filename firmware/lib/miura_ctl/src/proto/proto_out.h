@@ -9,6 +9,8 @@
 
 namespace miura {
 
+constexpr uint8_t PROTO_NO_LIMIT = 0xFF;
+
 // One argument after validation: int_, mm (Q16.16), deg (Q3.28 rad), bool_ (0/1), enum_ (index)
 // in v[0]; deg2 in v[0] and v[1].
 struct ProtoVal {
@@ -59,9 +61,10 @@ public:
     }
 
     ProtoMsg msg;
+    uint8_t limit;  // unreachable: index into proto_limit_names; PROTO_NO_LIMIT otherwise
 
 protected:
-    ProtoOut() { msg.clear(); }
+    ProtoOut() : limit(PROTO_NO_LIMIT) { msg.clear(); }
     ~ProtoOut() = default;
 };
 

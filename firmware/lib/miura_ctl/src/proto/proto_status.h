@@ -11,6 +11,9 @@ namespace miura {
 // otherwise false with out.msg set.
 bool proto_seg_ok(ProtoCtx& ctx, int32_t seg, ProtoOut& out);
 
+// Fails with unreachable, naming the limit st crosses (st != ok) in "limit" and in the text.
+ProtoErr proto_unreachable(ProtoOut& out, IkStatus st, const char* what);
+
 void proto_put_status(ProtoOut& out, const Status& s);
 
 // Writes a raw value in the form of its argument spec (int, mm, deg, bool, enum).

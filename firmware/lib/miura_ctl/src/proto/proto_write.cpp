@@ -106,7 +106,7 @@ void ProtoJsonOut::begin_event(const char* name) {
     quoted(name);
 }
 
-size_t ProtoJsonOut::error_line(int64_t id, ProtoErr e, const char* text) {
+size_t ProtoJsonOut::error_line(int64_t id, ProtoErr e, const char* text, uint8_t limit) {
     len_ = 0;
     overflow_ = false;
     depth_ = 0;
@@ -118,6 +118,10 @@ size_t ProtoJsonOut::error_line(int64_t id, ProtoErr e, const char* text) {
     key("error");
     const uint8_t code = static_cast<uint8_t>(e);
     quoted(code <= PROTO_ERR_MAX ? proto_err_names[code] : "internal");
+    if (e == ProtoErr::unreachable && limit < PROTO_LIMIT_COUNT) {
+        key("limit");
+        quoted(proto_limit_names[limit]);
+    }
     key("msg");
     quoted(text != nullptr ? text : "");
     return finish();

@@ -19,7 +19,8 @@ public:
     // {"evt":"name"
     void begin_event(const char* name);
     // {"id":N,"ok":false,"error":"code","msg":"text"}\n in one go, replacing what was written.
-    size_t error_line(int64_t id, ProtoErr e, const char* text);
+    // limit: for unreachable, the index of the limit crossed (PROTO_NO_LIMIT: none).
+    size_t error_line(int64_t id, ProtoErr e, const char* text, uint8_t limit = PROTO_NO_LIMIT);
     // Closes the object and adds the newline; returns the line length, 0 on overflow.
     size_t finish();
     bool ok() const { return !overflow_; }

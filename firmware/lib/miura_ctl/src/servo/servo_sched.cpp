@@ -97,6 +97,12 @@ bool ServoScheduler::start_next(uint32_t now_us) {
 void ServoScheduler::sched_poll(uint32_t now_us, SchedReport* r) {
     r->news = SchedNews::none;
     if (bus_ == nullptr) return;
+    if (done_pending_) {
+        done_pending_ = false;
+        r->news = SchedNews::scan_done;
+        r->count = scan_found_;
+        return;
+    }
     ServoBusCompletion done{};
     if (bus_->poll(now_us, &done)) {
         switch (done.op) {
@@ -129,8 +135,12 @@ void ServoScheduler::sched_poll(uint32_t now_us, SchedReport* r) {
             ++scan_id_;
             if (scan_id_ > scan_max_) {
                 scanning_ = false;
-                r->news = SchedNews::scan_done;  // the last id's own finding is in the count
-                r->count = scan_found_;
+                if (r->news == SchedNews::scan_found) {
+                    done_pending_ = true;  // report the finding now, the end next call
+                } else {
+                    r->news = SchedNews::scan_done;
+                    r->count = scan_found_;
+                }
             }
             break;
         case BusOp::move:

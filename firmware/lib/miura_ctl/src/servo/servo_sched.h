@@ -75,6 +75,7 @@ private:
     uint16_t scan_id_ = 0;
     uint8_t scan_max_ = 0;
     uint8_t scan_found_ = 0;
+    bool done_pending_ = false;
     uint32_t move_frames_ = 0;
 };
 

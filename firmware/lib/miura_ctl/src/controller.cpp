@@ -1,0 +1,643 @@
+#include "controller.h"
+
+#include "motion/seg_map.h"
+#include "settings/settings.h"
+
+namespace miura {
+
+namespace {
+
+constexpr uint8_t kFailLimit = 2;       // failed reads in a row (each after retries) = fault
+constexpr uint8_t kNoServo = 0xFF;
+constexpr int kPollsPerTick = 4;        // bus completions handled per tick() call, bounded
+// Feedback beyond the servo's configured range by more than this is out of range (the servo
+// overshoots and its pot is noisy by a degree or two).
+constexpr qang_t kRangeMargin = static_cast<qang_t>(5LL * QANG_PI / 180);
+
+qang_t qabs(qang_t v) { return v < 0 ? -v : v; }
+
+}  // namespace
+
+void grasp_params_default(GraspParams* p) {
+    p->cycle_ms = -1;
+    p->preload = -1;
+    p->open_theta = 0;
+    p->close_theta = GRASP_CLOSE_AT_LIMIT;
+    p->fingers = 0;
+}
+
+Controller::Controller() : ft_(feetech_format_sts()) {}
+
+// ---------------------------------------------------------------- set-up and configuration
+
+bool Controller::begin(Clock& clock, HalfDuplex& bus, Storage& storage, EventSink& events) {
+    clock_ = &clock;
+    io_ = &bus;
+    storage_ = &storage;
+    events_ = &events;
+    start_ms_ = clock.now_ms();
+    now_ms_ = start_ms_;
+    safety_.safety_reset();
+    Config c{};
+    const SettingsLoad r = settings_load(storage, &c);
+    if (r == SettingsLoad::ok && apply_config(c, true) == Err::ok) {
+        defaulted_ = false;
+    } else {
+        config_defaults(&c, RigKind::gripper);
+        if (apply_config(c, true) != Err::ok) return false;
+        defaulted_ = true;
+    }
+    began_ = true;
+    return true;
+}
+
+const ServoProtocol* Controller::protocol() const {
+    if (cfg_.bus == BusKind::zp) return &zp_;
+    return &ft_;
+}
+
+bool Controller::structure_same(const Config& a, const Config& b) const {
+    if (a.kind != b.kind || a.nseg != b.nseg || a.nservo != b.nservo || a.bus != b.bus ||
+        a.bus_baud != b.bus_baud || a.bus_echo != b.bus_echo || a.pulley_r != b.pulley_r ||
+        a.routing != b.routing || a.beta_rest != b.beta_rest)
+        return false;
+    const DesignParams &p = a.design, &q = b.design;
+    if (p.n != q.n || p.m != q.m || p.a0 != q.a0 || p.b0 != q.b0 || p.a1 != q.a1 || p.b1 != q.b1 ||
+        p.beta_min != q.beta_min || p.beta_max != q.beta_max)
+        return false;
+    for (uint8_t i = 0; i < a.nservo; ++i) {
+        const ServoConfig &s = a.servo[i], &t = b.servo[i];
+        if (s.id != t.id || s.seg != t.seg || s.side != t.side || s.sign != t.sign || s.q0 != t.q0 ||
+            s.q_min != t.q_min || s.q_max != t.q_max)
+            return false;
+    }
+    return true;
+}
+
+// Makes c the configuration in force. Validation happens before anything changes.
+Err Controller::apply_config(const Config& c, bool initial) {
+    if (!config_validate(c, nullptr)) return Err::bad_arg;
+    Design d{};
+    if (design_init(c.design, &d) != DesignError::ok) return Err::bad_arg;
+    const bool same = began_ && structure_same(cfg_, c);
+    if (!initial && !same && (safety_.enabled() || grasp_.busy() || sched_.sched_scanning()))
+        return Err::busy;
+    cfg_ = c;
+    design_ = d;
+    period_us_ = 1000000u / cfg_.loop_hz;
+    if (!same) {
+        if (cfg_.bus == BusKind::scs) ft_ = FeetechProtocol(feetech_format_scs());
+        else ft_ = FeetechProtocol(feetech_format_sts());
+        ServoBusConfig bc{cfg_.bus_baud, cfg_.bus_echo, cfg_.reply_timeout_us, cfg_.retries};
+        bus_.servo_bus_begin(io_, protocol(), bc);
+        uint8_t ids[MIURA_MAX_SERVO];
+        for (uint8_t i = 0; i < cfg_.nservo; ++i) ids[i] = cfg_.servo[i].id;
+        sched_.sched_begin(&bus_, cfg_.nservo, ids);
+        for (ServoRt& s : srv_) s = ServoRt{};
+        for (uint8_t j = 0; j < MIURA_MAX_SEG; ++j) {
+            seg_[j] = SegRt{};
+            qang_t rest[2] = {cfg_.beta_rest, cfg_.beta_rest};
+            traj_[j].traj_reset(rest);
+        }
+        grasp_.grasp_abort();
+    } else {
+        // Tunables only: the bus keeps running; timeouts and retries take effect now.
+        ServoBusConfig bc{cfg_.bus_baud, cfg_.bus_echo, cfg_.reply_timeout_us, cfg_.retries};
+        if (!bus_.busy()) bus_.servo_bus_begin(io_, protocol(), bc);
+    }
+    next_step_us_ = clock_ != nullptr ? clock_->now_us() : 0;
+    return Err::ok;
+}
+
+const Config& Controller::config() const { return cfg_; }
+const Design& Controller::design() const { return design_; }
+
+Err Controller::config_set(const Config& c) {
+    if (!began_) return Err::fault;
+    return apply_config(c, false);
+}
+
+Err Controller::config_save() {
+    if (!began_) return Err::fault;
+    if (!settings_save(*storage_, cfg_)) return Err::storage;
+    defaulted_ = false;
+    return Err::ok;
+}
+
+Err Controller::config_load() {
+    if (!began_) return Err::fault;
+    Config c{};
+    const SettingsLoad r = settings_load(*storage_, &c);
+    if (r == SettingsLoad::io) return Err::storage;
+    const bool ok = (r == SettingsLoad::ok);
+    if (!ok) config_defaults(&c, cfg_.kind);
+    const Err e = apply_config(c, false);
+    if (e != Err::ok) return e;
+    defaulted_ = !ok;
+    return Err::ok;
+}
+
+// ---------------------------------------------------------------- the loop
+
+void Controller::tick(uint32_t now_ms) {
+    if (!began_) return;
+    now_ms_ = now_ms;
+    const uint32_t now_us = clock_->now_us();
+    for (int k = 0; k < kPollsPerTick; ++k) {
+        SchedReport r{};
+        sched_.sched_poll(now_us, &r);
+        if (r.news == SchedNews::none) break;
+        switch (r.news) {
+        case SchedNews::read:
+            on_read(r.index, now_ms);
+            break;
+        case SchedNews::scan_found: {
+            Event e{};
+            e.kind = EventKind::scan_result;
+            e.servo_id = r.id;
+            e.seg = -1;
+            events_->emit(e);
+            break;
+        }
+        case SchedNews::scan_done:
+            emit_simple(EventKind::scan_done, -1, true, r.count);
+            break;
+        case SchedNews::tx_fail:
+            if (safety_.enabled()) trip(FaultReason::bus, kNoServo);
+            break;
+        case SchedNews::none:
+            break;
+        }
+    }
+    if (safety_.safety_watchdog(now_ms, cfg_.watchdog_ms)) {
+        grasp_.grasp_abort();
+        hold_all();
+        Event e{};
+        e.kind = EventKind::fault;
+        e.fault = FaultReason::watchdog;
+        e.servo_id = kNoServo;
+        e.seg = -1;
+        events_->emit(e);
+    }
+    // Fixed-rate servo loop. A late tick runs once and re-phases: catching up in a burst
+    // would step the trajectories faster than their limits allow.
+    if (static_cast<int32_t>(now_us - next_step_us_) >= 0) {
+        if (now_us - next_step_us_ >= period_us_) {
+            ++overruns_;
+            next_step_us_ = now_us;
+        }
+        next_step_us_ += period_us_;
+        loop_step(now_ms);
+    }
+    if (cfg_.telemetry_ms != 0 && now_ms - last_telemetry_ms_ >= cfg_.telemetry_ms) {
+        last_telemetry_ms_ = now_ms;
+        Status st{};
+        status(&st);
+        Event e{};
+        e.kind = EventKind::telemetry;
+        e.seg = -1;
+        e.status = &st;
+        events_->emit(e);
+    }
+}
+
+void Controller::feed_watchdog(uint32_t now_ms) { safety_.safety_feed(now_ms); }
+
+void Controller::on_read(uint8_t i, uint32_t now_ms) {
+    if (i >= cfg_.nservo) return;
+    const ServoFeedback& f = sched_.feedback(i);
+    ServoRt& s = srv_[i];
+    if (f.last != BusResult::ok) {
+        if (f.fail_streak >= kFailLimit)
+            servo_fault(i, f.last == BusResult::no_reply ? ServoFault::no_reply : ServoFault::garbled);
+        return;
+    }
+    s.seen_reads = f.reads;
+    const ServoConfig& sc = cfg_.servo[i];
+    if (f.q < sc.q_min - kRangeMargin || f.q > sc.q_max + kRangeMargin) {
+        servo_fault(i, ServoFault::out_of_range);
+        return;
+    }
+    if (!safety_.enabled()) {
+        s.cond = false;
+        return;
+    }
+    const bool cond = protocol()->has_load() ? (f.load > cfg_.contact_load || f.load < -cfg_.contact_load)
+                                             : (qabs(s.set_q - f.q) > cfg_.contact_err);
+    if (cond && !s.cond) s.cond_since_ms = now_ms;
+    s.cond = cond;
+    // Outside a grasp, a servo pushing against something for longer than stall_ms is a fault;
+    // within one, the grasp cycle relieves it first (grasp.h).
+    const bool grasp_owned = grasp_.busy() || grasp_.phase() == GraspPhase::hold;
+    if (cond && !grasp_owned && now_ms - s.cond_since_ms > cfg_.stall_ms) servo_fault(i, ServoFault::stalled);
+}
+
+void Controller::servo_fault(uint8_t i, ServoFault f) {
+    if (srv_[i].fault == ServoFault::none) srv_[i].fault = f;
+    if (!safety_.enabled()) return;  // reported in status; enable refuses it
+    FaultReason r = FaultReason::servo_no_reply;
+    if (f == ServoFault::garbled) r = FaultReason::servo_garbled;
+    if (f == ServoFault::stalled) r = FaultReason::servo_stalled;
+    if (f == ServoFault::out_of_range) r = FaultReason::servo_out_of_range;
+    trip(r, cfg_.servo[i].id);
+}
+
+void Controller::trip(FaultReason r, uint8_t servo_id) {
+    if (!safety_.safety_trip(r)) return;
+    const bool was_grasp = grasp_.phase() != GraspPhase::none;
+    grasp_.grasp_abort();
+    hold_all();
+    Event e{};
+    e.kind = EventKind::fault;
+    e.fault = r;
+    e.servo_id = servo_id;
+    e.seg = -1;
+    events_->emit(e);
+    if (was_grasp) {
+        Event g{};
+        g.kind = EventKind::grasp_phase;
+        g.phase = GraspPhase::none;
+        g.seg = -1;
+        events_->emit(g);
+    }
+}
+
+void Controller::hold_all() {
+    for (uint8_t j = 0; j < cfg_.nseg; ++j) traj_[j].traj_hold();
+}
+
+void Controller::update_estimates() {
+    qang_t q[MIURA_MAX_SERVO];
+    bool all_online[MIURA_MAX_SEG] = {true, true, true};
+    for (uint8_t i = 0; i < cfg_.nservo; ++i) {
+        const ServoFeedback& f = sched_.feedback(i);
+        q[i] = f.q;
+        if (!f.online) all_online[cfg_.servo[i].seg] = false;
+    }
+    for (uint8_t j = 0; j < cfg_.nseg; ++j) {
+        qang_t b1 = 0, b2 = 0;
+        seg_[j].est_ok = all_online[j] && segmap_estimate(cfg_, design_, j, q, &b1, &b2);
+        if (seg_[j].est_ok) {
+            seg_[j].est[0] = b1;
+            seg_[j].est[1] = b2;
+        }
+    }
+}
+
+void Controller::loop_step(uint32_t now_ms) {
+    update_estimates();
+    const bool drive = safety_.enabled();
+    if (!drive) {
+        // Torque off: the setpoints follow the tube, so that enable starts where it is.
+        for (uint8_t j = 0; j < cfg_.nseg; ++j)
+            if (seg_[j].est_ok) traj_[j].traj_reset(seg_[j].est);
+        sched_.sched_stop_moves();
+        return;
+    }
+    if (grasp_.phase() != GraspPhase::none && !safety_.faulted()) grasp_step(now_ms);
+    qang_t q[MIURA_MAX_SERVO];
+    bool ok = true;
+    for (uint8_t j = 0; j < cfg_.nseg; ++j) {
+        traj_[j].traj_step(period_us_);
+        const bool moving = !traj_[j].traj_done();
+        if (seg_[j].moving && !moving) emit_simple(EventKind::motion_done, static_cast<int8_t>(j), true, 0);
+        seg_[j].moving = moving;
+    }
+    for (uint8_t i = 0; i < cfg_.nservo && ok; ++i) {
+        const ServoConfig& sc = cfg_.servo[i];
+        const Traj& t = traj_[sc.seg];
+        // The last line of defence: no target outside the servo's range is ever written.
+        if (!segmap_servo_q(cfg_, design_, sc, t.setpoint(0), t.setpoint(1), &q[i]) || q[i] < sc.q_min ||
+            q[i] > sc.q_max) {
+            ok = false;
+            servo_fault(i, ServoFault::out_of_range);
+        }
+    }
+    if (!ok) {
+        sched_.sched_stop_moves();
+        return;
+    }
+    for (uint8_t i = 0; i < cfg_.nservo; ++i) srv_[i].set_q = q[i];
+    sched_.sched_set_targets(q);
+    // Contact flags per segment: any of its servos in the contact condition, or (in a grasp)
+    // the finger having met the object.
+    for (uint8_t j = 0; j < cfg_.nseg; ++j) {
+        bool c = grasp_.contact(j);
+        for (uint8_t i = 0; i < cfg_.nservo; ++i)
+            if (cfg_.servo[i].seg == j && srv_[i].cond) c = true;
+        if (c != seg_[j].contact) {
+            seg_[j].contact = c;
+            emit_simple(EventKind::contact, static_cast<int8_t>(j), c, 0);
+        }
+    }
+}
+
+void Controller::grasp_step(uint32_t now_ms) {
+    GraspFinger io[MIURA_MAX_SEG] = {};
+    for (uint8_t j = 0; j < cfg_.nseg; ++j) {
+        bool cond = false;
+        for (uint8_t i = 0; i < cfg_.nservo; ++i)
+            if (cfg_.servo[i].seg == j && srv_[i].cond) cond = true;
+        io[j].contact = cond;
+        io[j].done = traj_[j].traj_done();
+        io[j].theta_est = seg_[j].est_ok ? segmap_theta(design_, seg_[j].est[0], seg_[j].est[1])
+                                         : segmap_theta(design_, traj_[j].setpoint(0), traj_[j].setpoint(1));
+    }
+    GraspCmd cmd[MIURA_MAX_SEG] = {};
+    bool changed = false;
+    uint8_t stalled = 0;
+    const GraspResult r = grasp_.grasp_step(now_ms, io, cmd, &changed, &stalled);
+    for (uint8_t j = 0; j < cfg_.nseg; ++j) {
+        if (!cmd[j].move) continue;
+        qang_t b1 = 0, b2 = 0;
+        if (segmap_finger_betas(cfg_, design_, cmd[j].theta, &b1, &b2) == IkStatus::ok &&
+            check_targets(j, b1, b2) == Err::ok)
+            plan_internal(j, b1, b2, cmd[j].ms);
+        else
+            traj_[j].traj_hold();
+    }
+    if (changed) {
+        Event e{};
+        e.kind = EventKind::grasp_phase;
+        e.phase = grasp_.phase();
+        e.seg = -1;
+        events_->emit(e);
+    }
+    if (r == GraspResult::stalled) {
+        for (uint8_t i = 0; i < cfg_.nservo; ++i)
+            if (cfg_.servo[i].seg == stalled) {
+                srv_[i].fault = ServoFault::stalled;
+                trip(FaultReason::servo_stalled, cfg_.servo[i].id);
+                break;
+            }
+    }
+}
+
+void Controller::emit_simple(EventKind k, int8_t seg, bool flag, int32_t value) {
+    Event e{};
+    e.kind = k;
+    e.seg = seg;
+    e.flag = flag;
+    e.value = value;
+    e.servo_id = kNoServo;
+    events_->emit(e);
+}
+
+// ---------------------------------------------------------------- safety commands
+
+Err Controller::enable() {
+    if (!began_) return Err::fault;
+    if (safety_.faulted()) return Err::fault;
+    if (safety_.enabled()) return Err::ok;
+    // Start from where the tube is: every servo must have answered and be healthy.
+    for (uint8_t i = 0; i < cfg_.nservo; ++i)
+        if (!sched_.feedback(i).online || srv_[i].fault != ServoFault::none) return Err::fault;
+    update_estimates();
+    for (uint8_t j = 0; j < cfg_.nseg; ++j) {
+        if (!seg_[j].est_ok) return Err::fault;
+    }
+    for (uint8_t j = 0; j < cfg_.nseg; ++j) {
+        traj_[j].traj_reset(seg_[j].est);
+        seg_[j].moving = false;
+    }
+    for (uint8_t i = 0; i < cfg_.nservo; ++i) {
+        srv_[i].set_q = sched_.feedback(i).q;
+        srv_[i].cond = false;
+    }
+    safety_.safety_enable(now_ms_);
+    sched_.sched_torque(true);
+    return Err::ok;
+}
+
+Err Controller::disable() {
+    if (!began_) return Err::fault;
+    if (grasp_.phase() != GraspPhase::none) {
+        grasp_.grasp_abort();
+        Event g{};
+        g.kind = EventKind::grasp_phase;
+        g.phase = GraspPhase::none;
+        g.seg = -1;
+        events_->emit(g);
+    }
+    hold_all();
+    safety_.safety_disable();
+    sched_.sched_stop_moves();
+    sched_.sched_torque(false);
+    for (uint8_t i = 0; i < cfg_.nservo; ++i) srv_[i].cond = false;
+    return Err::ok;
+}
+
+Err Controller::stop() {
+    if (!began_) return Err::fault;
+    if (grasp_.busy()) {
+        grasp_.grasp_abort();
+        Event g{};
+        g.kind = EventKind::grasp_phase;
+        g.phase = GraspPhase::none;
+        g.seg = -1;
+        events_->emit(g);
+    }
+    hold_all();
+    return Err::ok;
+}
+
+Err Controller::clear() {
+    if (!began_) return Err::fault;
+    if (!safety_.faulted()) return Err::ok;
+    for (uint8_t i = 0; i < cfg_.nservo; ++i) {
+        srv_[i].fault = ServoFault::none;
+        srv_[i].cond = false;
+    }
+    sched_.sched_reset_faults();
+    hold_all();
+    safety_.safety_clear(now_ms_);
+    return Err::ok;
+}
+
+// ---------------------------------------------------------------- motion commands
+
+Err Controller::motion_gate(uint8_t seg) const {
+    if (!began_) return Err::fault;
+    if (seg >= cfg_.nseg) return Err::bad_arg;
+    const Err e = safety_.safety_motion_allowed();
+    if (e != Err::ok) return e;
+    if (grasp_.busy() || sched_.sched_scanning()) return Err::busy;
+    return Err::ok;
+}
+
+// Folding range, then every servo's range, for a target of segment seg.
+Err Controller::check_targets(uint8_t seg, qang_t b1, qang_t b2) const {
+    if (cfg_.kind == RigKind::continuum && kin_check_beta(design_, b1, b2) != IkStatus::ok) return Err::unreachable;
+    for (uint8_t i = 0; i < cfg_.nservo; ++i) {
+        const ServoConfig& sc = cfg_.servo[i];
+        if (sc.seg != seg) continue;
+        qang_t q = 0;
+        if (!segmap_servo_q(cfg_, design_, sc, b1, b2, &q) || q < sc.q_min || q > sc.q_max) return Err::unreachable;
+    }
+    return Err::ok;
+}
+
+void Controller::plan_internal(uint8_t seg, qang_t b1, qang_t b2, int32_t ms) {
+    const qang_t t[2] = {b1, b2};
+    traj_[seg].traj_plan(t, ms, TrajLimits{cfg_.vel_max, cfg_.acc_max});
+}
+
+Err Controller::start_move(uint8_t seg, qang_t b1, qang_t b2, int32_t ms, int32_t* planned_ms) {
+    const Err e = check_targets(seg, b1, b2);
+    if (e != Err::ok) return e;
+    const qang_t t[2] = {b1, b2};
+    const int32_t planned = traj_[seg].traj_plan(t, ms, TrajLimits{cfg_.vel_max, cfg_.acc_max});
+    if (planned_ms != nullptr) *planned_ms = planned;
+    if (grasp_.phase() == GraspPhase::hold || grasp_.phase() == GraspPhase::open) grasp_.grasp_abort();
+    return Err::ok;
+}
+
+Err Controller::move_xy(uint8_t seg, q16_t x, q16_t y, int32_t ms, int32_t* planned_ms, IkStatus* why) {
+    if (ms < -1 || ms > TRAJ_MAX_MS) return Err::bad_arg;
+    Err e = motion_gate(seg);
+    if (e != Err::ok) return e;
+    if (cfg_.kind != RigKind::continuum) return Err::bad_arg;  // a one-servo finger takes bend
+    qang_t b1 = 0, b2 = 0;
+    const IkStatus st = kin_ik(design_, x, y, &b1, &b2);
+    if (why != nullptr) *why = st;
+    if (st != IkStatus::ok) return Err::unreachable;
+    return start_move(seg, b1, b2, ms, planned_ms);
+}
+
+Err Controller::move_beta(uint8_t seg, qang_t b1, qang_t b2, int32_t ms, int32_t* planned_ms) {
+    if (ms < -1 || ms > TRAJ_MAX_MS) return Err::bad_arg;
+    Err e = motion_gate(seg);
+    if (e != Err::ok) return e;
+    if (cfg_.kind != RigKind::continuum) return Err::bad_arg;
+    if (kin_check_beta(design_, b1, b2) != IkStatus::ok) return Err::unreachable;
+    return start_move(seg, b1, b2, ms, planned_ms);
+}
+
+Err Controller::bend(uint8_t seg, qang_t theta, int32_t ms, int32_t* planned_ms) {
+    if (ms < -1 || ms > TRAJ_MAX_MS) return Err::bad_arg;
+    Err e = motion_gate(seg);
+    if (e != Err::ok) return e;
+    if (cfg_.kind != RigKind::gripper) return Err::bad_arg;
+    qang_t b1 = 0, b2 = 0;
+    if (segmap_finger_betas(cfg_, design_, theta, &b1, &b2) != IkStatus::ok) return Err::unreachable;
+    return start_move(seg, b1, b2, ms, planned_ms);
+}
+
+void Controller::grasp_limits(GraspLimits* lim) const {
+    segmap_finger_theta_range(cfg_, design_, &lim->theta_lo, &lim->theta_hi);
+    lim->stall_ms = cfg_.stall_ms;
+}
+
+Err Controller::grasp(GraspAction action, const GraspParams& p) {
+    if (!began_) return Err::fault;
+    if (cfg_.kind != RigKind::gripper) return Err::bad_arg;
+    if (action != GraspAction::close && action != GraspAction::open && action != GraspAction::release)
+        return Err::bad_arg;
+    Err e = safety_.safety_motion_allowed();
+    if (e != Err::ok) return e;
+    if (grasp_.busy() || sched_.sched_scanning()) return Err::busy;
+    GraspLimits lim{};
+    grasp_limits(&lim);
+    GraspParams q = p;
+    if (q.cycle_ms < 0) q.cycle_ms = cfg_.grasp_ms;
+    if (q.preload < 0) q.preload = cfg_.preload;
+    if (q.close_theta == GRASP_CLOSE_AT_LIMIT) q.close_theta = lim.theta_hi;
+    // Every pose of the cycle must be one the fingers' servos can take.
+    for (uint8_t j = 0; j < cfg_.nseg; ++j) {
+        qang_t b1 = 0, b2 = 0;
+        if (segmap_finger_betas(cfg_, design_, q.open_theta, &b1, &b2) != IkStatus::ok ||
+            check_targets(j, b1, b2) != Err::ok)
+            return Err::unreachable;
+        if (segmap_finger_betas(cfg_, design_, q.close_theta, &b1, &b2) != IkStatus::ok ||
+            check_targets(j, b1, b2) != Err::ok)
+            return Err::unreachable;
+    }
+    return grasp_.grasp_start(action, q, cfg_.nseg, lim, now_ms_);
+}
+
+// ---------------------------------------------------------------- calibration and scan
+
+Err Controller::calibrate(int seg) {
+    if (!began_) return Err::fault;
+    if (seg < -1 || seg >= static_cast<int>(cfg_.nseg)) return Err::bad_arg;
+    if (safety_.faulted()) return Err::fault;
+    if (grasp_.busy() || sched_.sched_scanning()) return Err::busy;
+    for (uint8_t j = 0; j < cfg_.nseg; ++j)
+        if ((seg < 0 || seg == j) && !traj_[j].traj_done()) return Err::busy;
+    // The current pose becomes the rest pose: each servo's zero is where it stands now.
+    Config c = cfg_;
+    for (uint8_t i = 0; i < c.nservo; ++i) {
+        if (seg >= 0 && c.servo[i].seg != seg) continue;
+        const ServoFeedback& f = sched_.feedback(i);
+        if (!f.online || srv_[i].fault != ServoFault::none) return Err::fault;
+        c.servo[i].q0 = f.q;
+    }
+    if (!config_validate(c, nullptr)) {
+        emit_simple(EventKind::calibrated, static_cast<int8_t>(seg), false, 0);
+        return Err::unreachable;
+    }
+    cfg_ = c;  // same structure otherwise; the bus keeps running
+    for (uint8_t j = 0; j < cfg_.nseg; ++j) {
+        if (seg >= 0 && seg != j) continue;
+        const qang_t rest[2] = {cfg_.beta_rest, cfg_.beta_rest};
+        traj_[j].traj_reset(rest);
+    }
+    update_estimates();
+    emit_simple(EventKind::calibrated, static_cast<int8_t>(seg), true, 0);
+    return Err::ok;
+}
+
+Err Controller::scan_start() {
+    if (!began_) return Err::fault;
+    if (grasp_.busy() || sched_.sched_scanning()) return Err::busy;
+    for (uint8_t j = 0; j < cfg_.nseg; ++j)
+        if (!traj_[j].traj_done()) return Err::busy;
+    return sched_.sched_scan(protocol()->max_id()) ? Err::ok : Err::busy;
+}
+
+// ---------------------------------------------------------------- status
+
+void Controller::status(Status* s) const {
+    *s = Status{};
+    s->enabled = safety_.enabled();
+    s->fault = safety_.fault();
+    s->phase = grasp_.phase();
+    s->nseg = cfg_.nseg;
+    s->nservo = cfg_.nservo;
+    s->config_defaulted = defaulted_;
+    s->uptime_ms = now_ms_ - start_ms_;
+    s->loop_overruns = overruns_;
+    bool moving = false;
+    for (uint8_t j = 0; j < cfg_.nseg; ++j) {
+        SegStatus& g = s->seg[j];
+        const Traj& t = traj_[j];
+        g.beta[0] = seg_[j].est_ok ? seg_[j].est[0] : t.setpoint(0);
+        g.beta[1] = seg_[j].est_ok ? seg_[j].est[1] : t.setpoint(1);
+        g.target[0] = t.target(0);
+        g.target[1] = t.target(1);
+        g.setpoint[0] = t.setpoint(0);
+        g.setpoint[1] = t.setpoint(1);
+        kin_fk(design_, g.beta[0], g.beta[1], &g.x, &g.y, nullptr, nullptr);
+        g.contact = seg_[j].contact || grasp_.contact(j);
+        g.moving = !t.traj_done();
+        moving = moving || g.moving;
+    }
+    for (uint8_t i = 0; i < cfg_.nservo; ++i) {
+        const ServoFeedback& f = sched_.feedback(i);
+        ServoStatus& v = s->servo[i];
+        v.id = cfg_.servo[i].id;
+        v.position = f.q;
+        v.setpoint = srv_[i].set_q;
+        v.load = f.load;
+        v.fault = static_cast<uint8_t>(srv_[i].fault);
+        v.online = f.online;
+        v.misses = f.fail_streak;
+    }
+    if (safety_.faulted()) s->state = State::fault;
+    else if (!safety_.enabled()) s->state = State::disabled;
+    else if (grasp_.grasping()) s->state = State::grasping;
+    else if (moving || grasp_.busy()) s->state = State::moving;
+    else s->state = State::idle;
+}
+
+}  // namespace miura

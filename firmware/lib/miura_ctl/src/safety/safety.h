@@ -1,0 +1,39 @@
+// Enable, fault latch and watchdog (protocol-core.md): nothing moves before enable; a fault
+// is latched with its first reason and refuses motion until clear; the watchdog is armed
+// while enabled and not faulted, fed by every well-formed request, and trips into the fault
+// state with reason watchdog. Torque stays on through a fault: only disable releases it.
+#pragma once
+
+#include <stdint.h>
+
+#include "ctl_types.h"
+
+namespace miura {
+
+class Safety {
+public:
+    void safety_reset();
+
+    void safety_enable(uint32_t now_ms);
+    void safety_disable();
+    // Latches reason (the first one wins until clear). True when this call tripped it.
+    bool safety_trip(FaultReason reason);
+    void safety_clear(uint32_t now_ms);
+    void safety_feed(uint32_t now_ms);
+    // True once, when the watchdog runs out now (and latches the fault). ms = 0: off.
+    bool safety_watchdog(uint32_t now_ms, uint16_t ms);
+
+    // ok, fault or disabled: whether motion may be commanded.
+    Err safety_motion_allowed() const;
+
+    bool enabled() const { return enabled_; }
+    bool faulted() const { return fault_ != FaultReason::none; }
+    FaultReason fault() const { return fault_; }
+
+private:
+    bool enabled_ = false;
+    FaultReason fault_ = FaultReason::none;
+    uint32_t fed_ms_ = 0;
+};
+
+}  // namespace miura

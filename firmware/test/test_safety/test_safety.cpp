@@ -1,0 +1,256 @@
+// Safety: no motion before enable, stop, disable, the watchdog, and every servo fault
+// (no reply, garbled, stalled, out of range) with its way out through clear.
+#define DOCTEST_CONFIG_IMPLEMENT_WITH_MAIN
+#define DOCTEST_CONFIG_NO_EXCEPTIONS_BUT_WITH_ALL_ASSERTS
+#include <doctest/doctest.h>
+
+#include <math.h>
+
+#include "../fakes/rig.h"
+#include "safety/safety.h"
+
+using namespace miura;
+using fakes::deg;
+using fakes::Rig;
+using fakes::SimServoBus;
+using fakes::to_deg;
+
+namespace {
+int fault_events(const Rig& r, FaultReason why) {
+    int n = 0;
+    for (const auto& e : r.events.ev) n += (e.kind == EventKind::fault && e.fault == why);
+    return n;
+}
+}  // namespace
+
+TEST_CASE("safety unit: latch, clear and watchdog") {
+    Safety s;
+    s.safety_reset();
+    CHECK(s.safety_motion_allowed() == Err::disabled);
+    CHECK_FALSE(s.safety_watchdog(5000, 1000));  // not armed while disabled
+    s.safety_enable(1000);
+    CHECK(s.safety_motion_allowed() == Err::ok);
+    CHECK_FALSE(s.safety_watchdog(2000, 1000));  // exactly at the limit: not yet
+    CHECK(s.safety_watchdog(2001, 1000));
+    CHECK(s.fault() == FaultReason::watchdog);
+    CHECK_FALSE(s.safety_watchdog(9000, 1000));  // trips once
+    CHECK_FALSE(s.safety_trip(FaultReason::servo_stalled));  // the first reason is kept
+    CHECK(s.fault() == FaultReason::watchdog);
+    CHECK(s.safety_motion_allowed() == Err::fault);
+    s.safety_feed(9500);  // feeding does not clear a fault
+    CHECK(s.faulted());
+    s.safety_clear(9500);
+    CHECK(s.safety_motion_allowed() == Err::ok);
+    CHECK_FALSE(s.safety_watchdog(10400, 1000));
+    CHECK_FALSE(s.safety_watchdog(60000, 0));  // 0 = off
+    // Across the wrap of the ms counter.
+    s.safety_feed(0xFFFFFF00u);
+    CHECK_FALSE(s.safety_watchdog(0x00000100u, 1000));
+    CHECK(s.safety_watchdog(0x00000400u, 1000));
+}
+
+TEST_CASE("safety: no motion before enable, and a refused request changes nothing") {
+    Rig r;
+    r.run_ms(300);
+    int32_t planned = -7;
+    const Status before = r.st();
+    CHECK(r.ctl.bend(0, deg(30), -1, &planned) == Err::disabled);
+    CHECK(planned == -7);
+    GraspParams gp{};
+    grasp_params_default(&gp);
+    CHECK(r.ctl.grasp(GraspAction::close, gp) == Err::disabled);
+    r.run_ms(500);
+    const Status after = r.st();
+    CHECK(after.state == State::disabled);
+    CHECK(after.phase == GraspPhase::none);
+    CHECK(after.seg[0].target[0] == before.seg[0].target[0]);
+    for (auto& kv : r.bus.servo) {
+        CHECK_FALSE(kv.second.torque);
+        CHECK(kv.second.moves == 0);  // nothing was ever written to a servo
+    }
+}
+
+TEST_CASE("safety: enable turns torque on, disable releases it") {
+    Rig r;
+    REQUIRE(r.enable() == Err::ok);
+    r.run_ms(100);
+    for (auto& kv : r.bus.servo) CHECK(kv.second.torque);
+    REQUIRE(r.ctl.disable() == Err::ok);
+    r.run_ms(100);
+    for (auto& kv : r.bus.servo) CHECK_FALSE(kv.second.torque);
+    CHECK(r.state() == State::disabled);
+}
+
+TEST_CASE("safety: enable needs every servo answering") {
+    Rig r;
+    r.bus.servo[2].mute = true;
+    r.run_ms(500);
+    CHECK(r.ctl.enable() == Err::fault);
+    CHECK(r.st().servo[1].fault == static_cast<uint8_t>(ServoFault::no_reply));
+    CHECK_FALSE(r.st().servo[1].online);
+    CHECK(r.state() == State::disabled);
+}
+
+TEST_CASE("safety: stop holds the current setpoint at once, torque on") {
+    Rig r;
+    REQUIRE(r.enable() == Err::ok);
+    int32_t planned = 0;
+    REQUIRE(r.ctl.bend(0, deg(80), -1, &planned) == Err::ok);
+    r.run_ms(planned / 2);
+    REQUIRE(r.ctl.stop() == Err::ok);
+    Status s = r.st();
+    CHECK(s.seg[0].target[0] == s.seg[0].setpoint[0]);
+    CHECK(s.seg[0].target[1] == s.seg[0].setpoint[1]);
+    const qang_t held = s.seg[0].setpoint[0];
+    r.run_ms(1000);
+    s = r.st();
+    CHECK(s.seg[0].setpoint[0] == held);
+    CHECK(s.state == State::idle);
+    for (auto& kv : r.bus.servo) CHECK(kv.second.torque);
+    // And the servo really stopped there (it lags the setpoint by a tick or so).
+    const double q_before = r.bus.servo[1].q;
+    r.run_ms(500);
+    CHECK(fabs(r.bus.servo[1].q - q_before) < 1e-3);
+}
+
+TEST_CASE("safety: watchdog trips into fault while enabled, only clear leaves it") {
+    Rig r;
+    REQUIRE(r.enable() == Err::ok);
+    int32_t planned = 0;
+    REQUIRE(r.ctl.bend(0, deg(80), 4000, &planned) == Err::ok);
+    r.feed = false;  // the client goes silent
+    r.run_ms(900);
+    CHECK(r.state() == State::moving);
+    r.run_ms(200);
+    Status s = r.st();
+    CHECK(s.state == State::fault);
+    CHECK(s.fault == FaultReason::watchdog);
+    CHECK(fault_events(r, FaultReason::watchdog) == 1);
+    CHECK(s.seg[0].target[0] == s.seg[0].setpoint[0]);  // motion stopped
+    for (auto& kv : r.bus.servo) CHECK(kv.second.torque);  // holding, torque on
+    // A request arrives: it feeds the watchdog but the fault stays and motion is refused.
+    r.ctl.feed_watchdog(r.clock.now_ms());
+    CHECK(r.ctl.bend(0, deg(10), -1, &planned) == Err::fault);
+    CHECK(r.ctl.enable() == Err::fault);
+    r.feed = true;
+    r.run_ms(100);
+    CHECK(r.state() == State::fault);
+    REQUIRE(r.ctl.clear() == Err::ok);
+    CHECK(r.state() == State::idle);
+    CHECK(r.ctl.bend(0, deg(10), -1, &planned) == Err::ok);
+    r.run_ms(3000);
+    CHECK(r.state() == State::idle);
+}
+
+TEST_CASE("safety: watchdog off (0) and disabled never trip") {
+    Rig r;
+    Config c = r.ctl.config();
+    c.watchdog_ms = 0;
+    REQUIRE(r.ctl.config_set(c) == Err::ok);
+    REQUIRE(r.enable() == Err::ok);
+    r.feed = false;
+    r.run_ms(5000);
+    CHECK(r.state() == State::idle);
+    Rig d;
+    d.feed = false;
+    d.run_ms(5000);
+    CHECK(d.state() == State::disabled);
+}
+
+TEST_CASE("safety: a servo that stops answering is a no_reply fault") {
+    Rig r;
+    REQUIRE(r.enable() == Err::ok);
+    r.bus.servo[3].mute = true;
+    r.run_ms(1000);
+    Status s = r.st();
+    CHECK(s.state == State::fault);
+    CHECK(s.fault == FaultReason::servo_no_reply);
+    CHECK(s.servo[2].fault == static_cast<uint8_t>(ServoFault::no_reply));
+    CHECK(s.servo[0].fault == static_cast<uint8_t>(ServoFault::none));
+    REQUIRE(fault_events(r, FaultReason::servo_no_reply) == 1);
+    for (const auto& e : r.events.ev)
+        if (e.kind == EventKind::fault) CHECK(e.servo_id == 3);
+    for (auto& kv : r.bus.servo) CHECK(kv.second.torque);
+    int32_t planned = 0;
+    CHECK(r.ctl.bend(0, deg(10), -1, &planned) == Err::fault);
+    // Clear while the cause persists: the fault comes straight back.
+    REQUIRE(r.ctl.clear() == Err::ok);
+    r.run_ms(1000);
+    CHECK(r.state() == State::fault);
+    // Cause gone, clear: back to idle and motion works.
+    r.bus.servo[3].mute = false;
+    REQUIRE(r.ctl.clear() == Err::ok);
+    r.run_ms(1000);
+    CHECK(r.state() == State::idle);
+    CHECK(r.ctl.bend(0, deg(10), -1, &planned) == Err::ok);
+}
+
+TEST_CASE("safety: garbled replies are a garbled fault") {
+    Rig r(RigKind::gripper, SimServoBus::Kind::sts);
+    REQUIRE(r.enable() == Err::ok);
+    r.bus.servo[1].garble = true;
+    r.run_ms(1000);
+    const Status s = r.st();
+    CHECK(s.state == State::fault);
+    CHECK(s.fault == FaultReason::servo_garbled);
+    CHECK(s.servo[0].fault == static_cast<uint8_t>(ServoFault::garbled));
+}
+
+TEST_CASE("safety: a single lost reply is retried, not a fault") {
+    Rig r;
+    REQUIRE(r.enable() == Err::ok);
+    // Mute for a moment shorter than one read's retries.
+    r.bus.servo[2].mute = true;
+    r.run_ms(8);
+    r.bus.servo[2].mute = false;
+    r.run_ms(1000);
+    CHECK(r.state() == State::idle);
+}
+
+TEST_CASE("safety: a servo blocked outside a grasp stalls into a fault after stall_ms") {
+    Rig r;
+    REQUIRE(r.enable() == Err::ok);
+    r.bus.servo[1].has_block = true;
+    r.bus.servo[1].block_q = 0.2;  // 11.5 deg of servo angle, then it cannot turn further
+    r.bus.servo[1].block_dir = +1;
+    int32_t planned = 0;
+    REQUIRE(r.ctl.bend(0, deg(90), -1, &planned) == Err::ok);
+    r.run_ms(static_cast<uint32_t>(planned) + 300);
+    Status s = r.st();
+    CHECK(s.seg[0].contact);  // contact seen by position error (ZP has no load feedback)
+    CHECK(s.state != State::fault);  // not yet: within stall_ms
+    r.run_ms(r.ctl.config().stall_ms + 200);
+    s = r.st();
+    CHECK(s.state == State::fault);
+    CHECK(s.fault == FaultReason::servo_stalled);
+    CHECK(s.servo[0].fault == static_cast<uint8_t>(ServoFault::stalled));
+    CHECK(r.events.count(EventKind::contact) >= 1);
+}
+
+TEST_CASE("safety: feedback outside the servo's range is an out_of_range fault") {
+    Rig r;
+    REQUIRE(r.enable() == Err::ok);
+    r.bus.servo[2].force_q = 2.6;  // 149 deg: beyond the configured 135 deg + margin
+    r.run_ms(500);
+    const Status s = r.st();
+    CHECK(s.state == State::fault);
+    CHECK(s.fault == FaultReason::servo_out_of_range);
+    CHECK(s.servo[1].fault == static_cast<uint8_t>(ServoFault::out_of_range));
+}
+
+TEST_CASE("safety: disable from a fault releases torque; the fault stays latched") {
+    Rig r;
+    REQUIRE(r.enable() == Err::ok);
+    r.feed = false;
+    r.run_ms(1500);
+    REQUIRE(r.state() == State::fault);
+    REQUIRE(r.ctl.disable() == Err::ok);
+    r.run_ms(100);
+    for (auto& kv : r.bus.servo) CHECK_FALSE(kv.second.torque);
+    CHECK(r.state() == State::fault);
+    CHECK(r.ctl.enable() == Err::fault);
+    REQUIRE(r.ctl.clear() == Err::ok);
+    CHECK(r.state() == State::disabled);
+    r.feed = true;
+    CHECK(r.enable() == Err::ok);
+}

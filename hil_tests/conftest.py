@@ -1,0 +1,114 @@
+"""One suite, three kinds of target:
+
+    pytest hil_tests                                   # --target sil (default): lockstep, in-process
+    pytest hil_tests --target serial:/dev/ttyUSB0 --rig hil_tests/rigs/bench_gripper.toml
+    pytest hil_tests --target can:slcan:/dev/ttyACM0 --rig hil_tests/rigs/bench_continuum.toml
+
+Under sil every test gets a fresh simulated controller of the rig it asks for. On hardware the
+rig file says what is connected; a test for another rig kind, or one that needs the simulator's
+internals (fault injection, the true tip), is skipped with the reason.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from miura.client import Client
+from miura.sim.plant import Imperfections
+from miura.sim.world import WorldConfig
+from miura.transport import open_transport
+from miura.transport.inproc import InprocTransport
+
+from rig import RIG_DIR, Rig, Session, load_rig
+
+ARTIFACTS = Path(__file__).resolve().parents[1] / "build" / "hil-artifacts"
+
+Opener = Callable[..., Session]
+
+
+def pytest_addoption(parser: pytest.Parser) -> None:
+    parser.addoption("--target", default="sil", help="sil (default) | serial:URL | can:INTERFACE:CHANNEL")
+    parser.addoption("--rig", default=None, help="rig file of the connected hardware (hil_tests/rigs/*.toml)")
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    config.addinivalue_line("markers", "hardware_only: meaningful on real hardware only")
+
+
+@pytest.fixture(scope="session")
+def target(request: pytest.FixtureRequest) -> str:
+    t = str(request.config.getoption("--target"))
+    if t != "sil" and not t.startswith(("serial:", "can:")):
+        raise pytest.UsageError(f"--target must be sil, serial:URL or can:IF:CH, not {t!r}")
+    return t
+
+
+@pytest.fixture(scope="session")
+def hardware_rig(request: pytest.FixtureRequest, target: str) -> Rig | None:
+    if target == "sil":
+        return None
+    path = request.config.getoption("--rig")
+    if not path:
+        raise pytest.UsageError("a hardware target needs --rig FILE describing the connected rig")
+    return load_rig(Path(str(path)))
+
+
+@pytest.fixture(scope="session")
+def artifacts() -> Path:
+    ARTIFACTS.mkdir(parents=True, exist_ok=True)
+    return ARTIFACTS
+
+
+@pytest.fixture
+def open_rig(target: str, hardware_rig: Rig | None) -> Iterator[Opener]:
+    """open_rig(kind, obj=None, imperfections=None, servo=None, payload_g=None) -> Session."""
+    opened: list[Session] = []
+
+    def opener(kind: str, obj: str | None = None, imperfections: Imperfections | None = None,
+               servo: str | None = None, payload_g: float | None = None, timeout: float = 1.0) -> Session:
+        if hardware_rig is None:
+            rig = load_rig(RIG_DIR / f"sil_{kind}.toml")
+            cfg = WorldConfig(rig=kind, servo=servo or rig.servo, obj=obj,
+                              imperfections=imperfections or Imperfections(), payload_g=payload_g)
+            transport = InprocTransport(cfg=cfg)
+            sim: Any = transport.sim
+        else:
+            rig = hardware_rig
+            if rig.kind != kind:
+                pytest.skip(f"needs a {kind} rig; the connected rig {rig.name!r} is a {rig.kind}")
+            if imperfections is not None or payload_g is not None:
+                pytest.skip("imperfections and payloads are simulator settings")
+            if servo is not None and servo != rig.servo:
+                pytest.skip(f"needs {servo} servos; {rig.name!r} has {rig.servo}")
+            if obj is not None and obj.partition(":")[0] not in rig.objects:
+                pytest.skip(f"object {obj!r} is not on the rig {rig.name!r}")
+            transport = open_transport(target if target.startswith("can:") else target[len("serial:"):])
+            sim = None
+        client = Client(transport, timeout=timeout)
+        client.connect()
+        s = Session(rig, rig.load_design(), client, sim)
+        opened.append(s)
+        return s
+
+    yield opener
+    for s in opened:
+        try:
+            if s.sim is None:
+                s.client.request("disable")
+        except Exception:
+            pass
+        s.client.t.close()
+
+
+@pytest.fixture
+def continuum(open_rig: Opener) -> Session:
+    return open_rig("continuum")
+
+
+@pytest.fixture
+def gripper(open_rig: Opener) -> Session:
+    return open_rig("gripper")

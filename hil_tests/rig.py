@@ -1,0 +1,71 @@
+"""Rig files (hil_tests/rigs/*.toml) and the session a test gets: a connected client, the rig's
+design, and under --target sil the simulation behind it (None on real hardware)."""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from miura.client import Client
+from miura.model.design import KINDS, Design, load_design
+from miura.sim.lockstep import LockstepSim
+from miura.sim.world import World
+
+RIG_DIR = Path(__file__).parent / "rigs"
+_KEYS = {"name", "kind", "design", "servo", "measures_tip", "fault_injection", "objects", "move_tol_mm"}
+
+
+@dataclass(frozen=True)
+class Rig:
+    name: str
+    kind: str
+    design: str
+    servo: str
+    measures_tip: bool
+    fault_injection: bool
+    objects: tuple[str, ...]
+    move_tol_mm: float
+    path: Path = field(compare=False)
+
+    def load_design(self) -> Design:
+        if self.design in KINDS:
+            return load_design(None, kind=self.design)
+        return load_design(self.path.parent / self.design)
+
+
+def load_rig(path: Path) -> Rig:
+    doc: dict[str, Any] = tomllib.loads(path.read_text())
+    unknown = set(doc) - _KEYS
+    missing = _KEYS - set(doc)
+    if unknown or missing:
+        raise ValueError(f"{path}: unknown keys {sorted(unknown)}, missing keys {sorted(missing)}")
+    return Rig(doc["name"], doc["kind"], doc["design"], doc["servo"], bool(doc["measures_tip"]),
+               bool(doc["fault_injection"]), tuple(doc["objects"]), float(doc["move_tol_mm"]), path)
+
+
+@dataclass
+class Session:
+    rig: Rig
+    design: Design
+    client: Client
+    sim: LockstepSim | None
+
+    @property
+    def world(self) -> World:
+        if self.sim is None:
+            pytest.skip(f"needs the simulator's internals; {self.rig.name} is real hardware")
+        return self.sim.world
+
+    @property
+    def simulated(self) -> bool:
+        return self.sim is not None
+
+    def wait(self, seconds: float) -> None:
+        self.client.t.wait(seconds)
+
+    def status(self) -> dict[str, Any]:
+        return self.client.status()

@@ -1,0 +1,73 @@
+"""Handshake and version: hello, the protocol major, and the simulated controller as a program."""
+
+from __future__ import annotations
+
+import os
+import select
+import signal
+import subprocess
+import sys
+
+import pytest
+
+import miura.client
+from miura.client import Client, VersionMismatch
+from miura.constants import PROTO_MAJOR
+from miura.transport import open_transport
+
+from rig import Session
+
+
+def test_hello_reports_the_rig(continuum: Session) -> None:
+    h = continuum.client.hello_info
+    assert h is not None
+    assert h.proto == PROTO_MAJOR
+    assert h.segments == continuum.design.segments
+    assert h.max_line >= 256
+    assert h.fw
+
+
+def test_gripper_has_three_fingers(gripper: Session) -> None:
+    assert gripper.client.hello_info is not None and gripper.client.hello_info.segments == 3
+
+
+def test_client_refuses_another_major(continuum: Session, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(miura.client, "PROTO_MAJOR", PROTO_MAJOR + 1)
+    with pytest.raises(VersionMismatch):
+        continuum.client.connect()
+
+
+def test_requests_without_id_get_replies_without_id(continuum: Session) -> None:
+    r = continuum.client.exchange('{"cmd":"hello"}')
+    assert r["ok"] is True and "id" not in r
+
+
+def test_miura_sim_program_serves_a_pty(target: str) -> None:
+    """`miura sim` (real time, the native program) prints its port first and answers on it."""
+    if target != "sil":
+        pytest.skip("starts the simulator; the target is real hardware")
+    proc = subprocess.Popen([sys.executable, "-m", "miura", "sim", "--rig", "continuum"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout is not None
+        ready, _, _ = select.select([proc.stdout], [], [], 60)
+        assert ready, "miura sim printed nothing"
+        first = proc.stdout.readline().strip()
+        assert first.startswith("port: "), first
+        url = first[len("port: "):]
+        client = Client(open_transport(url), timeout=1.0)
+        try:
+            h = client.connect()
+            assert h.proto == PROTO_MAJOR and h.segments == 1
+            st = client.status()
+            assert st["state"] in ("idle", "disabled")
+        finally:
+            client.t.close()
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            os.kill(proc.pid, signal.SIGKILL)
+            proc.wait()
+    assert proc.returncode == 0

@@ -1,0 +1,106 @@
+"""The Controller client against scripted peers: version check, ids, retries, events, errors."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterator
+from typing import Any, Callable
+
+import pytest
+
+from miura.client import Client, ControllerError, RequestTimeout, VersionMismatch
+from miura.transport import open_transport
+
+from peers import TcpPeer
+
+Script = Callable[[dict[str, Any], int], list[dict[str, Any]]]
+
+
+def scripted(script: Script) -> Callable[[bytes], bytes]:
+    count = {"n": 0}
+
+    def handler(line: bytes) -> bytes:
+        count["n"] += 1
+        out = script(json.loads(line), count["n"])
+        return b"".join(json.dumps(m).encode() + b"\n" for m in out)
+
+    return handler
+
+
+def hello_ok(req: dict[str, Any], proto: int = 1) -> dict[str, Any]:
+    return {"id": req["id"], "ok": True, "proto": proto, "fw": "test", "segments": 3, "max_line": 256}
+
+
+@pytest.fixture
+def make() -> Iterator[Callable[[Script], tuple[Client, TcpPeer]]]:
+    made: list[tuple[Client, TcpPeer]] = []
+
+    def factory(script: Script) -> tuple[Client, TcpPeer]:
+        peer = TcpPeer(scripted(script))
+        client = Client(open_transport(peer.url), timeout=0.2, retries=2)
+        made.append((client, peer))
+        return client, peer
+
+    yield factory
+    for c, p in made:
+        c.t.close()
+        p.close()
+
+
+def test_connect_checks_protocol_major(make: Callable[[Script], tuple[Client, TcpPeer]]) -> None:
+    c, _ = make(lambda r, n: [hello_ok(r)])
+    h = c.connect()
+    assert (h.proto, h.segments, h.fw) == (1, 3, "test")
+    c2, _ = make(lambda r, n: [hello_ok(r, proto=2)])
+    with pytest.raises(VersionMismatch):
+        c2.connect()
+
+
+def test_ids_are_fresh_and_late_replies_are_dropped(make: Callable[[Script], tuple[Client, TcpPeer]]) -> None:
+    def script(r: dict[str, Any], n: int) -> list[dict[str, Any]]:
+        # Every reply is preceded by a stale one carrying an old id.
+        return [{"id": r["id"] - 1, "ok": True, "stale": True}, {"id": r["id"], "ok": True, "n": n}]
+
+    c, peer = make(script)
+    a, b = c.status(), c.status()
+    assert (a["n"], b["n"]) == (1, 2) and "stale" not in a
+    ids = [json.loads(x)["id"] for x in peer.received]
+    assert ids == sorted(set(ids)) and c.stale_replies == 2
+
+
+def test_idempotent_requests_are_retried(make: Callable[[Script], tuple[Client, TcpPeer]]) -> None:
+    c, peer = make(lambda r, n: [] if n == 1 else [{"id": r["id"], "ok": True, "beta": [60, 70]}])
+    assert c.ik(0, 10.0, 150.0) == (60.0, 70.0)
+    assert len(peer.received) == 2
+
+
+def test_motion_is_never_retried(make: Callable[[Script], tuple[Client, TcpPeer]]) -> None:
+    c, peer = make(lambda r, n: [])
+    with pytest.raises(RequestTimeout):
+        c.move(0, 10.0, 150.0, ms=500)
+    assert len(peer.received) == 1
+
+
+def test_errors_raise_with_code(make: Callable[[Script], tuple[Client, TcpPeer]]) -> None:
+    c, _ = make(lambda r, n: [{"id": r["id"], "ok": False, "error": "unreachable", "msg": "beyond beta_max"}])
+    with pytest.raises(ControllerError) as e:
+        c.move(0, 500.0, 10.0)
+    assert e.value.code == "unreachable" and "beta_max" in e.value.msg
+
+
+def test_events_reach_callbacks_in_order(make: Callable[[Script], tuple[Client, TcpPeer]]) -> None:
+    def script(r: dict[str, Any], n: int) -> list[dict[str, Any]]:
+        return [{"evt": "grasp", "phase": "acquire"}, {"evt": "grasp", "phase": "secure"}, {"id": r["id"], "ok": True}]
+
+    c, _ = make(script)
+    phases: list[str] = []
+    c.on_event("grasp", lambda e: phases.append(e["phase"]))
+    c.grasp("close")
+    assert phases == ["acquire", "secure"]
+
+
+def test_non_finite_arguments_never_leave_the_host(make: Callable[[Script], tuple[Client, TcpPeer]]) -> None:
+    c, peer = make(lambda r, n: [{"id": r["id"], "ok": True}])
+    with pytest.raises(ValueError):
+        c.move(0, float("nan"), 100.0)
+    assert peer.received == []
