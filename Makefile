@@ -3,10 +3,11 @@ SHELL := /bin/bash
 VENV  := .venv
 PY    := $(VENV)/bin/python
 export PLATFORMIO_CORE_DIR := $(CURDIR)/.pio-core
+export PLATFORMIO_DISABLE_UPGRADE_CHECK := true
 export PATH := $(CURDIR)/$(VENV)/bin:$(PATH)
 RESULTS := build/test-results
 
-.PHONY: setup demo test host-test fw-test fuzz-short hil-test test-summary clean
+.PHONY: setup demo test host-test fw-test fuzz-short hil-test test-summary clean bench-ik qemu-run
 
 setup:
 	@tools/setup.sh
@@ -37,6 +38,14 @@ hil-test:
 	@if [ -d hil_tests ] && ls hil_tests/test_*.py >/dev/null 2>&1; then \
 	  $(PY) -m pytest -q hil_tests --junitxml=$(RESULTS)/hil.xml; \
 	else echo "hil-test: no tests yet"; fi
+
+# IK cost on the emulated Cortex-M3 (fixed point against double); last line is the headline.
+bench-ik: setup
+	$(PY) tools/bench/ik_cost
+
+# The qemu_m3 image in QEMU (mps2-an385), UART0 on this terminal.
+qemu-run: setup
+	cd firmware && $(CURDIR)/$(VENV)/bin/pio run -e qemu_m3 -t exec
 
 clean:
 	rm -rf build firmware/.pio demo-out

@@ -20,7 +20,7 @@ import pytest
 from miura.client import Client
 from miura.sim.plant import Imperfections
 from miura.sim.world import WorldConfig
-from miura.transport import open_transport
+from miura.transport import Transport, open_transport
 from miura.transport.inproc import InprocTransport
 
 from rig import RIG_DIR, Rig, Session, load_rig
@@ -74,8 +74,9 @@ def open_rig(target: str, hardware_rig: Rig | None) -> Iterator[Opener]:
             rig = load_rig(RIG_DIR / f"sil_{kind}.toml")
             cfg = WorldConfig(rig=kind, servo=servo or rig.servo, obj=obj,
                               imperfections=imperfections or Imperfections(), payload_g=payload_g)
-            transport = InprocTransport(cfg=cfg)
-            sim: Any = transport.sim
+            inproc = InprocTransport(cfg=cfg)
+            transport: Transport = inproc
+            sim: Any = inproc.sim
         else:
             rig = hardware_rig
             if rig.kind != kind:

@@ -21,9 +21,10 @@ def close_grasp(s: Session) -> tuple[dict[str, Any], list[str]]:
     return st, phases
 
 
+@pytest.mark.parametrize("servo", ["zp", "sts"])
 @pytest.mark.parametrize("obj", OBJECTS)
-def test_grasp_cycle_on_object(open_rig: Any, obj: str) -> None:
-    s: Session = open_rig("gripper", obj=obj)
+def test_grasp_cycle_on_object(open_rig: Any, obj: str, servo: str) -> None:
+    s: Session = open_rig("gripper", obj=obj, servo=servo)
     st, phases = close_grasp(s)
     assert st["state"] == "idle", st
     assert [seg["contact"] for seg in st["segs"]] == [True, True, True]

@@ -3,24 +3,30 @@
 PlatformIO's own DoctestTestRunner would download doctest from its registry; with
 EXTRA_LIB_DEPS = None it uses the system header (#include <doctest/doctest.h>) instead.
 
-When MIURA_TEST_RESULTS names a folder (tools/fw_test.sh sets it), each suite's binary runs a
-second time with doctest's JUnit reporter into <folder>/fw_<suite>.xml: doctest sends every
-reporter to the same stream, and PlatformIO must parse the console one from stdout. doctest's
-JUnit counts assertions in "tests"; the file is rewritten to count test cases, which is what
-tools/test_summary.py sums. A suite that does not build or crashes gets one errored case, so
-that it cannot drop out of the summary.
+How a suite runs: its binary runs once with doctest's JUnit reporter into an XML file, and the
+test cases PlatformIO reports are read from that file. PlatformIO's own doctest parser needs
+--success output, one line per assertion, and takes quadratic time on it: minutes for a suite that
+checks thousands of reference vectors. When a case fails, the binary runs again with the console
+reporter, which prints only the failed assertions, so the details are on screen.
+
+When MIURA_TEST_RESULTS names a folder (tools/fw_test.sh sets it), the XML is kept there as
+fw_<suite>.xml, rewritten to count test cases (doctest's JUnit counts assertions in "tests"):
+tools/test_summary.py sums those files. A suite that does not build, crashes or times out gets one
+errored case, so that it cannot drop out of the summary.
 """
 
 import os
 import subprocess
+import tempfile
 import xml.etree.ElementTree as ET
 
 import click
-from platformio.test.result import TestStatus
+from platformio.test.exception import UnitTestError
+from platformio.test.result import TestCase, TestStatus
 from platformio.test.runners.doctest import DoctestTestRunner
 from platformio.test.runners.readers.native import NativeTestOutputReader
 
-JUNIT_TIMEOUT_S = 300
+SUITE_TIMEOUT_S = int(os.environ.get("MIURA_TEST_TIMEOUT", "600"))
 
 
 class CustomTestRunner(DoctestTestRunner):
@@ -30,23 +36,83 @@ class CustomTestRunner(DoctestTestRunner):
         super().__init__(*args, **kwargs)
         self._junit_done = False
 
+    # -- PlatformIO stages ---------------------------------------------------------------
+
     def stage_testing(self):
-        # PlatformIO's doctest parser sees a test case only in --success output, and decides
-        # pass/fail from the parsed cases (a crash still fails through the exit status).
-        own_args = list(self.options.program_args or [])
-        self.options.program_args = own_args + ["--success", "--no-exitcode"]
-        try:
-            result = super().stage_testing()
-        finally:
-            self.options.program_args = own_args
-        if not self.options.without_testing:
-            self._write_junit()
-        return result
+        if self.options.without_testing:
+            return None
+        click.secho("Testing...", bold=True)
+        keep = self._results_dir()
+        with tempfile.TemporaryDirectory() as tmp:
+            out = self._out_path() if keep else os.path.join(tmp, "junit.xml")
+            self._run_suite(out)
+        return None
 
     def teardown(self):
         super().teardown()
         if self._results_dir() and not self._junit_done and not self.options.without_testing:
             self._write_error_junit(f"suite did not run to the end ({self.test_suite.status.name})")
+
+    # -- running -------------------------------------------------------------------------
+
+    def _command(self):
+        return list(NativeTestOutputReader(self).get_testing_command())
+
+    def _run_suite(self, out):
+        cmd = self._command() + ["--reporters=junit", f"--out={out}", "--no-version"]
+        try:
+            proc = subprocess.run(cmd, capture_output=True, timeout=SUITE_TIMEOUT_S, check=False)
+        except subprocess.TimeoutExpired as exc:
+            raise UnitTestError(f"suite timed out after {SUITE_TIMEOUT_S} s") from exc
+        # The program's own output (and any sanitizer report) is shown, not swallowed.
+        for stream in (proc.stdout, proc.stderr):
+            text = stream.decode("utf-8", "replace").strip()
+            if text and (self.options.verbose or proc.returncode != 0):
+                click.echo(text)
+        try:
+            tree = ET.parse(out)
+        except (OSError, ET.ParseError) as exc:
+            raise UnitTestError(f"no JUnit report (exit status {proc.returncode})") from exc
+        failed = self._report_cases(tree)
+        self._count_test_cases(tree, self._suite_label())
+        if self._results_dir():
+            tree.write(out, encoding="utf-8", xml_declaration=True)
+            self._junit_done = True
+        if failed:
+            self._show_failures()
+        if proc.returncode < 0 or (proc.returncode != 0 and not failed):
+            raise UnitTestError(f"test program exited with status {proc.returncode}")
+
+    def _report_cases(self, tree):
+        failed = 0
+        for case in tree.getroot().iter("testcase"):
+            problem = case.find("failure")
+            if problem is None:
+                problem = case.find("error")
+            status = TestStatus.PASSED if problem is None else TestStatus.FAILED
+            if case.get("skipped") == "true" or case.find("skipped") is not None:
+                status = TestStatus.SKIPPED
+            failed += status == TestStatus.FAILED
+            message = None if problem is None else (problem.get("message") or "").strip() or None
+            tc = TestCase(name=case.get("name", "?"), status=status, message=message)
+            self.test_suite.add_case(tc)
+            click.echo(tc.humanize())
+        return failed
+
+    def _show_failures(self):
+        # Console reporter without --success: only failing assertions are printed.
+        try:
+            proc = subprocess.run(
+                self._command() + ["--no-version"],
+                capture_output=True,
+                timeout=SUITE_TIMEOUT_S,
+                check=False,
+            )
+            click.echo(proc.stdout.decode("utf-8", "replace"))
+        except (OSError, subprocess.TimeoutExpired) as exc:
+            click.secho(f"could not re-run for the failure details: {exc}", fg="red", err=True)
+
+    # -- JUnit files ---------------------------------------------------------------------
 
     @staticmethod
     def _results_dir():
@@ -61,28 +127,6 @@ class CustomTestRunner(DoctestTestRunner):
 
     def _out_path(self):
         return os.path.join(self._results_dir(), self._suite_label() + ".xml")
-
-    def _write_junit(self):
-        if not self._results_dir():
-            return
-        out = self._out_path()
-        cmd = NativeTestOutputReader(self).get_testing_command()
-        cmd = cmd + ["--reporters=junit", f"--out={out}", "--no-version"]
-        try:
-            proc = subprocess.run(cmd, capture_output=True, timeout=JUNIT_TIMEOUT_S, check=False)
-        except (OSError, subprocess.TimeoutExpired) as exc:
-            self._write_error_junit(f"JUnit run failed: {exc}")
-            return
-        try:
-            tree = ET.parse(out)
-        except (OSError, ET.ParseError):
-            self._write_error_junit(f"no JUnit output (exit {proc.returncode})")
-            return
-        self._count_test_cases(tree, self._suite_label())
-        tree.write(out, encoding="utf-8", xml_declaration=True)
-        self._junit_done = True
-        if proc.returncode != 0 and self.test_suite.status == TestStatus.PASSED:
-            click.secho(f"{self._suite_label()}: JUnit run exited {proc.returncode}", fg="red", err=True)
 
     @staticmethod
     def _count_test_cases(tree, name):

@@ -85,7 +85,7 @@ class PtyPeer(_Peer):
         m = self._master
         self._serve_lines(
             lambda: os.read(m, 4096),
-            lambda b: os.write(m, b) and None,
+            lambda b: None if os.write(m, b) else None,
             lambda: bool(select.select([m], [], [], 0.05)[0]),
         )
 

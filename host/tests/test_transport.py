@@ -68,3 +68,11 @@ def test_unopenable_url_is_a_transport_error() -> None:
 def test_can_spec_needs_interface_and_channel() -> None:
     with pytest.raises(TransportError):
         open_transport("can:slcan")
+
+
+def test_sim_spec_opens_the_in_process_controller() -> None:
+    with open_transport("sim:continuum") as t:
+        assert t.simulated_time
+        t.send_line('{"id":1,"cmd":"hello"}')
+        line = t.recv_line(1.0)
+        assert line is not None and '"segments":1' in line

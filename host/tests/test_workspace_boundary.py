@@ -102,3 +102,11 @@ def test_vertical_crossings_find_the_axis_heights(design: Design) -> None:
     assert lo == pytest.approx(design.tube_length(design.beta_min), rel=1e-3)
     assert hi == pytest.approx(design.tube_length(design.beta_max), rel=1e-6)
     assert vertical_crossings(x, y, 10 * design.tube_length(design.beta_max)) is None
+
+
+def test_outline_is_exact_only_below_a_full_turn(design: Design) -> None:
+    assert outline_figures(design).exact
+    # Thin long fingers: Theta_max = m h (S_max - S_min) / r_d beyond 2 pi.
+    curly = design.replace(m=40, servos=())
+    assert curly.theta_max > 2 * math.pi
+    assert not outline_figures(curly).exact

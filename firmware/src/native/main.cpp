@@ -3,7 +3,10 @@
 // clock the wall clock. The first line on stdout is `port: <pyserial URL>`.
 //
 //   miura_sil [--rig gripper|continuum] [--bus zp|sts] [--link pty|tcp:PORT]
-//             [--servo-bus HOST:PORT] [--storage FILE]
+//             [--servo-bus HOST:PORT] [--storage FILE] [--can pty|tcp:PORT]
+//
+// With --can the controller's CAN port (node 1) is served through an slcan adapter on a
+// second pty or TCP port, announced as the second stdout line `can: <pyserial URL>`.
 //
 // Without --servo-bus the bus is left unconnected (every servo query times out), which is
 // only useful to test the command layer.
@@ -23,6 +26,7 @@
 #include <unistd.h>
 
 #include "sil_api.h"
+#include "slcan.h"
 
 namespace {
 
@@ -47,11 +51,33 @@ void set_nodelay(int fd) {
     setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
 }
 
+// Where a byte link is served: a pty (kept open on our side, see open_pty) or a TCP port that
+// takes one client at a time.
+struct EndpointSpec {
+    bool on = false;
+    bool tcp = false;
+    int tcp_port = 0;
+};
+
+bool parse_endpoint(const char* v, EndpointSpec* e) {
+    e->on = true;
+    if (!strcmp(v, "pty")) {
+        e->tcp = false;
+        return true;
+    }
+    if (!strncmp(v, "tcp:", 4)) {
+        e->tcp = true;
+        e->tcp_port = atoi(v + 4);
+        return true;
+    }
+    return false;
+}
+
 struct Options {
     int rig = SIL_RIG_GRIPPER;
     int bus = SIL_BUS_ZP;
-    bool tcp = false;
-    int tcp_port = 0;
+    EndpointSpec link{true, false, 0};
+    EndpointSpec can;
     const char* servo_host = nullptr;
     int servo_port = 0;
     const char* storage = nullptr;
@@ -72,11 +98,9 @@ bool parse(int argc, char** argv, Options* o) {
             else if (!strcmp(v, "sts")) o->bus = SIL_BUS_STS;
             else return false;
         } else if (!strcmp(a, "--link")) {
-            if (!strcmp(v, "pty")) o->tcp = false;
-            else if (!strncmp(v, "tcp:", 4)) {
-                o->tcp = true;
-                o->tcp_port = atoi(v + 4);
-            } else return false;
+            if (!parse_endpoint(v, &o->link)) return false;
+        } else if (!strcmp(a, "--can")) {
+            if (!parse_endpoint(v, &o->can)) return false;
         } else if (!strcmp(a, "--servo-bus")) {
             static char host[64];
             const char* colon = strrchr(v, ':');
@@ -152,6 +176,59 @@ void put(int fd, const uint8_t* p, size_t n) {
     }
 }
 
+struct Endpoint {
+    bool tcp = false;
+    int fd = -1;        // the data descriptor: pty master or the accepted client
+    int listener = -1;  // tcp only
+    int slave = -1;     // pty only
+    char url[128];
+
+    bool open(const EndpointSpec& spec) {
+        tcp = spec.tcp;
+        if (tcp) {
+            int port = 0;
+            listener = listen_tcp(spec.tcp_port, &port);
+            if (listener < 0) return false;
+            snprintf(url, sizeof url, "socket://127.0.0.1:%d", port);
+        } else {
+            fd = open_pty(url, sizeof url, &slave);
+            if (fd < 0) return false;
+        }
+        return true;
+    }
+    // Adds this endpoint's descriptor to fds; returns its index or -1.
+    int arm(pollfd* fds, int* n) const {
+        const int d = fd >= 0 ? fd : listener;
+        if (d < 0) return -1;
+        fds[*n] = {d, POLLIN, 0};
+        return (*n)++;
+    }
+    // Reads what arrived (accepting a new client first); returns the byte count, 0 if none.
+    size_t service(const pollfd* fds, int i, uint8_t* buf, size_t cap) {
+        if (i < 0 || !(fds[i].revents)) return 0;
+        if (fd < 0) {
+            fd = accept(listener, nullptr, nullptr);
+            if (fd >= 0) {
+                set_nodelay(fd);
+                set_nonblock(fd);
+            }
+            return 0;
+        }
+        const ssize_t k = read(fd, buf, cap);
+        if (k > 0) return static_cast<size_t>(k);
+        if (tcp && (k == 0 || (errno != EAGAIN && errno != EINTR))) {
+            close(fd);  // the client went away; the watchdog decides what that means
+            fd = -1;
+        }
+        return 0;
+    }
+    void close_all() {
+        if (fd >= 0) close(fd);
+        if (listener >= 0) close(listener);
+        if (slave >= 0) close(slave);
+    }
+};
+
 uint8_t g_storage[4096];
 
 void save_storage(sil_t* s, const char* path) {
@@ -170,14 +247,16 @@ int main(int argc, char** argv) {
     if (!parse(argc, argv, &o)) {
         fprintf(stderr,
                 "usage: miura_sil [--rig gripper|continuum] [--bus zp|sts] [--link pty|tcp:PORT]\n"
-                "                 [--servo-bus HOST:PORT] [--storage FILE]\n");
+                "                 [--servo-bus HOST:PORT] [--storage FILE] [--can pty|tcp:PORT]\n");
         return 2;
     }
     signal(SIGINT, on_signal);
     signal(SIGTERM, on_signal);
     signal(SIGPIPE, SIG_IGN);
 
-    sil_config cfg{o.rig, o.bus, 0, 0};
+    // 30 ms instead of a wire's 10: the servos answer from another process through TCP, and
+    // on a loaded host that process is sometimes late by more than a servo ever is.
+    sil_config cfg{o.rig, o.bus, 0, 0, 30000};
     sil_t* s = sil_create(&cfg);
     if (s == nullptr) {
         fprintf(stderr, "miura_sil: the controller refused its configuration\n");
@@ -192,75 +271,65 @@ int main(int argc, char** argv) {
         }
     }
 
-    int link = -1, listener = -1, slave = -1;
-    char url[128];
-    if (o.tcp) {
-        int port = 0;
-        listener = listen_tcp(o.tcp_port, &port);
-        if (listener < 0) return fail("listen");
-        snprintf(url, sizeof url, "socket://127.0.0.1:%d", port);
-    } else {
-        link = open_pty(url, sizeof url, &slave);
-        if (link < 0) return fail("pty");
-    }
+    Endpoint link, canlink;
+    if (!link.open(o.link)) return fail("command link");
+    if (o.can.on && !canlink.open(o.can)) return fail("can link");
     int bus = -1;
     if (o.servo_host != nullptr) {
         bus = connect_tcp(o.servo_host, o.servo_port);
         if (bus < 0) return fail("servo bus");
     }
-    printf("port: %s\n", url);
+    printf("port: %s\n", link.url);
+    if (o.can.on) printf("can: %s\n", canlink.url);
     fflush(stdout);
 
+    static simhw::Slcan slcan;
     uint8_t buf[4096];
     uint64_t last = mono_us();
     while (!g_stop) {
         pollfd fds[3];
         int n = 0;
-        const int li = link >= 0 ? n : -1;
-        if (link >= 0) fds[n++] = {link, POLLIN, 0};
-        const int ai = listener >= 0 && link < 0 ? n : -1;
-        if (ai >= 0) fds[n++] = {listener, POLLIN, 0};
+        const int li = link.arm(fds, &n);
+        const int ci = o.can.on ? canlink.arm(fds, &n) : -1;
         const int bi = bus >= 0 ? n : -1;
         if (bus >= 0) fds[n++] = {bus, POLLIN, 0};
         // Wake at least every millisecond: the servo loop runs on time, not on traffic.
         poll(fds, static_cast<nfds_t>(n), 1);
 
-        if (ai >= 0 && (fds[ai].revents & POLLIN)) {
-            link = accept(listener, nullptr, nullptr);
-            if (link >= 0) {
-                set_nodelay(link);
-                set_nonblock(link);
-            }
-        }
-        if (li >= 0 && fds[li].revents) {
-            const ssize_t k = read(link, buf, sizeof buf);
-            if (k > 0) {
-                sil_feed_link(s, buf, static_cast<size_t>(k));
-            } else if (o.tcp && (k == 0 || (errno != EAGAIN && errno != EINTR))) {
-                close(link);  // the client went away; the watchdog decides what that means
-                link = -1;
-            }
-        }
+        size_t k = link.service(fds, li, buf, sizeof buf);
+        if (k > 0) sil_feed_link(s, buf, k);
+        k = canlink.service(fds, ci, buf, sizeof buf);
+        if (k > 0) slcan.feed(buf, k);
         if (bi >= 0 && fds[bi].revents) {
-            const ssize_t k = read(bus, buf, sizeof buf);
-            if (k > 0) sil_feed_bus(s, buf, static_cast<size_t>(k));
-            else if (k == 0) {
+            const ssize_t r = read(bus, buf, sizeof buf);
+            if (r > 0) sil_feed_bus(s, buf, static_cast<size_t>(r));
+            else if (r == 0) {
                 fprintf(stderr, "miura_sil: the servo simulator closed the bus\n");
                 break;
             }
         }
+        miura::CanFrame f;
+        while (slcan.take_frame(&f)) sil_feed_can(s, f.id, f.data, f.len);
 
         const uint64_t now = mono_us();
         const uint64_t dt = now - last;
         last = now;
-        sil_advance(s, static_cast<uint32_t>(dt > 100000 ? 100000 : dt));
+        sil_tick(s, static_cast<uint32_t>(dt > 100000 ? 100000 : dt));
 
-        size_t k;
-        while ((k = sil_read_link(s, buf, sizeof buf)) > 0) put(link, buf, k);
+        while ((k = sil_read_link(s, buf, sizeof buf)) > 0) put(link.fd, buf, k);
         while ((k = sil_read_bus(s, buf, sizeof buf)) > 0) put(bus, buf, k);
+        uint32_t id;
+        uint8_t len;
+        while (sil_read_can(s, &id, f.data, &len) == 1) {
+            f.id = id;
+            f.len = len;
+            slcan.frame_to_host(f);
+        }
+        while ((k = slcan.take_output(buf, sizeof buf)) > 0) put(canlink.fd, buf, k);
     }
     save_storage(s, o.storage);
     sil_destroy(s);
-    if (slave >= 0) close(slave);
+    link.close_all();
+    canlink.close_all();
     return 0;
 }

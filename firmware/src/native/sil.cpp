@@ -4,7 +4,9 @@
 #include "sil_api.h"
 
 #include <new>
+#include <string.h>
 
+#include "can/can_map.h"
 #include "config.h"
 #include "controller.h"
 #include "proto/proto.h"
@@ -33,6 +35,22 @@ private:
     simhw::Link& link_;
 };
 
+// The controller has one event sink; the command link and the CAN port both want its events.
+class FanOut final : public EventSink {
+public:
+    FanOut(EventSink& a, EventSink& b) : a_(a), b_(b) {}
+    void emit(const Event& e) override {
+        a_.emit(e);
+        b_.emit(e);
+    }
+
+private:
+    EventSink& a_;
+    EventSink& b_;
+};
+
+constexpr uint8_t kCanNode = 1;  // the first controller id on a bus (0 is broadcast)
+
 }  // namespace
 
 struct sil {
@@ -42,11 +60,15 @@ struct sil {
     simhw::Storage storage;
     Controller ctl;
     ProtoEventWriter events;
+    simhw::Can can_port;
+    CanLink can_link;
+    FanOut fan{events, can_link};
     LinkSink sink{link};
     Proto proto;
     ProtoStream stream;
     RigKind rig = RigKind::gripper;
     BusKind bus_kind = BusKind::zp;
+    uint32_t reply_timeout_us = 0;
     bool begun = false;
 };
 
@@ -59,7 +81,7 @@ bool g_used[SIL_MAX_INSTANCES];
 // what it finds, as a board finds its EEPROM at power-on.
 void start(sil_t* s) {
     s->events.attach(&s->sink);
-    if (!s->ctl.begin(s->clock, s->bus, s->storage, s->events)) return;
+    if (!s->ctl.begin(s->clock, s->bus, s->storage, s->fan)) return;
     Status st;
     s->ctl.status(&st);
     if (st.config_defaulted) {
@@ -68,12 +90,14 @@ void start(sil_t* s) {
         config_defaults(&c, s->rig);
         c.bus = s->bus_kind;
         if (s->bus_kind == BusKind::sts) c.bus_baud = 1000000;
+        if (s->reply_timeout_us) c.reply_timeout_us = static_cast<uint16_t>(s->reply_timeout_us);
         s->ctl.config_set(c);
     }
     const uint32_t baud = s->ctl.config().bus_baud;
     s->bus.byte_us = baud ? (10000000u + baud - 1) / baud : 87;
     proto_init(s->proto, s->ctl, MIURA_FW_VERSION);
     proto_stream_init(s->stream, s->proto, s->sink);
+    s->can_link.begin(s->proto, s->can_port, kCanNode);
     s->begun = true;
 }
 
@@ -84,6 +108,7 @@ void pass(sil_t* s) {
     while ((n = s->link.rx.pop(chunk, sizeof chunk)) > 0) {
         proto_stream_feed(s->stream, chunk, n, now_ms);
     }
+    s->can_link.poll(now_ms);
     s->ctl.tick(now_ms);
 }
 
@@ -104,6 +129,7 @@ sil_t* sil_create(const sil_config* cfg) {
         s->rig = cfg->rig == SIL_RIG_GRIPPER ? RigKind::gripper : RigKind::continuum;
         s->bus_kind = cfg->bus == SIL_BUS_STS ? BusKind::sts : BusKind::zp;
         s->clock.us = cfg->start_us;
+        s->reply_timeout_us = cfg->reply_timeout_us > 65535 ? 65535 : cfg->reply_timeout_us;
         return s;
     }
     return nullptr;
@@ -140,6 +166,24 @@ size_t sil_read_bus(sil_t* s, uint8_t* buf, size_t cap) { return s->bus.sent(buf
 
 size_t sil_feed_bus(sil_t* s, const uint8_t* buf, size_t len) { return s->bus.rx.push(buf, len); }
 
+int32_t sil_feed_can(sil_t* s, uint32_t id, const uint8_t* data, uint8_t len) {
+    if (len > 8) return -1;
+    CanFrame f{};
+    f.id = id;
+    f.len = len;
+    memcpy(f.data, data, len);
+    return s->can_port.host_put(f) ? 1 : 0;
+}
+
+int32_t sil_read_can(sil_t* s, uint32_t* id, uint8_t* data, uint8_t* len) {
+    CanFrame f;
+    if (!s->can_port.host_take(&f)) return 0;
+    *id = f.id;
+    *len = f.len;
+    memcpy(data, f.data, f.len);
+    return 1;
+}
+
 void sil_advance(sil_t* s, uint32_t us) {
     if (!s->begun) start(s);
     if (!s->begun) return;
@@ -150,6 +194,13 @@ void sil_advance(sil_t* s, uint32_t us) {
         us -= step;
         pass(s);
     } while (us > 0);
+}
+
+void sil_tick(sil_t* s, uint32_t us) {
+    if (!s->begun) start(s);
+    if (!s->begun) return;
+    s->clock.us += us;
+    pass(s);
 }
 
 uint64_t sil_now_us(sil_t* s) { return s->clock.us; }

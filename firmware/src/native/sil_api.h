@@ -15,7 +15,7 @@
 extern "C" {
 #endif
 
-#define SIL_ABI_VERSION 1
+#define SIL_ABI_VERSION 3
 #define SIL_MAX_INSTANCES 8
 
 enum sil_rig { SIL_RIG_CONTINUUM = 0, SIL_RIG_GRIPPER = 1 };
@@ -26,6 +26,8 @@ typedef struct sil_config {
     int32_t bus;          // sil_bus
     uint32_t bus_baud;    // 0 = the family's default (ZP 115200, STS 1000000)
     uint32_t start_us;    // initial value of the clock
+    uint32_t reply_timeout_us;  // 0 = the firmware's default; the real-time program widens it,
+                                // its "wire" being a TCP hop to a simulator on a busy host
 } sil_config;
 
 typedef struct sil sil_t;
@@ -53,9 +55,20 @@ size_t sil_read_link(sil_t* s, uint8_t* buf, size_t cap);
 size_t sil_read_bus(sil_t* s, uint8_t* buf, size_t cap);
 size_t sil_feed_bus(sil_t* s, const uint8_t* buf, size_t len);
 
+// CAN port (the bus side of the controller's CAN controller; node id 1). id is 11-bit, or
+// 29-bit with bit 31 set; len 0..8. feed: 1 queued, 0 queue full, -1 bad frame.
+// read: 1 when a frame was taken, 0 when none is waiting.
+int32_t sil_feed_can(sil_t* s, uint32_t id, const uint8_t* data, uint8_t len);
+int32_t sil_read_can(sil_t* s, uint32_t* id, uint8_t* data, uint8_t* len);
+
 // Advance the clock by us microseconds, running the controller as a board's main loop would
 // (one pass per millisecond of simulated time at least).
 void sil_advance(sil_t* s, uint32_t us);
+
+// Real time: the clock jumps by us and the controller runs one pass, as a board's main loop
+// does after the OS (or an interrupt storm) held it up. The caller moves the bytes after
+// every pass, so a query never waits in a queue while simulated time runs past its timeout.
+void sil_tick(sil_t* s, uint32_t us);
 uint64_t sil_now_us(sil_t* s);
 
 #ifdef __cplusplus

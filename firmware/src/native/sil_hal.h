@@ -91,6 +91,35 @@ private:
     uint64_t tx_end_us_ = 0;
 };
 
+// The CAN port: frames from the host's side (an slcan adapter in the program, ctypes in the
+// library) and frames the controller sends, each a small fixed ring.
+class Can final : public miura::CanPort {
+public:
+    static constexpr size_t kFrames = 64;
+    bool send(const miura::CanFrame& f) override { return put(tx_, tx_head_, tx_count_, f); }
+    bool recv(miura::CanFrame* f) override { return take(rx_, rx_head_, rx_count_, f); }
+    bool host_put(const miura::CanFrame& f) { return put(rx_, rx_head_, rx_count_, f); }
+    bool host_take(miura::CanFrame* f) { return take(tx_, tx_head_, tx_count_, f); }
+
+private:
+    static bool put(miura::CanFrame* q, size_t head, size_t& count, const miura::CanFrame& f) {
+        if (count == kFrames) return false;
+        q[(head + count) % kFrames] = f;
+        ++count;
+        return true;
+    }
+    static bool take(miura::CanFrame* q, size_t& head, size_t& count, miura::CanFrame* f) {
+        if (count == 0) return false;
+        *f = q[head];
+        head = (head + 1) % kFrames;
+        --count;
+        return true;
+    }
+    miura::CanFrame rx_[kFrames];
+    miura::CanFrame tx_[kFrames];
+    size_t rx_head_ = 0, rx_count_ = 0, tx_head_ = 0, tx_count_ = 0;
+};
+
 class Storage final : public miura::Storage {
 public:
     static constexpr size_t kSize = 1024;

@@ -26,6 +26,8 @@ struct SimServo {
     double block_q = 0;
     int block_dir = +1;
     double force_q = NAN;    // reports this position whatever it does (a broken pot)
+    double stiffness = 20;   // load per rad that the goal lies past the block
+    bool stuck_load = false; // blocked: full load whatever the goal (a jammed object)
     double load = 0;         // -1..1
     int reads = 0;
     int moves = 0;
@@ -125,7 +127,13 @@ private:
             const double d = target - s.q;
             const double lim = speed * dt;
             s.q += d > lim ? lim : (d < -lim ? -lim : d);
-            s.load = blocked && fabs(s.q - target) < 1e-9 ? (s.block_dir > 0 ? 0.8 : -0.8) : 0.05;
+            if (blocked && fabs(s.q - target) < 1e-9) {
+                double l = s.stuck_load ? 0.9 : 0.05 + s.stiffness * fabs(s.goal - s.block_q);
+                l = l > 1 ? 1 : l;
+                s.load = s.block_dir > 0 ? l : -l;
+            } else {
+                s.load = 0.05;
+            }
         }
         // A frame is processed when it has been fully sent and the line turned around.
         if (!tx_.empty() && !dir_tx_ && static_cast<int32_t>(now - tx_end_us_) >= 0) {

@@ -21,7 +21,10 @@ using Flat = std::map<std::string, Scalar>;
 
 class Reader {
 public:
-    explicit Reader(const std::string& s) : s_(s) {}
+    explicit Reader(const std::string& s, bool allow_dup = false) : s_(s), allow_dup_(allow_dup) {}
+
+    // A duplicated key was seen (and, with allow_dup, tolerated).
+    bool saw_dup() const { return saw_dup_; }
 
     // True when s is exactly one JSON value (whitespace around allowed).
     bool parse(Flat* out, bool want_object = true) {
@@ -125,7 +128,10 @@ private:
                 std::string k;
                 if (!string(&k)) return false;
                 const std::string p = path.empty() ? k : path + "." + k;
-                if (out_->count(p) || dup_prefix(p)) return false;  // duplicate key
+                if (out_->count(p) || dup_prefix(p)) {  // duplicate key
+                    saw_dup_ = true;
+                    if (!allow_dup_) return false;
+                }
                 ws();
                 if (i_ >= s_.size() || s_[i_] != ':') return false;
                 ++i_;
@@ -189,6 +195,8 @@ private:
     }
 
     const std::string& s_;
+    bool allow_dup_;
+    bool saw_dup_ = false;
     size_t i_ = 0;
     Flat* out_ = nullptr;
 };

@@ -48,21 +48,25 @@ TEST_CASE("saturating helpers clamp instead of wrapping") {
 
 TEST_CASE("fx_make_scale keeps 31 bits and refuses what it cannot hold") {
     std::mt19937_64 rng(1);
+    int bad = 0, refused = 0;
     for (int i = 0; i < 2000; ++i) {
-        const uint64_t num = 1 + rng() % (1ull << 40);
-        const uint64_t den = 1 + rng() % (1ull << 40);
+        const uint64_t num = 1 + (rng() >> (1 + rng() % 63));
+        const uint64_t den = 1 + (rng() >> (3 + rng() % 61));  // < 2^61
         Scale s{};
         const double want = static_cast<double>(num) / static_cast<double>(den) * 1024.0;
-        if (want >= 2147483648.0) {
-            CHECK_FALSE(fx_make_scale(num, den, 10, &s));
+        const bool made = fx_make_scale(num, den, 10, &s);
+        const double lo = std::ldexp(1.0, -32), hi = std::ldexp(1.0, 31);
+        if (std::fabs(want / lo - 1) < 1e-6 || std::fabs(want / hi - 1) < 1e-6) continue;  // rounding edge
+        if (want >= hi || want < lo) {
+            bad += made;
+            refused += !made;
             continue;
         }
-        const bool made = fx_make_scale(num, den, 10, &s);
-        CHECK(made);
-        CHECK(s.mant >= (1 << 30));
         const double got = std::ldexp(static_cast<double>(s.mant), -s.shift);
-        CHECK(std::fabs(got / want - 1.0) <= std::ldexp(1.0, -30));
+        bad += !made || s.mant < (1 << 30) || std::fabs(got / want - 1.0) > std::ldexp(1.0, -30);
     }
+    CHECK(bad == 0);
+    CHECK(refused > 0);
     Scale keep{7, 3};
     CHECK_FALSE(fx_make_scale(0, 5, 0, &keep));
     CHECK_FALSE(fx_make_scale(5, 0, 0, &keep));
@@ -95,9 +99,9 @@ TEST_CASE("fx_sqrt_u64 is exactly floor(sqrt)") {
     }
     CHECK(wrong == 0);
     for (uint64_t r = 1; r < (1ull << 32); r = r * 3 + 1) {  // squares and their neighbours
-        CHECK(fx_sqrt_u64(r * r) == r);
-        CHECK(fx_sqrt_u64(r * r - 1) == r - 1);
+        wrong += fx_sqrt_u64(r * r) != r || fx_sqrt_u64(r * r - 1) != r - 1;
     }
+    CHECK(wrong == 0);
 }
 
 TEST_CASE("fx_hypot rounds to nearest and survives extreme inputs") {

@@ -96,21 +96,23 @@ IkStatus ik_of(const Design& d, double b1, double b2, double* g1 = nullptr, doub
 
 TEST_CASE("straight tube: Theta = 0 gives equal angles and x = 0") {
     const Design d = make(design_default_params());
-    for (double b = deg(5); b <= deg(120); b += deg(0.5)) {
+    int bad = 0, n = 0;
+    double worst = 0;
+    for (double b = deg(5); b <= deg(120); b += deg(0.5), ++n) {
         const double y = 2 * Ref(d).mh * std::sin(b / 2);
         qang_t q1 = 0, q2 = 0;
-        CHECK_STATUS(kin_ik(d, 0, mm(y), &q1, &q2), ok);
-        CHECK(q1 == q2);
-        CHECK(std::fabs(q1 / kQ28 - b) < 2e-7);
+        bad += kin_ik(d, 0, mm(y), &q1, &q2) != IkStatus::ok;
+        bad += q1 != q2;
+        worst = std::fmax(worst, std::fabs(q1 / kQ28 - b));
         q16_t x, yy;
         qang_t th;
         q16_t s;
         kin_fk(d, q1, q2, &x, &yy, &th, &s);
-        CHECK(x == 0);
-        CHECK(th == 0);
-        CHECK(std::abs(yy - mm(y)) <= 2);
-        CHECK(s == yy);
+        bad += x != 0 || th != 0 || std::abs(yy - mm(y)) > 2 || s != yy;
     }
+    CHECK(n == 231);
+    CHECK(bad == 0);
+    CHECK(worst < 2e-7);  // the target's own Q16.16 rounding
 }
 
 TEST_CASE("sign convention: x > 0 exactly when beta2 > beta1, down to one LSB") {
@@ -130,7 +132,7 @@ TEST_CASE("mirror symmetry in x is exact") {
     const Design d = make(design_default_params());
     std::mt19937_64 rng(11);
     std::uniform_real_distribution<double> ub(deg(5), deg(120));
-    int checked = 0;
+    int checked = 0, asymmetric = 0;
     for (int i = 0; i < 5000; ++i) {
         double x, y;
         Ref(d).fk(ub(rng), ub(rng), &x, &y);
@@ -139,18 +141,14 @@ TEST_CASE("mirror symmetry in x is exact") {
         const IkStatus s2 = kin_ik(d, -mm(x), mm(y), &c1, &c2);
         if (s1 != IkStatus::ok) continue;
         ++checked;
-        CHECK_STATUS(s2, ok);
-        CHECK(a1 == c2);
-        CHECK(a2 == c1);
         q16_t fx1, fy1, fx2, fy2;
         qang_t t1, t2;
         kin_fk(d, a1, a2, &fx1, &fy1, &t1, nullptr);
         kin_fk(d, a2, a1, &fx2, &fy2, &t2, nullptr);
-        CHECK(fx1 == -fx2);
-        CHECK(fy1 == fy2);
-        CHECK(t1 == -t2);
+        asymmetric += s2 != IkStatus::ok || a1 != c2 || a2 != c1 || fx1 != -fx2 || fy1 != fy2 || t1 != -t2;
     }
     CHECK(checked > 4900);
+    CHECK(asymmetric == 0);
 }
 
 TEST_CASE("FK(IK(p)) = p and IK matches the double model over the folding box") {
@@ -169,7 +167,7 @@ TEST_CASE("FK(IK(p)) = p and IK matches the double model over the folding box") 
         std::mt19937_64 rng(12);
         const double lo = c.p.beta_min / kQ28, hi = c.p.beta_max / kQ28;
         std::uniform_real_distribution<double> ub(lo, hi);
-        double worst_beta = 0, worst_tip = 0, worst_fk = 0;
+        double worst_beta = 0, worst_tip = 0, worst_fk = 0, worst_dh = 0;
         int refused = 0;
         for (int i = 0; i < 20000; ++i) {
             const double b1 = ub(rng), b2 = ub(rng);
@@ -195,8 +193,9 @@ TEST_CASE("FK(IK(p)) = p and IK matches the double model over the folding box") 
             worst_fk = std::fmax(worst_fk, std::hypot(fx / kQ16 - tx, fy / kQ16 - ty));
             double dx, dy;
             dh_tip(s / kQ16, th / kQ28, &dx, &dy);
-            CHECK(std::hypot(dx - fx / kQ16, dy - fy / kQ16) < 1e-4);
+            worst_dh = std::fmax(worst_dh, std::hypot(dx - fx / kQ16, dy - fy / kQ16));
         }
+        CHECK(worst_dh < 1e-4);  // the D-H chain of the fixed-point arc lands on the same tip
         MESSAGE(doctest::String(c.name) << ": beta err " << worst_beta * 180 / kPi << " deg, IK tip err " << worst_tip
                        << " mm, FK err " << worst_fk << " mm, refused " << refused);
         CHECK(worst_beta < deg(1e-4));

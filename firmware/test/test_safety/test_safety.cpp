@@ -228,9 +228,17 @@ TEST_CASE("safety: a servo blocked outside a grasp stalls into a fault after sta
 }
 
 TEST_CASE("safety: feedback outside the servo's range is an out_of_range fault") {
-    Rig r;
+    // A servo range narrower than the bus family's (a bigger pulley needs less turning).
+    Rig r(RigKind::gripper, SimServoBus::Kind::zp, [](Config& c) {
+        c.pulley_r = 60 << 16;
+        for (int i = 0; i < 3; ++i) {
+            c.servo[i].q_min = deg(-110);
+            c.servo[i].q_max = deg(110);
+        }
+    });
+    CHECK_FALSE(r.st().config_defaulted);
     REQUIRE(r.enable() == Err::ok);
-    r.bus.servo[2].force_q = 2.6;  // 149 deg: beyond the configured 135 deg + margin
+    r.bus.servo[2].force_q = 120 * M_PI / 180;  // beyond the configured 110 deg + margin
     r.run_ms(500);
     const Status s = r.st();
     CHECK(s.state == State::fault);

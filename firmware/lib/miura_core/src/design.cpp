@@ -9,6 +9,18 @@ q30_t design_half_sine(qang_t beta) {
     return fx_sin(beta / 2);
 }
 
+qang_t design_beta_of_half_sine(q30_t s) {
+    return 2 * fx_asin(s);
+}
+
+int design_clamp_beta(const Design& d, qang_t* beta) {
+    if (*beta < d.beta_lo) return -1;
+    if (*beta > d.beta_hi) return 1;
+    if (*beta < d.p.beta_min) *beta = d.p.beta_min;
+    if (*beta > d.p.beta_max) *beta = d.p.beta_max;
+    return 0;
+}
+
 q16_t design_side_length(const Design& d, qang_t beta) {
     return fx_scale(2 * static_cast<int64_t>(design_half_sine(beta)), d.mh_per_s);
 }

@@ -94,8 +94,13 @@ const char* design_error_text(DesignError e);
 // Tendon (side) length L = 2 m h sin(beta / 2), Q16.16: the one place this formula lives.
 q16_t design_side_length(const Design& d, qang_t beta);
 
-// S = sin(beta / 2), Q1.30.
+// S = sin(beta / 2), Q1.30, and its inverse beta = 2 asin(S) for S in [0, 1].
 q30_t design_half_sine(qang_t beta);
+qang_t design_beta_of_half_sine(q30_t s);
+
+// The folding-range check shared by every module: -1 below beta_min - tol, +1 above
+// beta_max + tol, else 0 with *beta clamped onto [beta_min, beta_max] (as the host does).
+int design_clamp_beta(const Design& d, qang_t* beta);
 
 // The parameters of gripper.toml from model_constants_gen.h.
 DesignParams design_default_params();

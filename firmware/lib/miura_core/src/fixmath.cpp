@@ -91,7 +91,7 @@ qang_t fx_atan2(int32_t y, int32_t x) {
         r = kQ30One;
     }
     const int32_t t = static_cast<int32_t>((static_cast<uint64_t>(r) * r) >> 30);
-    const int32_t p = poly::horner(poly::kAtan, t);
+    const int32_t p = poly::horner(poly::kAtanW, t);
     // r * p is Q4.60; >> 32 gives Q3.28.
     qang_t a = static_cast<qang_t>(fx_rshift_round(static_cast<int64_t>(r) * p, 32));
     if (steep) {
@@ -114,8 +114,8 @@ void fx_sincos(qang_t a_in, q30_t* s, q30_t* c) {
                                              static_cast<uint64_t>(k) * static_cast<uint64_t>(QANG60_HALF_PI));
     const int32_t r = static_cast<int32_t>(fx_rshift_round(r60, 30));  // Q2.30, |r| <= pi/4
     const int32_t t = static_cast<int32_t>((static_cast<int64_t>(r) * r) >> 30);
-    const int32_t sr = static_cast<int32_t>(fx_rshift_round(static_cast<int64_t>(r) * poly::horner(poly::kSin, t), 30));
-    const int32_t cr = poly::horner(poly::kCos, t);
+    const int32_t sr = static_cast<int32_t>(fx_rshift_round(static_cast<int64_t>(r) * poly::horner(poly::kSinW, t), 30));
+    const int32_t cr = poly::horner(poly::kCosW, t);
     q30_t sv;
     switch (static_cast<int>(k & 3)) {
         case 0: sv = sr;  *c = cr;  break;
@@ -147,14 +147,14 @@ qang_t fx_asin(q30_t s) {
         r = QANG_HALF_PI;
     } else if (a <= kQ30One / 2) {
         const int32_t t = static_cast<int32_t>((static_cast<uint64_t>(a) * a) >> 30);
-        r = static_cast<qang_t>(fx_rshift_round(static_cast<int64_t>(a) * poly::horner(poly::kAsin, t), 32));
+        r = static_cast<qang_t>(fx_rshift_round(static_cast<int64_t>(a) * poly::horner(poly::kAsinW, t), 32));
     } else {
         // asin(a) = pi/2 - 2 asin(w), w = sqrt((1 - a)/2) <= 1/2: keeps the polynomial off the
         // square-root singularity at 1. w^2 is formed exactly from 1 - a before the root.
         const uint32_t one_minus = kQ30One - a;
         const int32_t w = static_cast<int32_t>(fx_sqrt_u64(static_cast<uint64_t>(one_minus) << 29));
         const int32_t t = static_cast<int32_t>(one_minus >> 1);
-        const int64_t aw = static_cast<int64_t>(w) * poly::horner(poly::kAsin, t);  // Q4.60
+        const int64_t aw = static_cast<int64_t>(w) * poly::horner(poly::kAsinW, t);  // Q4.60
         r = QANG_HALF_PI - static_cast<qang_t>(fx_rshift_round(aw, 31));
     }
     return s < 0 ? -r : r;
@@ -173,11 +173,11 @@ int32_t arc_t(qang_t u) {
 }  // namespace
 
 int32_t fx_u_over_sin_u(qang_t u) {
-    return poly::horner(poly::kUOverSinU, arc_t(u));
+    return poly::horner(poly::kUOverSinUW, arc_t(u));
 }
 
 q30_t fx_sinc(qang_t u) {
-    return poly::horner(poly::kSinc, arc_t(u));
+    return poly::horner(poly::kSincW, arc_t(u));
 }
 
 }  // namespace miura

@@ -2,12 +2,14 @@
 // two even functions of the arc, u/sin(u) and sin(u)/u. No division in any of them except one
 // 32-bit hardware UDIV in fx_atan2 (Cortex-M3 has UDIV; no 64-bit division anywhere here).
 //
-// Method, chosen by measurement: minimax polynomials in t = x^2 (tables in fixmath_poly.h),
-// range-reduced. Built with arm-none-eabi-g++ 12 -O2 -mcpu=cortex-m3, the polynomial fx_atan2 is
-// straight-line code of about 110 instructions including the reciprocal, against about 300 executed
-// for a 28-step CORDIC vectoring loop of the same accuracy (10-11 instructions a step); the
-// polynomial asin (about 70, plus fx_sqrt_u64 above 1/2) avoids CORDIC's double-iteration asin,
-// whose error grows near 1. CORDIC would give hypot for free, but fx_sqrt_u64 costs about 60.
+// Method, chosen by measurement: minimax polynomials in t = x^2 (tables in fixmath_poly.h), after
+// range reduction. On a Cortex-M3 (arm-none-eabi-g++ 12 -O2, QEMU mps2-an385 -icount, measured by
+// tools/bench/ik_cost) the IK spends 166 instructions in fx_atan2 and 109 in fx_hypot_shifted, 275
+// together; a CORDIC vectoring loop that yields both angle and magnitude, built with the same
+// compiler, is 12 instructions a step, about 375 for the 30 steps of the same resolution, and
+// truncates at every step (and needs the same prescaling for the extra length bits). asin stays a
+// polynomial too (143 instructions a call): CORDIC arcsine needs double iterations and loses
+// accuracy near 1, exactly where beta_max lives. Whole kin_ik: 917 instructions mean, 1041 max.
 //
 // Error bounds (measured against <cmath> in firmware/test/test_fixmath, asserted there):
 //   fx_sqrt_u64   exact floor(sqrt(v))

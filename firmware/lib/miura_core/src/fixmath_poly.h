@@ -44,15 +44,42 @@ static_assert(abs_sum(kCos) < INT32_MAX, "cos partial sums overflow");
 static_assert(abs_sum(kUOverSinU) < INT32_MAX, "u/sin(u) partial sums overflow");
 static_assert(abs_sum(kSinc) < INT32_MAX, "sinc partial sums overflow");
 
-// c[0] + c[1] t + ... in the coefficients' format; t in Q2.30 within [0, 2^30].
+// A coefficient table widened for Horner's rule: c * 2^30 + 2^29, so that one multiply-accumulate
+// (SMLAL on a Cortex-M3) both adds the coefficient and rounds the product.
 template <int N>
-inline int32_t horner(const int32_t (&c)[N], int32_t t) {
-    int32_t acc = c[N - 1];
-    for (int k = N - 2; k >= 0; --k) {
-        acc = c[k] + static_cast<int32_t>((static_cast<int64_t>(acc) * t + (1 << 29)) >> 30);
+struct Wide {
+    int64_t c[N];
+    constexpr explicit Wide(const int32_t (&src)[N]) : c{} {
+        for (int i = 0; i < N; ++i) {
+            c[i] = static_cast<int64_t>(src[i]) * (static_cast<int64_t>(1) << 30) + (1 << 29);
+        }
     }
-    return acc;
+};
+
+template <int K, int N>
+inline int32_t horner_step(const Wide<N>& w, int32_t acc, int32_t t) {
+    acc = static_cast<int32_t>((w.c[K] + static_cast<int64_t>(acc) * t) >> 30);
+    if constexpr (K > 0) {
+        return horner_step<K - 1>(w, acc, t);
+    } else {
+        return acc;
+    }
 }
+
+// c[0] + c[1] t + ... in the coefficients' format; t in Q2.30 within [0, 2^30]. Each step is
+// acc = c[k] + round(acc * t / 2^30), exactly as tools/fit_poly.py emulates it, unrolled at
+// compile time (about 4 instructions a step on a Cortex-M3 instead of 12 for the loop).
+template <int N>
+inline int32_t horner(const Wide<N>& w, int32_t t) {
+    return horner_step<N - 2>(w, static_cast<int32_t>(w.c[N - 1] >> 30), t);
+}
+
+constexpr Wide<sizeof(kAtan) / 4> kAtanW{kAtan};
+constexpr Wide<sizeof(kAsin) / 4> kAsinW{kAsin};
+constexpr Wide<sizeof(kSin) / 4> kSinW{kSin};
+constexpr Wide<sizeof(kCos) / 4> kCosW{kCos};
+constexpr Wide<sizeof(kUOverSinU) / 4> kUOverSinUW{kUOverSinU};
+constexpr Wide<sizeof(kSinc) / 4> kSincW{kSinc};
 
 }  // namespace poly
 }  // namespace miura

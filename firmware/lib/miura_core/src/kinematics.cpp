@@ -24,13 +24,9 @@ const char* ik_status_text(IkStatus s) {
 
 namespace {
 
-// Range check of one angle with the tolerance; clamps an in-tolerance angle onto the limit.
 IkStatus check_one(const Design& d, qang_t* beta, IkStatus below, IkStatus above) {
-    if (*beta < d.beta_lo) return below;
-    if (*beta > d.beta_hi) return above;
-    if (*beta < d.p.beta_min) *beta = d.p.beta_min;
-    if (*beta > d.p.beta_max) *beta = d.p.beta_max;
-    return IkStatus::ok;
+    const int c = design_clamp_beta(d, beta);
+    return c < 0 ? below : (c > 0 ? above : IkStatus::ok);
 }
 
 qang_t saturate(qang_t v, qang_t lo, qang_t hi) {
@@ -76,8 +72,8 @@ IkStatus kin_ik(const Design& d, q16_t x, q16_t y, qang_t* beta1, qang_t* beta2)
     s1 = s1 < 0 ? 0 : (s1 > Q30_ONE ? Q30_ONE : s1);
     s2 = s2 < 0 ? 0 : (s2 > Q30_ONE ? Q30_ONE : s2);
 
-    qang_t b1 = 2 * fx_asin(static_cast<q30_t>(s1));
-    qang_t b2 = 2 * fx_asin(static_cast<q30_t>(s2));
+    qang_t b1 = design_beta_of_half_sine(static_cast<q30_t>(s1));
+    qang_t b2 = design_beta_of_half_sine(static_cast<q30_t>(s2));
     IkStatus st = check_one(d, &b1, IkStatus::beta1_below_min, IkStatus::beta1_above_max);
     if (st != IkStatus::ok) return st;
     st = check_one(d, &b2, IkStatus::beta2_below_min, IkStatus::beta2_above_max);

@@ -129,6 +129,8 @@ bool config_validate(const Config& c, const char** bad_field) {
         {"servo[4].servo_id", "servo[4].seg", "servo[4].side", "servo[4].sign", "servo[4].q_min", "servo[4].q_max"},
         {"servo[5].servo_id", "servo[5].seg", "servo[5].side", "servo[5].sign", "servo[5].q_min", "servo[5].q_max"},
     };
+    TendonRig rig{};
+    if (bad == nullptr && !segmap_rig(c, design, &rig)) bad = "pulley_r";
     if (bad == nullptr) {
         qang_t lo = 0, hi = 0;
         servo_range(c.bus, &lo, &hi);
@@ -151,11 +153,10 @@ bool config_validate(const Config& c, const char** bad_field) {
             } else if (s.q_max > hi) {
                 bad = f[5];
             } else {
-                // The servo must reach the angles that both ends of the folding range need.
-                qang_t need_lo = 0, need_hi = 0;
-                if (!segmap_servo_travel(c, design, s, &need_lo, &need_hi)) bad = f[2];
-                else if (need_lo < s.q_min) bad = f[4];
-                else if (need_hi > s.q_max) bad = f[5];
+                // The range must cover the tendon travel of the folding range (tendon.h).
+                const TendonStatus ts = segmap_servo_range(c, design, rig, s);
+                if (ts == TendonStatus::servo_below_min) bad = f[4];
+                else if (ts != TendonStatus::ok) bad = f[5];
             }
             for (uint8_t j = 0; j < i && bad == nullptr; ++j)
                 if (c.servo[j].id == s.id) bad = f[0];

@@ -7,6 +7,7 @@
 
 #include "design.h"
 #include "fixed.h"
+#include "tendon.h"
 
 #ifndef MIURA_MAX_SEG
 #define MIURA_MAX_SEG 3
@@ -21,9 +22,9 @@ namespace miura {
 
 enum class RigKind : uint8_t { continuum = 0, gripper = 1 };
 
-// How a one-servo finger's tendons run (model.md s.5): an antagonistic pair on one pulley
-// (L1 + L2 constant), or a single tendon on the inner side against the tube's elastic return.
-enum class Routing : uint8_t { antagonistic = 0, single = 1 };
+// Routing (tendon.h): how a one-servo finger's tendons run (model.md s.5), an antagonistic
+// pair on one pulley (L1 + L2 constant) or a single tendon on the inner side against the
+// tube's elastic return.
 
 // sts and scs share the Feetech framing; they differ in byte order and sign encoding.
 enum class BusKind : uint8_t { zp = 0, sts = 1, scs = 2 };

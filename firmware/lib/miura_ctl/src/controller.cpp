@@ -79,11 +79,14 @@ Err Controller::apply_config(const Config& c, bool initial) {
     if (!config_validate(c, nullptr)) return Err::bad_arg;
     Design d{};
     if (design_init(c.design, &d) != DesignError::ok) return Err::bad_arg;
+    TendonRig rig{};
+    if (!segmap_rig(c, d, &rig)) return Err::bad_arg;
     const bool same = began_ && structure_same(cfg_, c);
     if (!initial && !same && (safety_.enabled() || grasp_.busy() || sched_.sched_scanning()))
         return Err::busy;
     cfg_ = c;
     design_ = d;
+    rig_ = rig;
     period_us_ = 1000000u / cfg_.loop_hz;
     if (!same) {
         if (cfg_.bus == BusKind::scs) ft_ = FeetechProtocol(feetech_format_scs());
@@ -276,7 +279,7 @@ void Controller::update_estimates() {
     }
     for (uint8_t j = 0; j < cfg_.nseg; ++j) {
         qang_t b1 = 0, b2 = 0;
-        seg_[j].est_ok = all_online[j] && segmap_estimate(cfg_, design_, j, q, &b1, &b2);
+        seg_[j].est_ok = all_online[j] && segmap_estimate(cfg_, design_, rig_, j, q, &b1, &b2);
         if (seg_[j].est_ok) {
             seg_[j].est[0] = b1;
             seg_[j].est[1] = b2;
@@ -307,7 +310,7 @@ void Controller::loop_step(uint32_t now_ms) {
         const ServoConfig& sc = cfg_.servo[i];
         const Traj& t = traj_[sc.seg];
         // The last line of defence: no target outside the servo's range is ever written.
-        if (!segmap_servo_q(cfg_, design_, sc, t.setpoint(0), t.setpoint(1), &q[i]) || q[i] < sc.q_min ||
+        if (!segmap_servo_q(cfg_, design_, rig_, sc, t.setpoint(0), t.setpoint(1), &q[i]) || q[i] < sc.q_min ||
             q[i] > sc.q_max) {
             ok = false;
             servo_fault(i, ServoFault::out_of_range);
@@ -350,7 +353,7 @@ void Controller::grasp_step(uint32_t now_ms) {
     for (uint8_t j = 0; j < cfg_.nseg; ++j) {
         if (!cmd[j].move) continue;
         qang_t b1 = 0, b2 = 0;
-        if (segmap_finger_betas(cfg_, design_, cmd[j].theta, &b1, &b2) == IkStatus::ok &&
+        if (segmap_finger_betas(cfg_, design_, rig_, cmd[j].theta, &b1, &b2) == TendonStatus::ok &&
             check_targets(j, b1, b2) == Err::ok)
             plan_internal(j, b1, b2, cmd[j].ms);
         else
@@ -472,7 +475,7 @@ Err Controller::check_targets(uint8_t seg, qang_t b1, qang_t b2) const {
         const ServoConfig& sc = cfg_.servo[i];
         if (sc.seg != seg) continue;
         qang_t q = 0;
-        if (!segmap_servo_q(cfg_, design_, sc, b1, b2, &q) || q < sc.q_min || q > sc.q_max) return Err::unreachable;
+        if (!segmap_servo_q(cfg_, design_, rig_, sc, b1, b2, &q) || q < sc.q_min || q > sc.q_max) return Err::unreachable;
     }
     return Err::ok;
 }
@@ -519,12 +522,12 @@ Err Controller::bend(uint8_t seg, qang_t theta, int32_t ms, int32_t* planned_ms)
     if (e != Err::ok) return e;
     if (cfg_.kind != RigKind::gripper) return Err::bad_arg;
     qang_t b1 = 0, b2 = 0;
-    if (segmap_finger_betas(cfg_, design_, theta, &b1, &b2) != IkStatus::ok) return Err::unreachable;
+    if (segmap_finger_betas(cfg_, design_, rig_, theta, &b1, &b2) != TendonStatus::ok) return Err::unreachable;
     return start_move(seg, b1, b2, ms, planned_ms);
 }
 
 void Controller::grasp_limits(GraspLimits* lim) const {
-    segmap_finger_theta_range(cfg_, design_, &lim->theta_lo, &lim->theta_hi);
+    segmap_finger_theta_range(cfg_, design_, rig_, &lim->theta_lo, &lim->theta_hi);
     lim->stall_ms = cfg_.stall_ms;
 }
 
@@ -545,10 +548,10 @@ Err Controller::grasp(GraspAction action, const GraspParams& p) {
     // Every pose of the cycle must be one the fingers' servos can take.
     for (uint8_t j = 0; j < cfg_.nseg; ++j) {
         qang_t b1 = 0, b2 = 0;
-        if (segmap_finger_betas(cfg_, design_, q.open_theta, &b1, &b2) != IkStatus::ok ||
+        if (segmap_finger_betas(cfg_, design_, rig_, q.open_theta, &b1, &b2) != TendonStatus::ok ||
             check_targets(j, b1, b2) != Err::ok)
             return Err::unreachable;
-        if (segmap_finger_betas(cfg_, design_, q.close_theta, &b1, &b2) != IkStatus::ok ||
+        if (segmap_finger_betas(cfg_, design_, rig_, q.close_theta, &b1, &b2) != TendonStatus::ok ||
             check_targets(j, b1, b2) != Err::ok)
             return Err::unreachable;
     }

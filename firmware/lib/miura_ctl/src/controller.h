@@ -12,6 +12,7 @@
 #include "fixed.h"
 #include "hal.h"
 #include "kinematics.h"
+#include "tendon.h"
 #include "grasp/grasp.h"
 #include "motion/traj.h"
 #include "safety/safety.h"
@@ -98,6 +99,7 @@ private:
     bool began_ = false;
     Config cfg_{};
     Design design_{};
+    TendonRig rig_{};
     bool defaulted_ = false;
     ZpProtocol zp_;
     FeetechProtocol ft_;

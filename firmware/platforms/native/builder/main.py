@@ -10,6 +10,8 @@ env = DefaultEnvironment()
 for tool in ("gcc", "g++", "gnulink", "ar"):
     env.Tool(tool)
 env.Replace(CC="gcc", CXX="g++", AR="ar", RANLIB="ranlib", PROGSUFFIX="")
+if env.get("LINKCOMSTR"):  # quiet mode: say "Linking" for the shared library too
+    env.Replace(SHLINKCOMSTR=env["LINKCOMSTR"])
 
 artifact = (env.GetProjectOption("custom_artifact", "program") or "program").strip()
 if "test" in env.GetBuildType():

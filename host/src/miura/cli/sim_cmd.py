@@ -1,6 +1,7 @@
 """`miura sim`: the whole simulated controller (firmware built for the host, servos, plant).
 
-The first stdout line is `port: <pyserial URL>`; then it serves until SIGINT or SIGTERM.
+The first stdout line is `port: <pyserial URL>` (with --can, the second is `can: slcan:<URL>`);
+then it serves until SIGINT or SIGTERM.
 
     miura sim --rig gripper --servo sts --object prism:12
     miura --port /dev/pts/N status          # in another shell
@@ -54,14 +55,18 @@ def _serve(args: argparse.Namespace) -> int:
         if args.time == "real":
             from miura.sim.realtime import RealtimeSim
 
-            rt = RealtimeSim(cfg, link=args.link)
+            rt = RealtimeSim(cfg, link=args.link, can=args.can)
             url = rt.start()
+            can_url = rt.can_url
             server_stop, serve, close = rt.stop, rt.serve, rt.stop
         else:
             from miura.sim.link_server import LinkServer
 
+            if args.can:
+                raise UsageError("--can needs --time real (the lockstep server has no CAN port)")
             ls = LinkServer(cfg, link=args.link)
             url = ls.url
+            can_url = ""
             server_stop, serve, close = ls.stop, ls.serve, ls.close
     except ObjectTooBig as exc:
         raise UsageError(str(exc)) from exc
@@ -69,11 +74,15 @@ def _serve(args: argparse.Namespace) -> int:
         sys.stderr.write(f"miura sim: {exc}\n")
         return 1
     sys.stdout.write(f"port: {url}\n")
+    if can_url:
+        sys.stdout.write(f"can: slcan:{can_url}\n")  # as --can takes it
     sys.stdout.flush()
     desc = f"{cfg.rig} rig, {cfg.servo} servos, time {args.time}"
     if cfg.obj:
         desc += f", object {cfg.obj}"
     sys.stderr.write(f"miura sim: {desc}; serving on {url} until interrupted\n")
+    if args.time == "lockstep":
+        sys.stderr.write(f"miura sim: simulated time passes for clients of --port lockstep:{url}\n")
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
     worker = threading.Thread(target=serve, daemon=True)
@@ -93,6 +102,9 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p.add_argument("--time", choices=("real", "lockstep"), default="real", help="wall clock, or the client's clock")
     p.add_argument("--object", type=_object, help="sphere|prism|irregular[:SIZE_MM] (gripper; default sphere)")
     p.add_argument("--link", default="pty", help="pty (default) or tcp[:PORT] for socket://127.0.0.1:PORT")
+    p.add_argument("--can", nargs="?", const="pty", choices=("pty", "tcp"),
+                   help="also serve the controller's CAN port (node 1) through an slcan adapter; "
+                        "prints 'can: slcan:URL' as the second line")
     p.add_argument("--imperfect", action="store_true", help="backlash, tendon stretch, settling error, noise")
     p.add_argument("--seed", type=int, default=0, help="seed of every random imperfection")
     p.set_defaults(func=_serve)

@@ -125,6 +125,7 @@ def _workspace(args: argparse.Namespace) -> int:
         "rel_error": run.rel_error,
         "extent_mm": {"x": [o.x_min, o.x_max], "y": [o.y_min, o.y_max]},
         "reach_mm": o.reach,
+        "reference_exact": o.exact,
     }
     ref_name = "Pappus on the outline" if args.kind == "spatial" else "outline polygon"
     lines = [
@@ -134,6 +135,8 @@ def _workspace(args: argparse.Namespace) -> int:
         f"{ref_name}: {run.reference:,.1f} {pretty}, error {100 * run.rel_error:+.3f} %",
         f"  planar extent x [{o.x_min:.1f}, {o.x_max:.1f}] mm, y [{o.y_min:.1f}, {o.y_max:.1f}] mm; reach {o.reach:.1f} mm",
     ]
+    if not o.exact:
+        lines.append("  note: the design bends more than a full turn; the outline reference is not exact")
     spheres: list[Enclosure] = []
     if args.kind == "gripper":
         result["finger_areas_mm2"] = run.extra["finger_areas"]
@@ -173,6 +176,11 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "workspace",
         help="Monte Carlo workspace: planar area, spatial volume, gripper tip sets and largest object",
         description="Sample the folding box uniformly, map with FK, and measure the occupied grid.",
+        epilog="Areas and volumes count boundary cells at one half; the reference is exact (outline "
+        "polygon, Pappus). gripper also reports the largest sphere on the axis that the fingers "
+        "cage (overhang it, no penetration, no finger collision) and the largest their tips can touch "
+        "at or above its equator, each with backbone fingers (w = 0) and tube fingers (w = r_d); "
+        "see miura.workspace.enclosure.",
     )
     p.add_argument("kind", choices=tuple(DEFAULTS), help="which workspace")
     p.add_argument("--samples", type=positive_int, default=None, help="Monte Carlo samples (default: planar 10M, spatial 50M, gripper 5M)")

@@ -20,6 +20,7 @@ FloatArray = npt.NDArray[np.float64]
 
 GRID = 721  # bends sampled between the open pose and the finger's limit
 SUBDIV = 4  # points per unit row on the inner line
+END_FACE_POINTS = SUBDIV + 1  # the last points of `points`: the end face, inner edge to backbone
 
 
 class ObjectTooBig(ValueError):

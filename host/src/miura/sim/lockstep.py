@@ -15,12 +15,13 @@ from pathlib import Path
 from miura.sim.native import locate
 from miura.sim.world import World, WorldConfig
 
-SIL_ABI_VERSION = 1
+SIL_ABI_VERSION = 3
 _BUF = 8192
 
 
 class _SilConfig(ctypes.Structure):
-    _fields_ = [("rig", ctypes.c_int32), ("bus", ctypes.c_int32), ("bus_baud", ctypes.c_uint32), ("start_us", ctypes.c_uint32)]
+    _fields_ = [("rig", ctypes.c_int32), ("bus", ctypes.c_int32), ("bus_baud", ctypes.c_uint32),
+                ("start_us", ctypes.c_uint32), ("reply_timeout_us", ctypes.c_uint32)]
 
 
 _LIBS: dict[Path, ctypes.CDLL] = {}
@@ -64,7 +65,7 @@ class LockstepSim:
         self.world = World(self.cfg)
         self.lib = lib or load_library()
         self.step_us = step_us
-        c = _SilConfig(0 if self.cfg.rig == "continuum" else 1, 0 if self.cfg.servo == "zp" else 1, 0, 0)
+        c = _SilConfig(0 if self.cfg.rig == "continuum" else 1, 0 if self.cfg.servo == "zp" else 1, 0, 0, 0)
         h = self.lib.sil_create(ctypes.byref(c))
         if not h:
             raise RuntimeError("sil_create refused (all instance slots in use, or a bad configuration)")

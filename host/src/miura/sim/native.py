@@ -7,6 +7,7 @@ set a missing or stale artefact is an error instead of a build.
 
 from __future__ import annotations
 
+import fcntl
 import os
 import shutil
 import subprocess
@@ -69,6 +70,7 @@ def build(kind: str) -> Path:
     if proc.returncode != 0 or not out.is_file():
         tail = "\n".join((proc.stdout + proc.stderr).strip().splitlines()[-30:])
         raise NativeBuildError(f"`pio run -e {env}` failed (exit {proc.returncode}):\n{tail}")
+    os.utime(out)  # up to date now, even when a source change needed no relink
     return out
 
 
@@ -81,9 +83,18 @@ def locate(kind: str, rebuild: bool = True) -> Path:
             raise NativeBuildError(f"{p} (from the environment) does not exist")
         return p
     path = _artefact(kind)
-    stale = not path.is_file() or path.stat().st_mtime < _newest_source(repo_root())
-    if stale:
+
+    def stale() -> bool:
+        return not path.is_file() or path.stat().st_mtime < _newest_source(repo_root())
+
+    if stale():
         if not rebuild or os.environ.get("MIURA_SIL_NO_BUILD"):
             raise NativeBuildError(f"{path} is missing or older than its sources; run `pio run -e {ENVS[kind][0]}`")
-        path = build(kind)
+        # Several test runs (and engineers) share the build folder: one builds, the others wait.
+        lock_path = repo_root() / "firmware" / ".pio" / f"miura-sil-{kind}.lock"
+        lock_path.parent.mkdir(parents=True, exist_ok=True)
+        with open(lock_path, "w") as lock:
+            fcntl.flock(lock, fcntl.LOCK_EX)
+            if stale():
+                path = build(kind)
     return path

@@ -64,7 +64,7 @@ class Plant:
     imperfections: Imperfections = field(default_factory=Imperfections)
     obj: SimObject | None = None
     payload: Payload | None = None
-    compliance_deg: float = 4.0  # servo travel from first touch to a full stall
+    compliance_deg: float = 2.0  # servo travel from first touch to a full stall
 
     def __post_init__(self) -> None:
         self._rng = random.Random(self.imperfections.seed)

@@ -11,6 +11,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from miura.model.design import Design  # noqa: E402
+from miura.sim.contact import END_FACE_POINTS  # noqa: E402
 from miura.sim.objects import SimObject  # noqa: E402
 from miura.sim.scenarios import GraspRecord, LineRecord  # noqa: E402
 
@@ -27,7 +28,8 @@ def plot_grasp(rec: GraspRecord, design: Design, obj: SimObject | None, out: Pat
             ax.contourf(xs, zs, obj.sdf(pts), levels=[-1e9, 0.0], colors=["#f2b134"])
         for j, p in enumerate(rec.snapshots.get(label, [])):
             if len(p):
-                ax.plot(p[:, 0], p[:, 2], "-", lw=2, color=f"C{j}", label=f"finger {j}")
+                inner = p[:-END_FACE_POINTS]  # the inner tendon line: the side that meets the object
+                ax.plot(inner[:, 0], inner[:, 2], "-", lw=2, color=f"C{j}", label=f"finger {j} (inner side)")
         ax.set_aspect("equal")
         ax.set_xlim(-70, 70)
         ax.set_ylim(0, 200)
@@ -44,9 +46,10 @@ def plot_grasp(rec: GraspRecord, design: Design, obj: SimObject | None, out: Pat
         c = rec.contact_theta_deg[j] if j < len(rec.contact_theta_deg) else None
         if c is not None:
             ax.axhline(c, color=f"C{j}", ls=":", lw=0.8)
-    for when, phase in rec.phases:
+    top = ax.get_ylim()[1] if th.size else 1.0
+    for k, (when, phase) in enumerate(rec.phases):
         ax.axvline(when, color="0.7", lw=0.8)
-        ax.text(when, ax.get_ylim()[1] if th.size else 1, phase, rotation=90, va="top", ha="right", fontsize=7)
+        ax.text(when, top * (0.98 - 0.12 * (k % 2)), phase, rotation=90, va="top", ha="right", fontsize=7)
     ax.set_xlabel("time (s)")
     ax.set_ylabel("finger bend Theta (deg)")
     ax.set_title("grasp cycle (dotted: bend at first contact)")

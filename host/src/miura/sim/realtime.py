@@ -26,8 +26,11 @@ class SimStartError(RuntimeError):
 
 
 class RealtimeSim:
-    def __init__(self, cfg: WorldConfig | None = None, link: str = "pty", program: Path | None = None) -> None:
+    def __init__(self, cfg: WorldConfig | None = None, link: str = "pty", program: Path | None = None,
+                 can: str | None = None) -> None:
         self.cfg = cfg or WorldConfig()
+        self.can = can  # None, "pty" or "tcp[:PORT]": the controller's CAN port behind an slcan adapter
+        self.can_url = ""
         self.world = World(self.cfg)
         self.link = link
         self.program = program
@@ -56,6 +59,8 @@ class RealtimeSim:
             raise SimStartError(f"link must be pty or tcp[:PORT], not {self.link!r}")
         cmd = [str(program), "--rig", self.cfg.rig, "--bus", self.cfg.servo, "--link", link,
                "--servo-bus", f"127.0.0.1:{port}"]
+        if self.can:
+            cmd += ["--can", {"pty": "pty", "tcp": "tcp:0"}.get(self.can, self.can)]
         self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
         try:
             self._bus, _ = server.accept()
@@ -74,6 +79,14 @@ class RealtimeSim:
             self.stop()
             raise SimStartError(f"{program} printed {first!r} instead of its port")
         self.port_url = first[len("port: "):]
+        if self.can:
+            # Printed together with the first line (one flush): already in the pipe's buffer,
+            # where select() cannot see it; EOF if the program died.
+            second = self.proc.stdout.readline().decode().strip()
+            if not second.startswith("can: "):
+                self.stop()
+                raise SimStartError(f"{program} printed {second!r} instead of its CAN port")
+            self.can_url = second[len("can: "):]
         self._t0 = time.monotonic()
         return self.port_url
 

@@ -4,6 +4,7 @@
 |---|---|
 | `sim`, `sim:RIG`, `sim:RIG:SERVO` (RIG continuum/gripper, SERVO zp/sts) | in-process lockstep (inproc.py) |
 | `can:INTERFACE:CHANNEL`, e.g. `can:slcan:/dev/pts/3`, `can:slcan:socket://127.0.0.1:5000` | python-can (can_backend.py) |
+| `lockstep:URL` (the port of `miura sim --time lockstep`) | pyserial, simulated time (serial_backend.py) |
 | anything else: a device path, `socket://HOST:PORT`, `loop://`, any pyserial URL | pyserial (serial_backend.py) |
 """
 
@@ -34,6 +35,8 @@ def open_transport(spec: str, **options: object) -> Transport:
             raise TransportError(f"CAN needs can:INTERFACE:CHANNEL, got {spec!r}")
         node = options.get("node", 1)
         return CanTransport(interface, channel, node=int(node) if isinstance(node, int) else 1)
-    from miura.transport.serial_backend import SerialTransport
+    from miura.transport.serial_backend import LockstepSerialTransport, SerialTransport
 
+    if spec.startswith("lockstep:"):
+        return LockstepSerialTransport(spec[len("lockstep:"):])
     return SerialTransport(spec)

@@ -48,6 +48,10 @@ class Transport(ABC):
         """Seconds on this transport's clock (monotonic)."""
         return time.monotonic()
 
+    def _clock(self) -> float:
+        """The clock that reply timeouts run on (the link's, which may differ from `now`)."""
+        return self.now()
+
     def wait(self, seconds: float) -> None:
         """Let `seconds` pass on this transport's clock."""
         if seconds > 0:
@@ -69,12 +73,12 @@ class Transport(ABC):
 
     def recv_line(self, timeout: float) -> str | None:
         """The next non-empty line without its newline, or None when `timeout` passes first."""
-        deadline = self.now() + timeout
+        deadline = self._clock() + timeout
         while True:
             line = self._pop_line()
             if line is not None:
                 return line
-            remaining = deadline - self.now()
+            remaining = deadline - self._clock()
             if remaining <= 0:
                 return None
             if self._closed:

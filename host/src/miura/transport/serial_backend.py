@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import json
 import select
+import time
 
 import serial
 
@@ -59,3 +61,47 @@ class SerialTransport(Transport):
 
     def _close(self) -> None:
         self._port.close()
+
+
+class LockstepSerialTransport(SerialTransport):
+    """A link to `miura sim --time lockstep` (spec `lockstep:URL`): time is the simulation's.
+
+    `wait` asks the simulator to let simulated time pass ({"sim": "advance", "ms": N}) and `now`
+    is the simulated time it reports; reply timeouts still run on the wall clock.
+    """
+
+    simulated_time = True
+
+    def __init__(self, url: str, baudrate: int = DEFAULT_BAUD) -> None:
+        super().__init__(url, baudrate)
+        self._sim_now = 0.0
+        self._pending_ms = 0.0
+
+    def now(self) -> float:
+        return self._sim_now + self._pending_ms / 1000.0
+
+    def _clock(self) -> float:
+        return time.monotonic()
+
+    def wait(self, seconds: float) -> None:
+        ms = int(round(seconds * 1000.0 + self._pending_ms))
+        if ms <= 0:
+            self._pending_ms += seconds * 1000.0
+            return
+        self._pending_ms = 0.0
+        self._write(b'{"sim":"advance","ms":%d}\n' % ms)
+        kept = bytearray()
+        deadline = time.monotonic() + 5.0 + ms / 1000.0
+        while time.monotonic() < deadline:
+            self._buf += self._read(0.1)
+            while b"\n" in self._buf:
+                i = self._buf.index(b"\n")
+                line = bytes(self._buf[: i + 1])
+                del self._buf[: i + 1]
+                if line.startswith(b'{"sim"'):
+                    self._sim_now = float(json.loads(line).get("now_ms", 0)) / 1000.0
+                    self._buf[:0] = kept
+                    return
+                kept += line
+        self._buf[:0] = kept
+        raise TransportError(f"{self.url}: the simulator did not confirm advancing {ms} ms")

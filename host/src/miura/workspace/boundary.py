@@ -1,8 +1,10 @@
 """The exact outline of a planar workspace, and the areas, centroids and volumes it gives.
 
-The FK map (beta1, beta2) -> (x, y) is one-to-one on the folding box (the tip's polar angle
-atan2(x, y) is Theta/2 and its distance grows with s, model.md sections 3 and 4), so the
-workspace is a region whose boundary is the image of the box's four edges. Tracing those edges
+The FK map (beta1, beta2) -> (x, y) is one-to-one on the folding box while |Theta| < 2 pi (the
+tip's polar angle atan2(x, y) is Theta/2 and its distance grows with s, model.md sections 3 and
+4), so the workspace is a region whose boundary is the image of the box's four edges. Beyond
+that (a design bending more than a full turn) the image folds over itself and the outline
+figures are not exact: ``OutlineFigures.exact`` says which case holds. Tracing those edges
 with FK gives a polygon whose shoelace area is an estimate independent of any Monte Carlo run;
 the tests and the convergence tables measure the Monte Carlo against it.
 """
@@ -90,6 +92,7 @@ class OutlineFigures:
     y_max: float
     reach: float
     perimeter: float
+    exact: bool
 
 
 def outline_figures(design: Design, per_edge: int = 2048) -> OutlineFigures:
@@ -113,6 +116,7 @@ def outline_figures(design: Design, per_edge: int = 2048) -> OutlineFigures:
         y_max=float(y.max()),
         reach=float(np.hypot(x, y).max()),
         perimeter=perimeter,
+        exact=design.theta_max < 2.0 * math.pi,
     )
 
 

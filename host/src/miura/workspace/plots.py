@@ -171,7 +171,7 @@ def sensitivity_figure(sweep: Sweep, path: str | Path) -> None:
     cm = colormaps["viridis"]
     for v, (rho, z) in zip(vals, sweep.outlines):
         c = cm(0.0 if hi == lo else (v - lo) / (hi - lo))
-        ax.plot(np.append(rho, rho[0]), np.append(z, z[0]), color=c, lw=1, label=f"{v:g}")
+        ax.plot(np.append(rho, rho[0]), np.append(z, z[0]), color=c, lw=1, label=f"{v:.4g}")
     ax.axvline(0.0, color="k", lw=0.6, ls=":")
     ax.set_aspect("equal")
     ax.set_xlabel("rho, distance from the gripper axis (mm)")
