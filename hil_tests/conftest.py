@@ -17,7 +17,7 @@ from typing import Any
 
 import pytest
 
-from miura.client import Client
+from miura.client import Client, ControllerError
 from miura.sim.plant import Imperfections
 from miura.sim.world import WorldConfig
 from miura.transport import Transport, open_transport
@@ -35,8 +35,11 @@ def pytest_addoption(parser: pytest.Parser) -> None:
     parser.addoption("--rig", default=None, help="rig file of the connected hardware (hil_tests/rigs/*.toml)")
 
 
-def pytest_configure(config: pytest.Config) -> None:
-    config.addinivalue_line("markers", "hardware_only: meaningful on real hardware only")
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    # A controller that stops answering must fail its test, not hang the suite.
+    for item in items:
+        if item.get_closest_marker("timeout") is None:
+            item.add_marker(pytest.mark.timeout(180))
 
 
 @pytest.fixture(scope="session")
@@ -91,6 +94,13 @@ def open_rig(target: str, hardware_rig: Rig | None) -> Iterator[Opener]:
             sim = None
         client = Client(transport, timeout=timeout)
         client.connect()
+        if sim is None:
+            # Real hardware keeps its state between tests: start each from disabled, no fault.
+            for cmd in ("stop", "clear", "disable"):
+                try:
+                    client.request(cmd)
+                except ControllerError:
+                    pass
         s = Session(rig, rig.load_design(), client, sim)
         opened.append(s)
         return s

@@ -53,7 +53,9 @@ def next_reply(s: Session) -> dict[str, Any]:
 
 
 @pytest.fixture
-def ready(continuum: Session) -> Session:
+def ready(continuum: Session, target: str) -> Session:
+    if target.startswith("can:"):
+        pytest.skip("JSON line framing: CAN carries fixed binary frames (their checks are the firmware's CAN tests)")
     continuum.client.enable()
     continuum.client.move(0, 20.0, 160.0, ms=300)
     continuum.client.wait_idle(timeout=3.0)

@@ -41,9 +41,9 @@ def test_injected_fault_is_reported(open_rig: Any, fault: Fault, servo: str) -> 
     c.move(0, 40.0, 140.0, ms=800)  # the stalled servo must fail to follow
     st = wait_fault(s, 3.0)
     assert st["fault"] in EXPECTED[fault], st
-    bad = [sv for sv in st.get("servos", []) if sv["id"] == sid]
-    assert bad and bad[0]["fault"] != "none" or st["fault"] != "none"
-    assert any(e.get("evt") == "fault" for e in events) or c.events, "the fault was announced"
+    bad = [sv for sv in st["servos"] if sv["id"] == sid]
+    assert bad and bad[0]["fault"] != "none", st["servos"]  # the culprit is named ...
+    assert {"evt": "fault", "reason": st["fault"], "servo": sid} in events, events  # ... and announced
     with pytest.raises(ControllerError) as e:
         c.move(0, 0.0, 170.0)
     assert e.value.code == "fault"
@@ -87,7 +87,8 @@ def test_watchdog_on_link_loss(continuum: Session) -> None:
         c.move(0, 0.0, 180.0)
     assert e.value.code == "fault"
     c.clear()
-    assert c.status()["state"] != "fault"
+    st = c.status()
+    assert st["state"] != "fault", st
 
 
 def test_heartbeat_keeps_the_watchdog_quiet(continuum: Session) -> None:

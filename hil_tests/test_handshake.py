@@ -18,13 +18,14 @@ from miura.transport import open_transport
 from rig import Session
 
 
-def test_hello_reports_the_rig(continuum: Session) -> None:
+def test_hello_reports_the_rig(continuum: Session, target: str) -> None:
     h = continuum.client.hello_info
     assert h is not None
     assert h.proto == PROTO_MAJOR
     assert h.segments == continuum.design.segments
     assert h.max_line >= 256
-    assert h.fw
+    assert h.raw.get("kind") == "continuum"
+    assert h.fw or target.startswith("can:")  # the version string is not sent on CAN
 
 
 def test_gripper_has_three_fingers(gripper: Session) -> None:
@@ -71,3 +72,20 @@ def test_miura_sim_program_serves_a_pty(target: str) -> None:
             os.kill(proc.pid, signal.SIGKILL)
             proc.wait()
     assert proc.returncode == 0
+
+
+@pytest.mark.parametrize("kind", ["continuum", "gripper"])
+def test_servo_scan_finds_the_rig(open_rig: object, kind: str) -> None:
+    """scan replies at once; the ids come as events, then scan_done with their count."""
+    s: Session = open_rig(kind)  # type: ignore[operator]
+    found: list[int] = []
+    done: list[int] = []
+    s.client.on_event("scan_result", lambda e: found.append(int(e["servo"])))
+    s.client.on_event("scan_done", lambda e: done.append(int(e["count"])))
+    t0 = s.client.t.now()
+    s.client.request("scan")
+    assert s.client.t.now() - t0 < 0.1  # the reply does not wait for the scan
+    while not done and s.client.t.now() - t0 < 30.0:  # a ZP bus scans 255 ids at its reply timeout each
+        s.client.poll_events(0.2)
+    assert done == [len(s.design.servos)]
+    assert sorted(found) == sorted(sv.id for sv in s.design.servos)

@@ -52,7 +52,7 @@ def test_move_duration_is_honoured(continuum: Session) -> None:
     planned = c.move(0, 40.0, 140.0, ms=1500)
     c.wait_idle(timeout=5.0, poll=0.01)
     took = c.t.now() - t0
-    assert planned == 1500 or planned > 1500
+    assert planned >= 1500
     assert planned / 1000.0 - 0.05 < took < planned / 1000.0 + 0.5
 
 

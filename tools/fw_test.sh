@@ -16,6 +16,13 @@ JOBS="${FW_JOBS:-2}"
 [ -x "$PIO" ] || { echo "fw_test: $PIO missing; run tools/setup.sh" >&2; exit 1; }
 "$ROOT/tools/pio_setup.sh" >/dev/null || exit 1
 rm -f "$RESULTS"/fw_*.xml
+# A build folder of its own: PlatformIO cleans and rewrites its build folder per test suite, so a
+# `pio test` running at the same time in firmware/.pio would delete this run's objects. The
+# object cache (build_cache_dir in platformio.ini) is shared and keeps the fresh folder cheap.
+mkdir -p "$ROOT/build"
+PLATFORMIO_BUILD_DIR="$(mktemp -d "$ROOT/build/pio-fw.XXXXXX")"
+export PLATFORMIO_BUILD_DIR
+trap 'rm -rf "$PLATFORMIO_BUILD_DIR"' EXIT
 cd "$ROOT/firmware"
 
 status=0

@@ -520,6 +520,22 @@ def outputs() -> dict[Path, str]:
     return res
 
 
+def handler_problems(spec: dict[str, Any]) -> list[str]:
+    """Each command needs exactly one PROTO_DECL_COMMAND beside its handler (the link would
+    catch a missing one; this names it, and catches a second declaration in another file)."""
+    import re
+
+    seen: dict[str, list[str]] = {}
+    for f in sorted(FW_DIR.glob("proto_cmd_*.cpp")):
+        for name in re.findall(r"^PROTO_DECL_COMMAND\((\w+),", f.read_text(), re.M):
+            seen.setdefault(name, []).append(f.name)
+    names = [c["name"] for c in spec["command"]]
+    bad = [f"command {n} has no PROTO_DECL_COMMAND" for n in names if n not in seen]
+    bad += [f"PROTO_DECL_COMMAND({n}) names no command" for n in seen if n not in names]
+    bad += [f"command {n} declared {len(v)} times ({', '.join(v)})" for n, v in seen.items() if len(v) > 1]
+    return bad
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--check", action="store_true", help="fail when a committed output differs")
@@ -529,6 +545,7 @@ def main() -> int:
     if args.check:
         bad = [str(p.relative_to(ROOT)) for p, t in outs.items() if not p.exists() or p.read_text() != t]
         bad += [f"{p.relative_to(ROOT)} (not generated)" for p in sorted(stale_schemas)]
+        bad += handler_problems(load())
         if bad:
             print("gen_protocol: out of date (run tools/gen_protocol.py):\n  " + "\n  ".join(bad))
             return 1

@@ -10,25 +10,23 @@
 //
 // Without --servo-bus the bus is left unconnected (every servo query times out), which is
 // only useful to test the command layer.
-#include <arpa/inet.h>
 #include <errno.h>
 #include <fcntl.h>
-#include <netinet/in.h>
-#include <netinet/tcp.h>
 #include <poll.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/socket.h>
-#include <termios.h>
 #include <time.h>
 #include <unistd.h>
 
+#include "main_io.h"
 #include "sil_api.h"
 #include "slcan.h"
 
 namespace {
+
+using namespace simio;
 
 volatile sig_atomic_t g_stop = 0;
 void on_signal(int) { g_stop = 1; }
@@ -42,35 +40,6 @@ uint64_t mono_us() {
 int fail(const char* what) {
     fprintf(stderr, "miura_sil: %s: %s\n", what, strerror(errno));
     return 1;
-}
-
-void set_nonblock(int fd) { fcntl(fd, F_SETFL, fcntl(fd, F_GETFL) | O_NONBLOCK); }
-
-void set_nodelay(int fd) {
-    int one = 1;
-    setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
-}
-
-// Where a byte link is served: a pty (kept open on our side, see open_pty) or a TCP port that
-// takes one client at a time.
-struct EndpointSpec {
-    bool on = false;
-    bool tcp = false;
-    int tcp_port = 0;
-};
-
-bool parse_endpoint(const char* v, EndpointSpec* e) {
-    e->on = true;
-    if (!strcmp(v, "pty")) {
-        e->tcp = false;
-        return true;
-    }
-    if (!strncmp(v, "tcp:", 4)) {
-        e->tcp = true;
-        e->tcp_port = atoi(v + 4);
-        return true;
-    }
-    return false;
 }
 
 struct Options {
@@ -118,126 +87,25 @@ bool parse(int argc, char** argv, Options* o) {
     return true;
 }
 
-// A pty whose slave we keep open ourselves: the master then never reports a hang-up when the
-// client closes it, and a new client can open the same path again.
-int open_pty(char* path, size_t cap, int* slave) {
-    const int m = posix_openpt(O_RDWR | O_NOCTTY);
-    if (m < 0 || grantpt(m) != 0 || unlockpt(m) != 0) return -1;
-    const char* name = ptsname(m);
-    if (name == nullptr) return -1;
-    snprintf(path, cap, "%s", name);
-    *slave = open(name, O_RDWR | O_NOCTTY);
-    if (*slave < 0) return -1;
-    termios t;
-    tcgetattr(*slave, &t);
-    cfmakeraw(&t);
-    tcsetattr(*slave, TCSANOW, &t);
-    set_nonblock(m);
-    return m;
-}
-
-int listen_tcp(int port, int* bound) {
-    const int fd = socket(AF_INET, SOCK_STREAM, 0);
-    if (fd < 0) return -1;
-    int one = 1;
-    setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
-    sockaddr_in a{};
-    a.sin_family = AF_INET;
-    a.sin_port = htons(static_cast<uint16_t>(port));
-    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    if (bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 || listen(fd, 1) != 0) return -1;
-    socklen_t len = sizeof a;
-    getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
-    *bound = ntohs(a.sin_port);
-    set_nonblock(fd);
-    return fd;
-}
-
-int connect_tcp(const char* host, int port) {
-    const int fd = socket(AF_INET, SOCK_STREAM, 0);
-    if (fd < 0) return -1;
-    sockaddr_in a{};
-    a.sin_family = AF_INET;
-    a.sin_port = htons(static_cast<uint16_t>(port));
-    if (inet_pton(AF_INET, host, &a.sin_addr) != 1) return -1;
-    if (connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) return -1;
-    set_nodelay(fd);
-    set_nonblock(fd);
-    return fd;
-}
-
-// Writes what the peer takes now; the rest is dropped, as a UART nobody listens to drops it.
-void put(int fd, const uint8_t* p, size_t n) {
-    while (fd >= 0 && n > 0) {
-        const ssize_t k = write(fd, p, n);
-        if (k <= 0) return;
-        p += k;
-        n -= static_cast<size_t>(k);
-    }
-}
-
-struct Endpoint {
-    bool tcp = false;
-    int fd = -1;        // the data descriptor: pty master or the accepted client
-    int listener = -1;  // tcp only
-    int slave = -1;     // pty only
-    char url[128];
-
-    bool open(const EndpointSpec& spec) {
-        tcp = spec.tcp;
-        if (tcp) {
-            int port = 0;
-            listener = listen_tcp(spec.tcp_port, &port);
-            if (listener < 0) return false;
-            snprintf(url, sizeof url, "socket://127.0.0.1:%d", port);
-        } else {
-            fd = open_pty(url, sizeof url, &slave);
-            if (fd < 0) return false;
-        }
-        return true;
-    }
-    // Adds this endpoint's descriptor to fds; returns its index or -1.
-    int arm(pollfd* fds, int* n) const {
-        const int d = fd >= 0 ? fd : listener;
-        if (d < 0) return -1;
-        fds[*n] = {d, POLLIN, 0};
-        return (*n)++;
-    }
-    // Reads what arrived (accepting a new client first); returns the byte count, 0 if none.
-    size_t service(const pollfd* fds, int i, uint8_t* buf, size_t cap) {
-        if (i < 0 || !(fds[i].revents)) return 0;
-        if (fd < 0) {
-            fd = accept(listener, nullptr, nullptr);
-            if (fd >= 0) {
-                set_nodelay(fd);
-                set_nonblock(fd);
-            }
-            return 0;
-        }
-        const ssize_t k = read(fd, buf, cap);
-        if (k > 0) return static_cast<size_t>(k);
-        if (tcp && (k == 0 || (errno != EAGAIN && errno != EINTR))) {
-            close(fd);  // the client went away; the watchdog decides what that means
-            fd = -1;
-        }
-        return 0;
-    }
-    void close_all() {
-        if (fd >= 0) close(fd);
-        if (listener >= 0) close(listener);
-        if (slave >= 0) close(slave);
-    }
-};
-
 uint8_t g_storage[4096];
 
+// POSIX I/O rather than stdio here: no FILE buffers allocated on the way out either.
 void save_storage(sil_t* s, const char* path) {
     if (path == nullptr) return;
     const int32_t n = sil_storage_save(s, g_storage, sizeof g_storage);
-    FILE* f = fopen(path, "wb");
-    if (f == nullptr || n < 0) return;
-    fwrite(g_storage, 1, static_cast<size_t>(n), f);
-    fclose(f);
+    const int fd = open(path, O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd < 0 || n < 0) return;
+    put(fd, g_storage, static_cast<size_t>(n));
+    close(fd);
+}
+
+void load_storage(sil_t* s, const char* path) {
+    if (path == nullptr) return;
+    const int fd = open(path, O_RDONLY);
+    if (fd < 0) return;  // no image yet: an erased EEPROM
+    const ssize_t n = read(fd, g_storage, sizeof g_storage);
+    close(fd);
+    if (n > 0) sil_storage_load(s, g_storage, static_cast<size_t>(n));
 }
 
 }  // namespace
@@ -254,22 +122,15 @@ int main(int argc, char** argv) {
     signal(SIGTERM, on_signal);
     signal(SIGPIPE, SIG_IGN);
 
-    // 30 ms instead of a wire's 10: the servos answer from another process through TCP, and
+    // 25 ms instead of a wire's 10: the servos answer from another process through TCP, and
     // on a loaded host that process is sometimes late by more than a servo ever is.
-    sil_config cfg{o.rig, o.bus, 0, 0, 30000};
+    sil_config cfg{o.rig, o.bus, 0, 0, 25000};
     sil_t* s = sil_create(&cfg);
     if (s == nullptr) {
         fprintf(stderr, "miura_sil: the controller refused its configuration\n");
         return 1;
     }
-    if (o.storage != nullptr) {
-        FILE* f = fopen(o.storage, "rb");
-        if (f != nullptr) {
-            const size_t n = fread(g_storage, 1, sizeof g_storage, f);
-            fclose(f);
-            sil_storage_load(s, g_storage, n);
-        }
-    }
+    load_storage(s, o.storage);
 
     Endpoint link, canlink;
     if (!link.open(o.link)) return fail("command link");

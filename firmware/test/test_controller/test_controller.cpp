@@ -340,3 +340,84 @@ TEST_CASE("controller: calibrate takes the current pose as the rest pose") {
     const Status s = r.st();
     CHECK(fabs(to_deg(s.seg[0].beta[0]) - 60) < 0.3);  // now at rest
 }
+
+namespace {
+// Counts clock reads per tick: a tick that waited for the bus would have to read the clock
+// in a loop (the fake clock never advances by itself, so it would also never return).
+class CountingClock final : public Clock {
+public:
+    explicit CountingClock(fakes::FakeClock& c) : c_(c) {}
+    uint32_t now_ms() override { return c_.now_ms(); }
+    uint32_t now_us() override {
+        ++reads;
+        return c_.now_us();
+    }
+    int reads = 0;
+
+private:
+    fakes::FakeClock& c_;
+};
+
+class StatusProbe final : public EventSink {
+public:
+    void emit(const Event& e) override {
+        if (e.kind != EventKind::telemetry) return;
+        ++telemetry;
+        if (e.status != nullptr && e.status->nseg == 3) ++with_status;
+    }
+    int telemetry = 0, with_status = 0;
+};
+}  // namespace
+
+TEST_CASE("controller: a tick never waits for the bus, even when every servo is silent") {
+    fakes::FakeClock base;
+    base.us = 5000000;
+    CountingClock clock(base);
+    SimServoBus bus(&base, SimServoBus::Kind::zp);  // no servos at all: every read times out
+    fakes::MemStorage st;
+    fakes::EventLog ev;
+    Controller ctl;
+    REQUIRE(ctl.begin(clock, bus, st, ev));
+    int max_reads = 0;
+    for (int k = 0; k < 20000; ++k) {
+        base.us += 100;
+        clock.reads = 0;
+        ctl.tick(base.now_ms());
+        max_reads = clock.reads > max_reads ? clock.reads : max_reads;
+    }
+    CHECK(max_reads <= 1);
+    Status s{};
+    ctl.status(&s);
+    for (int i = 0; i < 3; ++i) CHECK(s.servo[i].fault == static_cast<uint8_t>(ServoFault::no_reply));
+    CHECK(s.state == State::disabled);  // faults refuse enable; they do not move anything
+    CHECK(ctl.enable() == Err::fault);
+}
+
+TEST_CASE("controller: telemetry events carry a status snapshot at the configured period") {
+    fakes::FakeClock clock;
+    clock.us = 1000000;
+    SimServoBus bus(&clock, SimServoBus::Kind::zp);
+    for (int id = 1; id <= 3; ++id) bus.servo[id] = fakes::SimServo{};
+    fakes::MemStorage st;
+    StatusProbe probe;
+    Controller ctl;
+    REQUIRE(ctl.begin(clock, bus, st, probe));
+    Config c = ctl.config();
+    c.telemetry_ms = 100;
+    REQUIRE(ctl.config_set(c) == Err::ok);
+    for (int k = 0; k < 2000; ++k) {
+        clock.us += 500;
+        ctl.tick(clock.now_ms());
+    }
+    CHECK(probe.telemetry >= 9);
+    CHECK(probe.telemetry <= 11);
+    CHECK(probe.with_status == probe.telemetry);
+    c.telemetry_ms = 0;
+    REQUIRE(ctl.config_set(c) == Err::ok);
+    const int n = probe.telemetry;
+    for (int k = 0; k < 2000; ++k) {
+        clock.us += 500;
+        ctl.tick(clock.now_ms());
+    }
+    CHECK(probe.telemetry == n);
+}

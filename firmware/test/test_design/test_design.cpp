@@ -160,7 +160,8 @@ TEST_CASE("scales of the hot path agree with the exact geometry") {
     CHECK(std::fabs(fx_scale(mm(100), d.inv_two_mh) - 100 / (2 * mh) * 1073741824.0) <= 1);
     // The same with the IK's normalised lengths.
     const int64_t l_n = static_cast<int64_t>(mm(100)) << d.len_shift;
-    CHECK(std::fabs(fx_scale(l_n, d.inv_two_mh_n) - 100 / (2 * mh) * 1073741824.0) <= 1);
+    CHECK(std::fabs(((l_n * d.inv_two_mh_n + (1 << 29)) >> 30) - 100 / (2 * mh) * 1073741824.0) <= 1);
+    CHECK(d.inv_two_mh_n >= (1 << 30));
     CHECK((static_cast<int64_t>(d.two_mh) << d.len_shift) > (1 << 29));
     CHECK((static_cast<int64_t>(d.two_mh) << d.len_shift) <= (1 << 30));
     // Theta = mh (S2 - S1) / r_d for S2 - S1 = 1/2.

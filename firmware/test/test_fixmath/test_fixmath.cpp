@@ -119,6 +119,49 @@ TEST_CASE("fx_hypot rounds to nearest and survives extreme inputs") {
     CHECK(fx_hypot(-3 * 65536, 4 * 65536) == 5u << 16);
 }
 
+TEST_CASE("fx_hypot_shifted keeps k more bits, refuses what reaches 2^31") {
+    std::mt19937_64 rng(6);
+    long double worst = 0;
+    int bad = 0;
+    for (int i = 0; i < 50000; ++i) {
+        const int k = static_cast<int>(rng() % 16);
+        const int32_t x = static_cast<int32_t>(rng()) >> (rng() % 31);
+        const int32_t y = static_cast<int32_t>(rng()) >> (rng() % 31);
+        const long double want = std::sqrt(static_cast<long double>(x) * x + static_cast<long double>(y) * y) *
+                                 std::ldexp(1.0L, k);
+        uint32_t got = 12345;
+        const bool ok = fx_hypot_shifted(x, y, k, &got);
+        if (want >= 2147483647.5L) {
+            bad += ok || got != 12345;
+        } else if (want < 2147483647.0L) {
+            bad += !ok;
+            worst = std::fmax(worst, std::fabs(static_cast<long double>(got) - want));
+        }
+    }
+    CHECK(bad == 0);
+    CHECK(worst <= 0.5L + 1e-9L);
+    uint32_t out = 7;
+    CHECK_FALSE(fx_hypot_shifted(1, 1, 16, &out));
+    CHECK_FALSE(fx_hypot_shifted(1, 1, -1, &out));
+    CHECK_FALSE(fx_hypot_shifted(INT32_MIN, 0, 0, &out));  // exactly 2^31
+    CHECK(out == 7);
+    CHECK(fx_hypot_shifted(INT32_MAX, 0, 0, &out));
+    CHECK(out == static_cast<uint32_t>(INT32_MAX));
+}
+
+TEST_CASE("odd and even symmetry is exact (the kinematics' mirror symmetry rests on it)") {
+    std::mt19937_64 rng(7);
+    int bad = 0;
+    for (int i = 0; i < 100000; ++i) {
+        const int32_t a = static_cast<int32_t>(rng() >> 33);
+        const int32_t b = static_cast<int32_t>(rng() >> 33);
+        bad += fx_sin(-a) != -fx_sin(a) || fx_cos(-a) != fx_cos(a);
+        bad += fx_atan2(-a, b) != -fx_atan2(a, b) || (a != 0 && fx_asin(-(a >> 1)) != -fx_asin(a >> 1));
+        bad += fx_u_over_sin_u(-(a >> 2)) != fx_u_over_sin_u(a >> 2) || fx_sinc(-(a >> 2)) != fx_sinc(a >> 2);
+    }
+    CHECK(bad == 0);
+}
+
 TEST_CASE("fx_atan2 within 3 LSB in all quadrants") {
     std::mt19937_64 rng(4);
     double worst = 0;

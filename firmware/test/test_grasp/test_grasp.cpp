@@ -68,7 +68,8 @@ TEST_CASE("grasp: with nothing to hold every finger closes to its limit") {
     TendonRig rig{};
     REQUIRE(segmap_rig(r.ctl.config(), r.ctl.design(), &rig));
     segmap_finger_theta_range(r.ctl.config(), r.ctl.design(), rig, &lo, &hi);
-    CHECK(to_deg(hi) > 140);  // 147.7 deg for the default design (both sides in range)
+    // Default design: side 2 reaches beta_max first, S2 = 0.5 + r_d Theta / 2mh = sin 60 deg.
+    CHECK(fabs(to_deg(hi) - 118.43) < 0.05);
     for (int j = 0; j < 3; ++j) CHECK(fabs(theta_deg(r, j) - to_deg(hi)) < 0.5);
 }
 

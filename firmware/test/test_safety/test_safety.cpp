@@ -89,6 +89,11 @@ TEST_CASE("safety: enable needs every servo answering") {
     CHECK(r.st().servo[1].fault == static_cast<uint8_t>(ServoFault::no_reply));
     CHECK_FALSE(r.st().servo[1].online);
     CHECK(r.state() == State::disabled);
+    // Answering again while disabled: healthy again, enable works.
+    r.bus.servo[2].mute = false;
+    r.run_ms(500);
+    CHECK(r.st().servo[1].fault == static_cast<uint8_t>(ServoFault::none));
+    CHECK(r.ctl.enable() == Err::ok);
 }
 
 TEST_CASE("safety: stop holds the current setpoint at once, torque on") {

@@ -74,6 +74,8 @@ TEST_CASE("zp: read, torque and ping frames; reply parsing") {
     const uint8_t ids[3] = {1, 2, 3};
     CHECK(str(b, zp.encode_torque(ids, 3, false, b, sizeof b)) == "#001PULK!#002PULK!#003PULK!");
     CHECK(str(b, zp.encode_torque(ids, 1, true, b, sizeof b)) == "#001PULR!");
+    CHECK(str(b, zp.encode_stop(ids, 2, b, sizeof b)) == "#001PDST!#002PDST!");
+    CHECK(zp.encode_torque(ids, 3, false, b, 20) == 0);  // does not fit: nothing, not a part
 
     ServoReading r{};
     const std::string ok = "#000P1500!";

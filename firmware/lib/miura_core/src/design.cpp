@@ -9,18 +9,6 @@ q30_t design_half_sine(qang_t beta) {
     return fx_sin(beta / 2);
 }
 
-qang_t design_beta_of_half_sine(q30_t s) {
-    return 2 * fx_asin(s);
-}
-
-int design_clamp_beta(const Design& d, qang_t* beta) {
-    if (*beta < d.beta_lo) return -1;
-    if (*beta > d.beta_hi) return 1;
-    if (*beta < d.p.beta_min) *beta = d.p.beta_min;
-    if (*beta > d.p.beta_max) *beta = d.p.beta_max;
-    return 0;
-}
-
 q16_t design_side_length(const Design& d, qang_t beta) {
     return fx_scale(2 * static_cast<int64_t>(design_half_sine(beta)), d.mh_per_s);
 }
@@ -101,13 +89,17 @@ DesignError design_init(const DesignParams& p, Design* out) {
     }
     // Sizes are bounded, so every scale lies well inside fx_make_scale's range.
     const uint64_t two_mh32 = static_cast<uint64_t>(2 * mh32);
+    // 2mh_n is in (2^29, 2^30], so its reciprocal in Q1.30 is in [2^30, 2^31): a fixed shift of 30
+    // in the IK instead of a variable 64-bit shift.
+    Scale inv_n{};
     const bool scales_ok =
-        fx_make_scale(static_cast<uint64_t>(1) << (46 - d.len_shift), two_mh32, 0, &d.inv_two_mh_n) &&
+        fx_make_scale(static_cast<uint64_t>(1) << (46 - d.len_shift), two_mh32, 0, &inv_n) && inv_n.shift == 30 &&
         fx_make_scale(static_cast<uint64_t>(1) << 46, two_mh32, 0, &d.inv_two_mh) &&
         fx_make_scale(static_cast<uint64_t>(rd32), two_mh32, 2, &d.rd_over_two_mh) &&
         fx_make_scale(static_cast<uint64_t>(mh32), static_cast<uint64_t>(rd32), -2, &d.theta_per_ds) &&
         fx_make_scale(static_cast<uint64_t>(mh32), static_cast<uint64_t>(1) << 46, 0, &d.mh_per_s);
     if (!scales_ok) return DesignError::size;
+    d.inv_two_mh_n = inv_n.mant;
 
     d.beta_lo = p.beta_min - MIURA_BOUNDARY_TOL_QANG;
     d.beta_hi = p.beta_max + MIURA_BOUNDARY_TOL_QANG;

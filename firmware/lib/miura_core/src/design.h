@@ -19,6 +19,7 @@
 #include <stdint.h>
 
 #include "fixed.h"
+#include "fixmath.h"
 
 namespace miura {
 
@@ -55,7 +56,7 @@ struct Design {
     // IK lengths carry len_shift extra fraction bits (Q16.(16+len_shift)), chosen so that 2 m h
     // lies in (2^29, 2^30]: S keeps ~30 significant bits whatever the size of the design.
     int32_t len_shift;
-    Scale inv_two_mh_n;  // S (Q1.30) = L (Q16.(16+len_shift)) * inv_two_mh_n
+    int32_t inv_two_mh_n;  // S (Q1.30) = L (Q16.(16+len_shift)) * inv_two_mh_n / 2^30: 2^60 / 2mh_n
     Scale rd_over_two_mh;  // (r_d Theta / 2mh) (Q1.30) = Theta (Q3.28) * this
     Scale theta_per_ds;    // Theta (Q3.28) = (S2 - S1) (Q1.30) * this, i.e. m h / r_d / 4
     Scale mh_per_s;        // m h S (Q16.16) = S (Q1.30) * this
@@ -94,13 +95,21 @@ const char* design_error_text(DesignError e);
 // Tendon (side) length L = 2 m h sin(beta / 2), Q16.16: the one place this formula lives.
 q16_t design_side_length(const Design& d, qang_t beta);
 
-// S = sin(beta / 2), Q1.30, and its inverse beta = 2 asin(S) for S in [0, 1].
+// S = sin(beta / 2), Q1.30, and its inverse beta = 2 asin(S) for S in [0, 1] (inline: IK hot path).
 q30_t design_half_sine(qang_t beta);
-qang_t design_beta_of_half_sine(q30_t s);
+inline qang_t design_beta_of_half_sine(q30_t s) {
+    return 2 * fx_asin(s);
+}
 
 // The folding-range check shared by every module: -1 below beta_min - tol, +1 above
 // beta_max + tol, else 0 with *beta clamped onto [beta_min, beta_max] (as the host does).
-int design_clamp_beta(const Design& d, qang_t* beta);
+inline int design_clamp_beta(const Design& d, qang_t* beta) {
+    if (*beta < d.beta_lo) return -1;
+    if (*beta > d.beta_hi) return 1;
+    if (*beta < d.p.beta_min) *beta = d.p.beta_min;
+    if (*beta > d.p.beta_max) *beta = d.p.beta_max;
+    return 0;
+}
 
 // The parameters of gripper.toml from model_constants_gen.h.
 DesignParams design_default_params();

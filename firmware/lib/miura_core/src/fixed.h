@@ -48,6 +48,15 @@ constexpr int64_t fx_rshift_round_sym(int64_t v, int sh) {
     return v < 0 ? -fx_rshift_round(-v, sh) : fx_rshift_round(v, sh);
 }
 
+// The low 32 bits of v >> sh (0 < sh < 32), i.e. static_cast<int32_t>(v >> sh), written from the two
+// 32-bit words: GCC for Cortex-M otherwise keeps the whole 64-bit value alive and multiplies it
+// 64 x 64 in the next product (12 instructions a Horner step instead of 4). No saturation: for
+// values known to fit.
+constexpr int32_t fx_narrow_shift(int64_t v, int sh) {
+    return static_cast<int32_t>((static_cast<uint32_t>(static_cast<uint64_t>(v) >> 32) << (32 - sh)) |
+                                (static_cast<uint32_t>(static_cast<uint64_t>(v)) >> sh));
+}
+
 // a * b / 2^sh, rounded, saturated to int32.
 constexpr int32_t fx_mul_shift(int32_t a, int32_t b, int sh) {
     return fx_sat32(fx_rshift_round(static_cast<int64_t>(a) * b, sh));

@@ -90,7 +90,7 @@ qang_t fx_atan2(int32_t y, int32_t x) {
     if (r > kQ30One) {
         r = kQ30One;
     }
-    const int32_t t = static_cast<int32_t>((static_cast<uint64_t>(r) * r) >> 30);
+    const int32_t t = fx_narrow_shift(static_cast<int64_t>(static_cast<uint64_t>(r) * r), 30);
     const int32_t p = poly::horner(poly::kAtanW, t);
     // r * p is Q4.60; >> 32 gives Q3.28.
     qang_t a = static_cast<qang_t>(fx_rshift_round(static_cast<int64_t>(r) * p, 32));
@@ -112,8 +112,8 @@ void fx_sincos(qang_t a_in, q30_t* s, q30_t* c) {
     // a 2^32 reaches 2^63 for a = 2^31; the difference is small, so form it modulo 2^64.
     const int64_t r60 = static_cast<int64_t>((static_cast<uint64_t>(a) << 32) -
                                              static_cast<uint64_t>(k) * static_cast<uint64_t>(QANG60_HALF_PI));
-    const int32_t r = static_cast<int32_t>(fx_rshift_round(r60, 30));  // Q2.30, |r| <= pi/4
-    const int32_t t = static_cast<int32_t>((static_cast<int64_t>(r) * r) >> 30);
+    const int32_t r = fx_narrow_shift(r60 + (1 << 29), 30);  // Q2.30, |r| <= pi/4, rounded
+    const int32_t t = fx_narrow_shift(static_cast<int64_t>(r) * r, 30);
     const int32_t sr = static_cast<int32_t>(fx_rshift_round(static_cast<int64_t>(r) * poly::horner(poly::kSinW, t), 30));
     const int32_t cr = poly::horner(poly::kCosW, t);
     q30_t sv;
@@ -146,7 +146,7 @@ qang_t fx_asin(q30_t s) {
     if (a >= kQ30One) {
         r = QANG_HALF_PI;
     } else if (a <= kQ30One / 2) {
-        const int32_t t = static_cast<int32_t>((static_cast<uint64_t>(a) * a) >> 30);
+        const int32_t t = fx_narrow_shift(static_cast<int64_t>(static_cast<uint64_t>(a) * a), 30);
         r = static_cast<qang_t>(fx_rshift_round(static_cast<int64_t>(a) * poly::horner(poly::kAsinW, t), 32));
     } else {
         // asin(a) = pi/2 - 2 asin(w), w = sqrt((1 - a)/2) <= 1/2: keeps the polynomial off the
@@ -168,7 +168,7 @@ int32_t arc_t(qang_t u) {
     } else if (u < -FX_ARC_U_MAX) {
         u = -FX_ARC_U_MAX;
     }
-    return static_cast<int32_t>(fx_rshift_round(static_cast<int64_t>(u) * u, 28));
+    return fx_narrow_shift(static_cast<int64_t>(u) * u + (1 << 27), 28);  // rounded
 }
 }  // namespace
 

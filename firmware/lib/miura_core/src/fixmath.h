@@ -3,17 +3,17 @@
 // 32-bit hardware UDIV in fx_atan2 (Cortex-M3 has UDIV; no 64-bit division anywhere here).
 //
 // Method, chosen by measurement: minimax polynomials in t = x^2 (tables in fixmath_poly.h), after
-// range reduction. On a Cortex-M3 (arm-none-eabi-g++ 12 -O2, QEMU mps2-an385 -icount, measured by
-// tools/bench/ik_cost) the IK spends 166 instructions in fx_atan2 and 109 in fx_hypot_shifted, 275
-// together; a CORDIC vectoring loop that yields both angle and magnitude, built with the same
-// compiler, is 12 instructions a step, about 375 for the 30 steps of the same resolution, and
-// truncates at every step (and needs the same prescaling for the extra length bits). asin stays a
-// polynomial too (143 instructions a call): CORDIC arcsine needs double iterations and loses
-// accuracy near 1, exactly where beta_max lives. Whole kin_ik: 917 instructions mean, 1041 max.
+// range reduction, evaluated by an unrolled Horner rule of one SMLAL and three more instructions
+// a step. On a Cortex-M3 (arm-none-eabi-g++ 12 -O2, QEMU mps2-an385 -icount, tools/bench/ik_cost)
+// the IK spends 105 instructions in fx_atan2 and 109 in fx_hypot_shifted, 214 together; a CORDIC
+// vectoring loop giving both angle and magnitude, built with the same compiler, is 12 instructions
+// a step, about 375 for the 30 steps of the same resolution, and truncates at every step. asin
+// stays a polynomial too (105 instructions a call): CORDIC arcsine needs double iterations and
+// loses accuracy near 1, where beta_max lives. Whole kin_ik: 662 instructions mean (561-792).
 //
 // Error bounds (measured against <cmath> in firmware/test/test_fixmath, asserted there):
 //   fx_sqrt_u64   exact floor(sqrt(v))
-//   fx_hypot_q16  exact round(sqrt(x^2 + y^2)) in Q16.16
+//   fx_hypot      exact round(sqrt(x^2 + y^2)); fx_hypot_shifted the same times 2^k
 //   fx_atan2      |error| <= 3 LSB of Q3.28 (1.2e-8 rad), any inputs
 //   fx_sin/cos    |error| <= 3 LSB of Q1.30 (2.8e-9), any qang_t
 //   fx_asin       |error| <= 4 LSB of Q3.28 (1.5e-8 rad) on [-1, 1] given exact input; near |s| = 1

@@ -12,6 +12,8 @@
 
 #include <stdint.h>
 
+#include "fixed.h"
+
 namespace miura {
 namespace poly {
 
@@ -58,7 +60,7 @@ struct Wide {
 
 template <int K, int N>
 inline int32_t horner_step(const Wide<N>& w, int32_t acc, int32_t t) {
-    acc = static_cast<int32_t>((w.c[K] + static_cast<int64_t>(acc) * t) >> 30);
+    acc = fx_narrow_shift(w.c[K] + static_cast<int64_t>(acc) * t, 30);
     if constexpr (K > 0) {
         return horner_step<K - 1>(w, acc, t);
     } else {
@@ -71,6 +73,9 @@ inline int32_t horner_step(const Wide<N>& w, int32_t acc, int32_t t) {
 // compile time (about 4 instructions a step on a Cortex-M3 instead of 12 for the loop).
 template <int N>
 inline int32_t horner(const Wide<N>& w, int32_t t) {
+    // An empty asm hides what GCC knows of t's range (no instruction): knowing t >= 0 it would
+    // multiply with UMULL plus a sign fix-up in every step instead of one SMLAL.
+    __asm__("" : "+r"(t));
     return horner_step<N - 2>(w, static_cast<int32_t>(w.c[N - 1] >> 30), t);
 }
 

@@ -61,7 +61,7 @@ IkStatus kin_ik(const Design& d, q16_t x, q16_t y, qang_t* beta1, qang_t* beta2)
 
     // S_i = s / 2mh -+ r_d Theta / 2mh in Q1.30, kept in 64 bits until range-checked. The
     // difference term comes straight from Theta so that x > 0 gives S2 > S1 however small x is.
-    const int64_t s_mid = fx_scale64(s, d.inv_two_mh_n);
+    const int64_t s_mid = (s * d.inv_two_mh_n + (1 << 29)) >> 30;  // s >= 0: plain rounding
     const int64_t s_dif = fx_scale64(theta, d.rd_over_two_mh);
     int64_t s1 = s_mid - s_dif;
     int64_t s2 = s_mid + s_dif;

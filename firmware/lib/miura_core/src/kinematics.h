@@ -7,8 +7,11 @@
 // other target is refused with the first limit it crosses, in the order of IkStatus, and the
 // outputs are left untouched. The origin and the negative y axis are unreachable.
 //
-// Accuracy (tools/bench/ik_accuracy against the host's float64 reference vectors): see the bench.
-// Lengths are normalised to the design (Design::len_shift) so S_i carries ~2 LSB of Q1.30 error
+// Accuracy, default design (tools/bench/ik_accuracy, 122,657 reachable targets of the host's
+// float64 reference vectors): beta within 2.8e-5 deg of the reference at the requested target
+// (1.9e-6 deg of the host's IK at the Q16.16-rounded target the firmware receives), tip within
+// 2.0e-5 mm, no disagreement about reachability. Cost on a Cortex-M3: 662 instructions mean,
+// 792 max (tools/bench/ik_cost). Lengths are normalised to the design (Design::len_shift) so S_i carries ~2 LSB of Q1.30 error
 // for every design size; beta = 2 asin(S) amplifies that by 2/cos(beta/2), which only matters for
 // folding ranges reaching toward 180 deg (resolution 2 sqrt(2^-29) = 8.6e-5 rad at beta = pi).
 #ifndef MIURA_KINEMATICS_H

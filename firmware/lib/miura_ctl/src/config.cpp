@@ -26,6 +26,21 @@ void servo_range(BusKind bus, qang_t* lo, qang_t* hi) {
     }
 }
 
+// "servo[i].field": composed on demand, because a table of every name would sit in an AVR's
+// RAM. The result stays valid until the next failing validation.
+const char* servo_field_name(int i, const char* field) {
+    static char buf[24];
+    const char head[] = "servo[";
+    size_t k = 0;
+    for (size_t j = 0; head[j] != 0; ++j) buf[k++] = head[j];
+    buf[k++] = static_cast<char>('0' + i % 10);
+    buf[k++] = ']';
+    buf[k++] = '.';
+    for (size_t j = 0; field[j] != 0 && k + 1 < sizeof buf; ++j) buf[k++] = field[j];
+    buf[k] = 0;
+    return buf;
+}
+
 }  // namespace
 
 void config_defaults(Config* c, RigKind kind) {
@@ -72,6 +87,7 @@ void config_defaults(Config* c, RigKind kind) {
 
 bool config_validate(const Config& c, const char** bad_field) {
     const char* bad = nullptr;
+    int bad_servo = -1;
     Design design{};
     const DesignError de = design_init(c.design, &design);
     if (de != DesignError::ok) {
@@ -121,14 +137,7 @@ bool config_validate(const Config& c, const char** bad_field) {
     }
     // Servos: each segment must have exactly the servos its kind needs, ids unique, ranges
     // inside the bus family's and able to cover the tendon travel of the folding range.
-    static const char* const kServoField[MIURA_MAX_SERVO][6] = {
-        {"servo[0].servo_id", "servo[0].seg", "servo[0].side", "servo[0].sign", "servo[0].q_min", "servo[0].q_max"},
-        {"servo[1].servo_id", "servo[1].seg", "servo[1].side", "servo[1].sign", "servo[1].q_min", "servo[1].q_max"},
-        {"servo[2].servo_id", "servo[2].seg", "servo[2].side", "servo[2].sign", "servo[2].q_min", "servo[2].q_max"},
-        {"servo[3].servo_id", "servo[3].seg", "servo[3].side", "servo[3].sign", "servo[3].q_min", "servo[3].q_max"},
-        {"servo[4].servo_id", "servo[4].seg", "servo[4].side", "servo[4].sign", "servo[4].q_min", "servo[4].q_max"},
-        {"servo[5].servo_id", "servo[5].seg", "servo[5].side", "servo[5].sign", "servo[5].q_min", "servo[5].q_max"},
-    };
+    static const char* const kServoField[6] = {"servo_id", "seg", "side", "sign", "q_min", "q_max"};
     TendonRig rig{};
     if (bad == nullptr && !segmap_rig(c, design, &rig)) bad = "pulley_r";
     if (bad == nullptr) {
@@ -137,8 +146,9 @@ bool config_validate(const Config& c, const char** bad_field) {
         const uint8_t max_id = c.bus == BusKind::zp ? 254 : 253;
         uint8_t have[MIURA_MAX_SEG][3] = {};
         for (uint8_t i = 0; i < c.nservo && bad == nullptr; ++i) {
+            bad_servo = i;
             const ServoConfig& s = c.servo[i];
-            const char* const* f = kServoField[i];
+            const char* const* f = kServoField;
             if (s.id > max_id) {
                 bad = f[0];
             } else if (s.seg >= c.nseg) {
@@ -162,8 +172,9 @@ bool config_validate(const Config& c, const char** bad_field) {
                 if (c.servo[j].id == s.id) bad = f[0];
             if (bad == nullptr) have[s.seg][s.side] = 1;
         }
+        if (bad == nullptr) bad_servo = -1;
     }
-    if (bad_field != nullptr) *bad_field = bad;
+    if (bad_field != nullptr) *bad_field = bad == nullptr ? nullptr : (bad_servo >= 0 ? servo_field_name(bad_servo, bad) : bad);
     return bad == nullptr;
 }
 

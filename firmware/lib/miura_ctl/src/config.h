@@ -70,7 +70,8 @@ struct Config {
 void config_defaults(Config* c, RigKind kind);
 
 // True when c is usable. Otherwise false, and *bad_field (when not null) names the first
-// offending field the way the protocol spells it ("loop_hz", "servo[1].q_max", ...).
+// offending field the way the protocol spells it ("loop_hz", "servo[1].q_max", ...). A servo
+// field's name lives in a static buffer until the next failing call.
 bool config_validate(const Config& c, const char** bad_field);
 
 }  // namespace miura

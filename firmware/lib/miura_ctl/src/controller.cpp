@@ -216,6 +216,9 @@ void Controller::on_read(uint8_t i, uint32_t now_ms) {
         return;
     }
     s.seen_reads = f.reads;
+    // While disabled nothing is latched: a servo that answers again is healthy again.
+    if (!safety_.enabled() && (s.fault == ServoFault::no_reply || s.fault == ServoFault::garbled))
+        s.fault = ServoFault::none;
     const ServoConfig& sc = cfg_.servo[i];
     if (f.q < sc.q_min - kRangeMargin || f.q > sc.q_max + kRangeMargin) {
         servo_fault(i, ServoFault::out_of_range);
@@ -446,12 +449,12 @@ Err Controller::stop() {
 
 Err Controller::clear() {
     if (!began_) return Err::fault;
-    if (!safety_.faulted()) return Err::ok;
     for (uint8_t i = 0; i < cfg_.nservo; ++i) {
         srv_[i].fault = ServoFault::none;
         srv_[i].cond = false;
     }
     sched_.sched_reset_faults();
+    if (!safety_.faulted()) return Err::ok;
     hold_all();
     safety_.safety_clear(now_ms_);
     return Err::ok;

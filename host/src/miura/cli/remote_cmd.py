@@ -34,7 +34,11 @@ def connect(args: argparse.Namespace) -> Client:
         raise UsageError("this command talks to a controller: give --port URL (or 'sim') or --can INTERFACE:CHANNEL")
     spec = port if port else f"can:{can}"
     client = Client(open_transport(spec), timeout=getattr(args, "timeout", 1.0))
-    client.connect()
+    try:
+        client.connect()
+    except BaseException:
+        client.t.close()
+        raise
     return client
 
 

@@ -17,6 +17,7 @@ import argparse
 import signal
 import sys
 import threading
+from pathlib import Path
 from types import FrameType
 
 from miura.cli.common import UsageError
@@ -36,7 +37,12 @@ def _object(text: str) -> str:
 
 def world_config(args: argparse.Namespace) -> WorldConfig:
     design = getattr(args, "design", None)
-    path = design if design not in (None, "gripper", "continuum") else None
+    if design not in (None, "gripper", "continuum"):
+        # The simulated firmware starts from the defaults generated from the packaged designs; a
+        # plant of another design behind it would disagree with the controller about every pose.
+        raise UsageError("miura sim runs the packaged designs (--rig gripper|continuum); load another "
+                         "design into a controller with `miura --port URL config set ...`")
+    path = None
     imp = Imperfections.realistic(args.seed) if args.imperfect else Imperfections(seed=args.seed)
     obj = args.object if args.object else ("sphere" if args.rig == "gripper" else None)
     if args.rig != "gripper" and args.object:
@@ -55,15 +61,15 @@ def _serve(args: argparse.Namespace) -> int:
         if args.time == "real":
             from miura.sim.realtime import RealtimeSim
 
-            rt = RealtimeSim(cfg, link=args.link, can=args.can)
+            rt = RealtimeSim(cfg, link=args.link, can=args.can, storage=Path(args.storage) if args.storage else None)
             url = rt.start()
             can_url = rt.can_url
             server_stop, serve, close = rt.stop, rt.serve, rt.stop
         else:
             from miura.sim.link_server import LinkServer
 
-            if args.can:
-                raise UsageError("--can needs --time real (the lockstep server has no CAN port)")
+            if args.can or args.storage:
+                raise UsageError("--can and --storage need --time real")
             ls = LinkServer(cfg, link=args.link)
             url = ls.url
             can_url = ""
@@ -105,6 +111,7 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p.add_argument("--can", nargs="?", const="pty", choices=("pty", "tcp"),
                    help="also serve the controller's CAN port (node 1) through an slcan adapter; "
                         "prints 'can: slcan:URL' as the second line")
+    p.add_argument("--storage", metavar="FILE", help="keep the controller's settings (its EEPROM) in FILE across runs")
     p.add_argument("--imperfect", action="store_true", help="backlash, tendon stretch, settling error, noise")
     p.add_argument("--seed", type=int, default=0, help="seed of every random imperfection")
     p.set_defaults(func=_serve)

@@ -27,8 +27,9 @@ class SimStartError(RuntimeError):
 
 class RealtimeSim:
     def __init__(self, cfg: WorldConfig | None = None, link: str = "pty", program: Path | None = None,
-                 can: str | None = None) -> None:
+                 can: str | None = None, storage: Path | None = None) -> None:
         self.cfg = cfg or WorldConfig()
+        self.storage = storage  # the board's EEPROM image, kept across runs (written on exit)
         self.can = can  # None, "pty" or "tcp[:PORT]": the controller's CAN port behind an slcan adapter
         self.can_url = ""
         self.world = World(self.cfg)
@@ -59,6 +60,8 @@ class RealtimeSim:
             raise SimStartError(f"link must be pty or tcp[:PORT], not {self.link!r}")
         cmd = [str(program), "--rig", self.cfg.rig, "--bus", self.cfg.servo, "--link", link,
                "--servo-bus", f"127.0.0.1:{port}"]
+        if self.storage is not None:
+            cmd += ["--storage", str(self.storage)]
         if self.can:
             cmd += ["--can", {"pty": "pty", "tcp": "tcp:0"}.get(self.can, self.can)]
         self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)

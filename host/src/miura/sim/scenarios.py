@@ -1,21 +1,24 @@
 """Scenarios run through the simulated controller and recorded: the grasp cycle on an object,
 and a straight line on the continuum rig. The demo prints and plots them; tests may use them.
 
-Each takes a connected Client whose transport is in-process (lockstep), so the recording reads
-the plant directly, and a `say` callback that narrates the steps.
+Each takes a connected Client (in-process lockstep, or a link to the real-time program), the
+simulated plant behind it (read under `lock` when another thread runs it) and a `say` callback
+that narrates the steps.
 """
 
 from __future__ import annotations
 
+import contextlib
 import math
+import threading
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any, Callable, ContextManager
 
 import numpy as np
 
 from miura.client import Client
 from miura.model.design import Design
-from miura.transport.inproc import InprocTransport
+from miura.sim.plant import Plant
 
 Say = Callable[[str], None]
 
@@ -42,33 +45,33 @@ class LineRecord:
     planner: str = ""
 
 
-def _sim(client: Client) -> InprocTransport:
+def _guard(lock: threading.Lock | None) -> ContextManager[Any]:
+    return lock if lock is not None else contextlib.nullcontext()
+
+
+def grasp_cycle(client: Client, plant: Plant, say: Say, hold_s: float = 2.0,
+                lock: threading.Lock | None = None) -> GraspRecord:
     t = client.t
-    if not isinstance(t, InprocTransport):
-        raise TypeError("scenarios record the plant: they need the in-process simulated controller")
-    return t
-
-
-def grasp_cycle(client: Client, say: Say, hold_s: float = 2.0) -> GraspRecord:
-    t = _sim(client)
-    plant = t.sim.world.plant
+    t0 = t.now()  # times are reported from the start of the scenario, whatever the clock
     rec = GraspRecord()
     if plant.contact_map is not None:
         rec.contact_theta_deg = [None if c is None else math.degrees(c) for c in plant.contact_map.contact_theta]
 
     def sample(now: float) -> None:
-        segs = plant.segs
-        rec.t.append(now)
-        rec.theta_deg.append([math.degrees(s.theta) for s in segs])
-        rec.contact.append([s.contact for s in segs])
+        with _guard(lock):
+            segs = plant.segs
+            rec.t.append(now - t0)
+            rec.theta_deg.append([math.degrees(s.theta) for s in segs])
+            rec.contact.append([s.contact for s in segs])
 
     def snapshot(label: str) -> None:
-        rec.snapshots[label] = [plant.finger_points(j) for j in range(len(plant.segs))]
+        with _guard(lock):
+            rec.snapshots[label] = [plant.finger_points(j) for j in range(len(plant.segs))]
 
     def on_phase(e: dict[str, Any]) -> None:
         phase = str(e.get("phase"))
-        rec.phases.append((t.now(), phase))
-        say(f"  t = {t.now():6.2f} s  grasp phase -> {phase}")
+        rec.phases.append((t.now() - t0, phase))
+        say(f"  t = {t.now() - t0:6.2f} s  grasp phase -> {phase}")
 
     client.on_event("grasp", on_phase)
     client.enable()
@@ -77,18 +80,20 @@ def grasp_cycle(client: Client, say: Say, hold_s: float = 2.0) -> GraspRecord:
     snapshot("open")
     say("grasp close: acquisition, then the secure grasp with all fingers flexing together")
     client.grasp("close")
+    deadline = t.now() + 60.0
     while True:
         st = client.status()
         sample(t.now())
         if st["state"] not in ("moving", "grasping"):
             break
-        if t.now() > 60.0:
+        if t.now() > deadline:
             raise TimeoutError("the grasp did not finish within 60 s")
         t.wait(0.02)
     snapshot("secured")
     contacts = [s["contact"] for s in st["segs"]]
-    say(f"  grasp done: contact per finger {contacts}; bends "
-        + ", ".join(f"{math.degrees(s.theta):.1f}" for s in plant.segs) + " deg")
+    with _guard(lock):
+        bends = ", ".join(f"{math.degrees(s.theta):.1f}" for s in plant.segs)
+    say(f"  grasp done: contact per finger {contacts}; bends {bends} deg")
     end = t.now() + hold_s
     while t.now() < end:
         t.wait(0.05)
@@ -97,10 +102,11 @@ def grasp_cycle(client: Client, say: Say, hold_s: float = 2.0) -> GraspRecord:
     say(f"  held for {hold_s:.1f} s")
     client.grasp("open")
     say("grasp open: release and return to the open pose")
+    deadline = t.now() + 60.0
     while True:
         st = client.status()
         sample(t.now())
-        if st["state"] not in ("moving", "grasping"):
+        if st["state"] not in ("moving", "grasping") or t.now() > deadline:
             break
         t.wait(0.02)
     rec.final_status = st
@@ -121,10 +127,11 @@ def _line_commands(design: Design, start: tuple[float, float], end: tuple[float,
         return [{"cmd": "move", "seg": 0, "x": x, "y": y, "ms": 150} for x, y in pts[1:]], pts, "plain IK waypoints"
 
 
-def straight_line(client: Client, design: Design, say: Say, start: tuple[float, float] = (-50.0, 150.0),
-                  end: tuple[float, float] = (50.0, 150.0), steps: int = 20) -> LineRecord:
-    t = _sim(client)
-    plant = t.sim.world.plant
+def straight_line(client: Client, plant: Plant, say: Say, start: tuple[float, float] = (-50.0, 150.0),
+                  end: tuple[float, float] = (50.0, 150.0), steps: int = 20,
+                  lock: threading.Lock | None = None) -> LineRecord:
+    t = client.t
+    design = plant.design
     cmds, waypoints, planner = _line_commands(design, start, end, steps)
     rec = LineRecord(start, end, waypoints, planner=planner)
     client.enable()
@@ -134,8 +141,9 @@ def straight_line(client: Client, design: Design, say: Say, start: tuple[float, 
     say(f"straight line to ({end[0]:g}, {end[1]:g}) mm: {len(cmds)} timed commands from {planner}")
 
     def sample(now: float) -> None:
-        rec.t.append(now)
-        rec.tip.append(plant.tip(0))
+        with _guard(lock):
+            rec.t.append(now)
+            rec.tip.append(plant.tip(0))
 
     client.play(cmds, sample=sample, period=0.01)
     client.wait_idle(timeout=5.0)

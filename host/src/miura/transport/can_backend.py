@@ -54,8 +54,11 @@ class CanTransport(Transport):
             except json.JSONDecodeError:
                 self._local_error(None, "parse_error", "not one JSON object (nothing was sent on CAN)")
                 continue
-            if not isinstance(msg, dict) or not isinstance(msg.get("cmd"), str):
-                self._local_error(None, "bad_arg", "a request needs a string cmd (nothing was sent on CAN)")
+            if not isinstance(msg, dict):
+                self._local_error(None, "parse_error", "not one JSON object (nothing was sent on CAN)")
+                continue
+            if not isinstance(msg.get("cmd"), str):
+                self._local_error(msg.get("id"), "bad_arg", "a request needs a string cmd (nothing was sent on CAN)")
                 continue
             rid = msg.get("id")
             args = {k: v for k, v in msg.items() if k not in ("id", "cmd")}

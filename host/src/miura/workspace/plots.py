@@ -123,8 +123,11 @@ def _sphere(ax: Axes, e: Enclosure, colour: str) -> None:
 
 def gripper_figure(design: Design, run: Run, spheres: list[Enclosure], path: str | Path) -> None:
     """The three fingertip sets in the gripper frame, and one finger's plane with the spheres."""
-    fig = Figure(figsize=(12, 5.5))
-    ax3 = fig.add_subplot(1, 2, 1, projection="3d")
+    conv = len(run.steps) > 1
+    cols = 3 if conv else 2
+    fig = Figure(figsize=(6 * cols, 5.5))
+    grid = fig.add_gridspec(2, cols)
+    ax3 = fig.add_subplot(grid[:, 0], projection="3d")
     for j, tips in enumerate(gripper_tips(design, CLOUD // 2)):
         ax3.scatter(tips[:, 0], tips[:, 1], tips[:, 2], s=1, alpha=0.4, color=FINGER_COLOURS[j % 3], label=f"finger {j}")
     t = np.linspace(0, 2 * math.pi, 100)
@@ -136,7 +139,7 @@ def gripper_figure(design: Design, run: Run, spheres: list[Enclosure], path: str
     ax3.set_zlabel("Z (mm)")
     ax3.set_title(f"gripper workspace: 3 x {run.reference / 3:,.0f} mm$^2$ tip sets")
     ax3.legend(fontsize=8, markerscale=6)
-    ax = fig.add_subplot(1, 2, 2)
+    ax = fig.add_subplot(grid[:, 1])
     g = run.grid
     img = run.occ[: g.size].reshape(g.shape)
     extent = (g.lo[0], g.lo[0] + g.shape[1] * g.cell, g.lo[1], g.lo[1] + g.shape[0] * g.cell)
@@ -157,6 +160,8 @@ def gripper_figure(design: Design, run: Run, spheres: list[Enclosure], path: str
     ax.set_ylabel("z, height above the base (mm)")
     ax.set_title("finger 0's plane: tip set and largest spheres")
     ax.legend(fontsize=7, loc="upper right")
+    if conv:
+        _convergence(fig, (grid[0, 2], grid[1, 2]), run, "total area (mm$^2$)", "outline area x 3")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
 

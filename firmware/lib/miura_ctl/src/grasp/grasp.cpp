@@ -57,6 +57,8 @@ Err Grasp::grasp_start(GraspAction action, const GraspParams& p, uint8_t nfinger
 void Grasp::grasp_abort() {
     phase_ = GraspPhase::none;
     entered_ = false;
+    // What the fingers met belongs to the cycle: a new motion or a drop makes it stale.
+    for (bool& c : contact_) c = false;
 }
 
 void Grasp::enter(GraspPhase ph, GraspCmd* cmd) {

@@ -10,6 +10,9 @@ namespace miura {
 
 static_assert(PROTO_ENUM_GRASP_ACTION_COUNT == static_cast<int>(GraspAction::release) + 1, "GraspAction names");
 
+// The kinematics accepted the target; the servo configuration refused it.
+static const char* const kServoRange = "target needs a servo angle outside its range";
+
 static ProtoErr cmd_enable(ProtoCtx& ctx, const ProtoArgs&, ProtoOut& out) {
     return proto_from_err(ctx.ctl->enable(), out);
 }
@@ -38,6 +41,7 @@ static ProtoErr cmd_move(ProtoCtx& ctx, const ProtoArgs& a, ProtoOut& out) {
     const Err e = ctx.ctl->move_xy(static_cast<uint8_t>(a.get(A::seg)), a.get(A::x), a.get(A::y),
                                    a.get(A::ms, -1), &planned, &why);
     if (e == Err::unreachable && why != IkStatus::ok) return proto_unreachable(out, why, "unreachable");
+    if (e == Err::unreachable) return out.fail(ProtoErr::unreachable, kServoRange);
     if (e != Err::ok) return proto_from_err(e, out);
     out.put_int("ms", planned);
     return ProtoErr::ok;
@@ -52,6 +56,7 @@ static ProtoErr cmd_beta(ProtoCtx& ctx, const ProtoArgs& a, ProtoOut& out) {
     if (st != IkStatus::ok) return proto_unreachable(out, st, "outside the folding range");
     int32_t planned = 0;
     const Err e = ctx.ctl->move_beta(static_cast<uint8_t>(a.get(A::seg)), b1, b2, a.get(A::ms, -1), &planned);
+    if (e == Err::unreachable) return out.fail(ProtoErr::unreachable, kServoRange);
     if (e != Err::ok) return proto_from_err(e, out);
     out.put_int("ms", planned);
     return ProtoErr::ok;
@@ -63,7 +68,7 @@ static ProtoErr cmd_bend(ProtoCtx& ctx, const ProtoArgs& a, ProtoOut& out) {
     if (!proto_seg_ok(ctx, a.get(A::seg), out)) return ProtoErr::bad_arg;
     int32_t planned = 0;
     const Err e = ctx.ctl->bend(static_cast<uint8_t>(a.get(A::seg)), a.get(A::theta), a.get(A::ms, -1), &planned);
-    if (e == Err::unreachable) return out.fail(ProtoErr::unreachable, "theta outside the finger's bending range");
+    if (e == Err::unreachable) return out.fail(ProtoErr::unreachable, "theta outside the finger's bending range or its servo's range");
     if (e == Err::bad_arg && out.msg.len == 0) return out.fail(ProtoErr::bad_arg, "bend needs a one-servo finger");
     if (e != Err::ok) return proto_from_err(e, out);
     out.put_int("ms", planned);

@@ -9,6 +9,10 @@
 
 namespace miura {
 
+// Every token but the root spans at least one byte plus a separator: with this many tokens no
+// line within max_line runs out of them, so jsmn reports every malformed line as malformed.
+static_assert(PROTO_MAX_TOKENS >= PROTO_MAX_LINE / 2 + 2, "token array too small for max_line");
+
 namespace {
 
 bool is_ws(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n'; }

@@ -66,15 +66,16 @@ qang_t FeetechProtocol::q_lo() const { return q_from_step(0); }
 qang_t FeetechProtocol::q_hi() const { return q_from_step(f_.step_max); }
 
 uint16_t FeetechProtocol::encode_word(int32_t v, int sign_bit) const {
-    if (sign_bit > 0 && v < 0) return static_cast<uint16_t>((-v) | (1 << sign_bit));
+    if (sign_bit > 0 && v < 0) return static_cast<uint16_t>(static_cast<uint32_t>(-v) | (1u << sign_bit));
     return static_cast<uint16_t>(v);
 }
 
 int32_t FeetechProtocol::decode_word(const uint8_t* p, int sign_bit) const {
-    const uint16_t w = f_.big_endian ? static_cast<uint16_t>((p[0] << 8) | p[1])
-                                     : static_cast<uint16_t>((p[1] << 8) | p[0]);
+    // Unsigned arithmetic throughout: a byte shifted by 8 overflows a 16-bit int (AVR).
+    const uint16_t hi = f_.big_endian ? p[0] : p[1], lo = f_.big_endian ? p[1] : p[0];
+    const uint16_t w = static_cast<uint16_t>((static_cast<unsigned>(hi) << 8) | lo);
     if (sign_bit > 0 && (w & (1u << sign_bit)) != 0)
-        return -static_cast<int32_t>(w & ~(1u << sign_bit));
+        return -static_cast<int32_t>(w & ~(1u << sign_bit) & 0xFFFFu);
     return w;
 }
 

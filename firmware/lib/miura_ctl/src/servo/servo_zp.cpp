@@ -115,6 +115,17 @@ size_t ZpProtocol::encode_torque(const uint8_t* ids, size_t n, bool on, uint8_t*
     return k;
 }
 
+size_t ZpProtocol::encode_stop(const uint8_t* ids, size_t n, uint8_t* buf, size_t cap) const {
+    size_t k = 0;
+    if (n == 0) return 0;
+    for (size_t i = 0; i < n; ++i) {
+        const size_t m = put_cmd(ids[i], "PDST", buf + k, cap - k);
+        if (m == 0) return 0;
+        k += m;
+    }
+    return k;
+}
+
 size_t ZpProtocol::encode_read(uint8_t id, uint8_t* buf, size_t cap) const {
     return put_cmd(id, "PRAD", buf, cap);
 }

@@ -1,7 +1,7 @@
 // Zhongling ZP bus servos: ASCII frames on a 115200 8N1 half-duplex UART.
 //   move  #000P1500T1000!      several in one frame {#000P1500T1000!#001P1600T1000!}
 //   read  #000PRAD!  ->  #000P1500!
-//   torque off/on #000PULK! / #000PULR!, version #000PVER! (our presence query)
+//   torque off/on #000PULK! / #000PULR!, stop #000PDST!, version #000PVER! (our presence query)
 // Pulse 500..2500 us spans about 270 degrees, 1500 at the centre. No checksum, no load.
 #pragma once
 
@@ -24,6 +24,10 @@ public:
     uint8_t max_id() const override { return 254; }
     qang_t q_lo() const override;
     qang_t q_hi() const override;
+
+    // Stop where they are now (#000PDST!): ZP only, for tools; the controller's stop holds
+    // its setpoint instead, which works on every family.
+    size_t encode_stop(const uint8_t* ids, size_t n, uint8_t* buf, size_t cap) const;
 
     // Exposed for tests: the pulse <-> angle map (rounded to the nearest us / unit).
     static int32_t zp_pulse_from_q(qang_t q);

@@ -34,7 +34,7 @@ struct Reader {
     uint8_t u8() { return p[n++]; }
     uint16_t u16() {
         const uint16_t lo = u8();
-        return static_cast<uint16_t>(lo | (u8() << 8));
+        return static_cast<uint16_t>(lo | (static_cast<unsigned>(u8()) << 8));
     }
     uint32_t u32() {
         const uint32_t lo = u16();

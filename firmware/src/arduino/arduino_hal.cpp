@@ -1,0 +1,109 @@
+#include "arduino_hal.h"
+
+#include <EEPROM.h>
+
+#if defined(__AVR__)
+#include <avr/io.h>
+#endif
+
+namespace miura {
+
+void UartHalfDuplex::begin(uint32_t baud) {
+    if (baud == baud_) return;
+    if (baud_ == 0 && dir_pin_ >= 0) {
+        pinMode(dir_pin_, OUTPUT);
+        digitalWrite(dir_pin_, LOW);  // receive until there is something to send
+    }
+    if (baud_ != 0) port_.end();
+    port_.begin(baud);
+    baud_ = baud;
+}
+
+size_t UartHalfDuplex::read(uint8_t* buf, size_t max) {
+    size_t n = 0;
+    while (n < max && port_.available() > 0) {
+        const int c = port_.read();
+        if (c < 0) break;
+        buf[n++] = static_cast<uint8_t>(c);
+    }
+    return n;
+}
+
+size_t UartHalfDuplex::write(const uint8_t* buf, size_t len) {
+    // Only what fits in the driver's buffer now: HardwareSerial::write would wait otherwise.
+    size_t room = static_cast<size_t>(port_.availableForWrite());
+    const size_t n = len < room ? len : room;
+    for (size_t i = 0; i < n; ++i) port_.write(buf[i]);
+    if (n > 0) wrote_ = true;
+    return n;
+}
+
+size_t UartHalfDuplex::available() {
+    const int n = port_.available();
+    return n > 0 ? static_cast<size_t>(n) : 0;
+}
+
+void UartHalfDuplex::set_direction(bool tx) {
+    if (dir_pin_ >= 0) digitalWrite(dir_pin_, tx ? HIGH : LOW);
+}
+
+bool UartHalfDuplex::tx_done() {
+    // The driver's buffer must be empty, and then the shift register: on AVR, TXC is set
+    // once the last stop bit is out (UDRE only says the data register is free). The core
+    // clears TXC on every write, so a set TXC after our write is ours.
+    if (port_.availableForWrite() < SERIAL_TX_BUFFER_SIZE - 1) return false;
+    if (!wrote_) return true;
+#if defined(__AVR__) && defined(UCSR1A)
+    if (&port_ == &Serial1) return (UCSR1A & _BV(TXC1)) != 0;
+#endif
+#if defined(__AVR__) && defined(UCSR2A)
+    if (&port_ == &Serial2) return (UCSR2A & _BV(TXC2)) != 0;
+#endif
+#if defined(__AVR__) && defined(UCSR3A)
+    if (&port_ == &Serial3) return (UCSR3A & _BV(TXC3)) != 0;
+#endif
+    // Elsewhere flush() returns once the last byte is out; the buffer is empty, so it
+    // waits at most one character time.
+    port_.flush();
+    return true;
+}
+
+size_t EepromStorage::size() { return EEPROM.length(); }
+
+bool EepromStorage::read(size_t off, uint8_t* buf, size_t len) {
+    if (off + len > size() || off + len < off) return false;
+    for (size_t i = 0; i < len; ++i) buf[i] = EEPROM.read(static_cast<int>(off + i));
+    return true;
+}
+
+bool EepromStorage::write(size_t off, const uint8_t* buf, size_t len) {
+    if (off + len > size() || off + len < off) return false;
+    // update() skips bytes that already hold the value: EEPROM cells wear with each write.
+    for (size_t i = 0; i < len; ++i) EEPROM.update(static_cast<int>(off + i), buf[i]);
+    return true;
+}
+
+void SerialLineSink::write(const char* line, size_t len) {
+    if (len > kRing - used_) {
+        ++dropped_;
+        return;
+    }
+    for (size_t i = 0; i < len; ++i) {
+        ring_[head_] = static_cast<uint8_t>(line[i]);
+        head_ = (head_ + 1) % kRing;
+    }
+    used_ += len;
+    pump();
+}
+
+void SerialLineSink::pump() {
+    int room = port_.availableForWrite();
+    while (used_ > 0 && room > 0) {
+        port_.write(ring_[tail_]);
+        tail_ = (tail_ + 1) % kRing;
+        --used_;
+        --room;
+    }
+}
+
+}  // namespace miura

@@ -1,0 +1,69 @@
+// The HAL on the Arduino framework: clock, USB serial command link, a hardware UART as the
+// half-duplex servo bus (direction pin switched once the last stop bit is out: TXC on AVR),
+// and EEPROM storage. Only this folder includes Arduino headers.
+#pragma once
+
+#include <Arduino.h>
+#include <HardwareSerial.h>
+
+#include "hal.h"
+#include "proto/proto.h"
+
+namespace miura {
+
+class ArduinoClock final : public Clock {
+public:
+    uint32_t now_ms() override { return millis(); }
+    uint32_t now_us() override { return micros(); }
+};
+
+// The servo bus on a hardware UART. dir_pin < 0: no transceiver (a single wire that echoes,
+// or a full-duplex adapter); the direction calls then do nothing.
+class UartHalfDuplex final : public HalfDuplex {
+public:
+    UartHalfDuplex(HardwareSerial& port, int dir_pin) : port_(port), dir_pin_(dir_pin) {}
+    void begin(uint32_t baud);
+    size_t read(uint8_t* buf, size_t max) override;
+    size_t write(const uint8_t* buf, size_t len) override;
+    size_t available() override;
+    void set_direction(bool tx) override;
+    bool tx_done() override;
+
+private:
+    HardwareSerial& port_;
+    int dir_pin_;
+    uint32_t baud_ = 0;
+    bool wrote_ = false;
+};
+
+// The configuration image in the on-chip EEPROM.
+class EepromStorage final : public Storage {
+public:
+    size_t size() override;
+    bool read(size_t off, uint8_t* buf, size_t len) override;
+    bool write(size_t off, const uint8_t* buf, size_t len) override;
+};
+
+// Reply and event lines to the USB serial port without waiting for it: lines queue in a ring
+// and drain as the port takes them. A line that does not fit whole is dropped and counted
+// (the SIL's policy): never half a line, never a stall of the loop.
+class SerialLineSink final : public ProtoSink {
+public:
+    explicit SerialLineSink(Stream& port) : port_(port) {}
+    void write(const char* line, size_t len) override;
+    void pump();
+    uint32_t dropped() const { return dropped_; }
+
+private:
+#if defined(__AVR__)
+    static constexpr size_t kRing = 256;  // 8 KB of RAM in all on a Mega
+#else
+    static constexpr size_t kRing = 1024;
+#endif
+    Stream& port_;
+    uint8_t ring_[kRing];
+    size_t head_ = 0, tail_ = 0, used_ = 0;
+    uint32_t dropped_ = 0;
+};
+
+}  // namespace miura

@@ -1,0 +1,88 @@
+// The byte-stream feeder and the event writer on a whole controller.
+#define DOCTEST_CONFIG_NO_EXCEPTIONS_BUT_WITH_ALL_ASSERTS
+#include <doctest/doctest.h>
+
+#include <string>
+
+#include "../support/json_flat.h"
+#include "../support/proto_rig.h"
+
+using namespace miura;
+
+TEST_CASE("a stream gets one reply per non-empty line, in order, whatever the chunking") {
+    testrig::ProtoRig rig("gripper");
+    testrig::LineSink out;
+    ProtoStream s;
+    proto_stream_init(s, rig.proto, out);
+    const std::string big(300, 'x');
+    const std::string input = "{\"id\":1,\"cmd\":\"hello\"}\r\n\n   \r\n" + big + "\n{\"id\":2,\"cmd\":\"heartbeat\"}\n{\"id\":3";
+    for (size_t i = 0; i < input.size(); i += 7) {
+        const size_t n = input.size() - i < 7 ? input.size() - i : 7;
+        proto_stream_feed(s, reinterpret_cast<const uint8_t*>(input.data() + i), n, rig.clock.now_ms());
+    }
+    REQUIRE(out.lines.size() == 3);
+    CHECK(out.lines[0].find("\"id\":1,\"ok\":true") == 0 + 1);
+    CHECK(out.lines[1] == "{\"ok\":false,\"error\":\"line_too_long\",\"msg\":\"line longer than max_line\"}\n");
+    CHECK(out.lines[2].find("\"id\":2,\"ok\":true") == 1);
+    const std::string rest = ",\"cmd\":\"stop\"}\n";
+    proto_stream_feed(s, reinterpret_cast<const uint8_t*>(rest.data()), rest.size(), rig.clock.now_ms());
+    REQUIRE(out.lines.size() == 4);
+    CHECK(out.lines[3] == "{\"id\":3,\"ok\":true}\n");
+}
+
+TEST_CASE("every controller event has a JSON form that fits its schema's shape") {
+    testrig::ProtoRig rig("gripper");
+    Status st;
+    rig.ctl.status(&st);
+    struct Case {
+        EventKind kind;
+        const char* evt;
+        const char* field;
+    } cases[] = {
+        {EventKind::grasp_phase, "grasp", "phase"},   {EventKind::fault, "fault", "reason"},
+        {EventKind::scan_result, "scan_result", "servo"}, {EventKind::scan_done, "scan_done", "count"},
+        {EventKind::telemetry, "status", "segs[2].beta[1]"}, {EventKind::contact, "contact", "contact"},
+        {EventKind::motion_done, "done", "seg"},      {EventKind::calibrated, "calibrated", "success"},
+    };
+    ProtoEventWriter w;
+    for (const Case& c : cases) {
+        CAPTURE(c.evt);
+        Event e{};
+        e.kind = c.kind;
+        e.phase = GraspPhase::secure;
+        e.fault = FaultReason::watchdog;
+        e.seg = 1;
+        e.servo_id = 3;
+        e.flag = true;
+        e.value = 2;
+        e.status = &st;
+        char buf[PROTO_MAX_REPLY];
+        const size_t n = w.format(e, buf, sizeof buf);
+        REQUIRE(n > 0);
+        testjson::Flat f;
+        REQUIRE(testjson::parse(std::string(buf, n - 1), &f));
+        CHECK(f["evt"].text == c.evt);
+        CHECK(testjson::has(f, c.field));
+        CHECK_FALSE(testjson::has(f, "id"));
+        CHECK_FALSE(testjson::has(f, "ok"));
+    }
+}
+
+TEST_CASE("config_get lists every configuration field once and the configured servos") {
+    testrig::ProtoRig rig("gripper");
+    const std::string line = rig.send("{\"cmd\":\"config_get\"}");
+    testjson::Flat f;
+    REQUIRE(testjson::parse(line.substr(0, line.size() - 1), &f));
+    for (uint8_t i = 0; i < PROTO_CONFIG_COUNT; ++i) {
+        const ProtoConfigField& cf = proto_config_fields[i];
+        CAPTURE(cf.name);
+        if (cf.servo) {
+            CHECK(testjson::has(f, std::string("servos[2].") + cf.name));
+        } else {
+            CHECK(testjson::has(f, cf.name));
+        }
+    }
+    CHECK_FALSE(testjson::has(f, "servos[3]"));
+    CHECK(f["pulley_r"].num == doctest::Approx(48.0));
+    CHECK(f["beta_max"].num == doctest::Approx(120.0).epsilon(1e-6));
+}

@@ -1,0 +1,78 @@
+#!/usr/bin/env bash
+# Compile-and-link check of the Arduino composition root (firmware/src/arduino/) for the
+# Mega 2560 against Debian's Arduino AVR core (arduino-core-avr, gcc-avr, avr-libc; see
+# tools/apt-packages.txt). No PlatformIO registry needed. Prints the image's flash and RAM use
+# and fails when it does not build or does not fit.
+# Usage: tools/avr_compile_check.sh [out_dir]   (exit 0 = ok)
+set -euo pipefail
+ROOT="$(cd "$(dirname "$0")/.." && pwd)"
+OUT="${1:-${TMPDIR:-/tmp}/miura_avr_check}"
+CORE=/usr/share/arduino/hardware/arduino/avr
+FW="$ROOT/firmware"
+CORE_SRC="${MIURA_CORE_SRC:-$FW/lib/miura_core/src}"
+JOBS="${AVR_JOBS:-2}"
+
+for tool in avr-gcc avr-g++ avr-size; do
+  command -v "$tool" >/dev/null || { echo "avr_compile_check: $tool missing (apt: gcc-avr avr-libc)" >&2; exit 1; }
+done
+[ -d "$CORE/cores/arduino" ] || { echo "avr_compile_check: $CORE missing (apt: arduino-core-avr)" >&2; exit 1; }
+
+rm -rf "$OUT"; mkdir -p "$OUT/obj" "$OUT/inc"
+# jsmn (libjsmn-dev) is the one system header the command layer uses; give avr-g++ just it,
+# not the host's /usr/include.
+[ -f /usr/include/jsmn.h ] && ln -s /usr/include/jsmn.h "$OUT/inc/jsmn.h"
+
+MCU="-mmcu=atmega2560"
+# DECIMAL_DIG: Debian's core does not build without it (platform-notes.md). The limit macros:
+# avr-libc's <stdint.h> defines INT32_MAX and friends in C++ only when asked.
+DEFS="-DF_CPU=16000000L -DARDUINO=10807 -DARDUINO_AVR_MEGA2560 -DARDUINO_ARCH_AVR -DDECIMAL_DIG=9 \
+      -D__STDC_LIMIT_MACROS -D__STDC_CONSTANT_MACROS"
+INC="-I$CORE/cores/arduino -I$CORE/variants/mega -I$CORE/libraries/EEPROM/src -I$OUT/inc \
+     -I$CORE_SRC -I$FW/lib/miura_hal/src -I$FW/lib/miura_ctl/src -I$FW/src/arduino"
+COMMON="$MCU $DEFS -Os -g -ffunction-sections -fdata-sections -Wall"
+CXXFLAGS="$COMMON -std=gnu++1z -fno-exceptions -fno-threadsafe-statics -fno-rtti"
+OURFLAGS="$CXXFLAGS -Wextra -Werror"
+CFLAGS="$COMMON -std=gnu11"
+
+list="$OUT/list"; : > "$list"
+for f in "$CORE"/cores/arduino/*.c; do echo "c $f core" >> "$list"; done
+for f in "$CORE"/cores/arduino/*.cpp; do echo "cpp $f core" >> "$list"; done
+for f in "$CORE"/cores/arduino/*.S; do echo "S $f core" >> "$list"; done
+for f in $(find "$CORE_SRC" "$FW/lib/miura_ctl/src" "$FW/src/arduino" -name '*.cpp' | sort); do
+  echo "cpp $f ours" >> "$list"
+done
+
+run_one() {
+  local kind=$1 src=$2 who=$3
+  local base; base="$(echo "${src#/}" | sed 's|/|_|g')"
+  local obj="$OUT/obj/$base.o" log="$OUT/log/$base.log"
+  case "$kind" in
+    c)   avr-gcc $CFLAGS $INC -c "$src" -o "$obj" ;;
+    S)   avr-gcc $MCU $DEFS -x assembler-with-cpp $INC -c "$src" -o "$obj" ;;
+    cpp) if [ "$who" = ours ]; then avr-g++ $OURFLAGS $INC -c "$src" -o "$obj";
+         else avr-g++ $CXXFLAGS -w $INC -c "$src" -o "$obj"; fi ;;
+  esac > "$log" 2>&1 || { echo "$src" >> "$OUT/failed"; return 0; }
+}
+export -f run_one
+export OUT CFLAGS CXXFLAGS OURFLAGS INC MCU DEFS
+mkdir -p "$OUT/log"; : > "$OUT/failed"
+xargs -P "$JOBS" -L 1 bash -c 'run_one "$0" "$1" "$2"' < "$list"
+if [ -s "$OUT/failed" ]; then
+  echo "avr_compile_check: $(wc -l < "$OUT/failed") files do not compile for the ATmega2560 (avr-g++ $(avr-g++ -dumpversion)); distinct errors:" >&2
+  cat "$OUT"/log/*.log | grep -E "error" | sed "s|$ROOT/||" | sort | uniq -c | sort -rn | head -20 >&2
+  echo "  (per-file logs in $OUT/log)" >&2
+  exit 1
+fi
+avr-g++ $MCU -Os -Wl,--gc-sections -o "$OUT/miura_mega2560.elf" "$OUT"/obj/*.o -lm || {
+  echo "avr_compile_check: link FAILED" >&2; exit 1; }
+avr-size -A "$OUT/miura_mega2560.elf" > "$OUT/size.txt"
+text=$(awk '$1==".text"{print $2}' "$OUT/size.txt")
+data=$(awk '$1==".data"{print $2}' "$OUT/size.txt")
+bss=$(awk '$1==".bss"{print $2}' "$OUT/size.txt")
+ram=$((data + bss))
+echo "avr_compile_check: atmega2560 flash $((text + data)) of 253952 bytes, static RAM $ram of 8192 bytes"
+if [ $((text + data)) -gt 253952 ] || [ "$ram" -gt 7168 ]; then
+  echo "avr_compile_check: image does not fit (static RAM must leave 1 KB for the stack)" >&2
+  exit 1
+fi
+echo "avr_compile_check: ok ($OUT/miura_mega2560.elf)"
