@@ -67,7 +67,8 @@ void check_reply(const std::string& line, const std::string& reply, bool too_lon
     testjson::Flat q;
     testjson::Reader reader(line, true);
     const bool valid = reader.parse(&q);
-    if (valid && reader.saw_dup() && (ok || r["error"].text != "bad_arg"))
+    // A duplicated key is bad_arg, unless the cmd it comes with names no command (checked first).
+    if (valid && reader.saw_dup() && (ok || (r["error"].text != "bad_arg" && r["error"].text != "unknown_cmd")))
         fail("a duplicated key was not bad_arg", line, reply);
     if (!valid && (ok || (r["error"].text != "parse_error")))
         fail("text that is not one JSON object was not a parse_error", line, reply);
