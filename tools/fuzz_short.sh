@@ -1,40 +1,57 @@
 #!/usr/bin/env bash
-# Short fuzz run of the command layer (make fuzz-short): ~40 s of firmware/fuzz/fuzz_line from
-# the golden-vector seeds. Fails on any finding; writes RESULTS_DIR/fuzz.xml (JUnit) and prints
-# "fuzz: N passed, N failed". FUZZ_SECONDS changes the length.
+# Short fuzz run of the command layer (make fuzz-short): firmware/fuzz/fuzz_line from the
+# golden-vector seeds (FUZZ_SECONDS, default 40 s), then fuzz_can (a quarter of that). Fails on
+# any finding; writes RESULTS_DIR/fuzz.xml (JUnit, one case per target) and prints
+# "fuzz: N passed, N failed". Findings are kept in build/fuzz/findings/.
 set -uo pipefail
 ROOT="$(cd "$(dirname "$0")/.." && pwd)"
 RESULTS="${1:-$ROOT/build/test-results}"
 mkdir -p "$RESULTS"
-SECONDS_RUN="${FUZZ_SECONDS:-40}"
+LINE_S="${FUZZ_SECONDS:-40}"
+CAN_S=$(( LINE_S / 4 > 5 ? LINE_S / 4 : 5 ))
 xml="$RESULTS/fuzz.xml"
-write_xml() {  # $1 = failed (0/1), $2 = message
-  local fail=""
-  [ "$1" = 1 ] && fail="<failure message=\"$(echo "$2" | sed 's/[<>&"]/_/g')\"/>"
-  cat >"$xml" <<XML
-<?xml version="1.0" encoding="UTF-8"?>
-<testsuite name="fuzz" tests="1" failures="$1" errors="0" skipped="0">
-  <testcase classname="fuzz" name="fuzz_line ${SECONDS_RUN}s">$fail</testcase>
-</testsuite>
-XML
+cases=""
+passed=0
+failed=0
+add_case() {  # name, failure message ("" = passed)
+  if [ -z "$2" ]; then
+    cases+="  <testcase classname=\"fuzz\" name=\"$1\"/>"$'\n'; passed=$((passed + 1))
+  else
+    cases+="  <testcase classname=\"fuzz\" name=\"$1\"><failure message=\"$(echo "$2" | sed 's/[<>&"]/_/g')\"/></testcase>"$'\n'
+    failed=$((failed + 1))
+  fi
 }
-if ! bin="$("$ROOT/tools/fuzz_build.sh" 2>"$RESULTS/fuzz-build.log" | tail -1)"; then
-  write_xml 1 "fuzz target did not build (see fuzz-build.log)"
-  echo "fuzz: 0 passed, 1 failed (build)"; exit 1
+finish() {
+  printf '<?xml version="1.0" encoding="UTF-8"?>\n<testsuite name="fuzz" tests="%d" failures="%d" errors="0" skipped="0">\n%s</testsuite>\n' \
+    $((passed + failed)) "$failed" "$cases" >"$xml"
+  echo "fuzz: $passed passed, $failed failed"
+  [ "$failed" = 0 ]
+  exit $?
+}
+if ! "$ROOT/tools/fuzz_build.sh" >"$RESULTS/fuzz-build.log" 2>&1; then
+  add_case "build" "fuzz targets did not build (see fuzz-build.log)"
+  finish
 fi
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
-mkdir -p "$work/corpus" "$work/artifacts"
-log="$RESULTS/fuzz.log"
-"$bin" -max_total_time="$SECONDS_RUN" -timeout=10 -rss_limit_mb=2048 -seed=1 -print_final_stats=1 \
-  -artifact_prefix="$work/artifacts/" "$work/corpus" "$ROOT/build/fuzz/seeds" >"$log" 2>&1
-rc=$?
-execs=$(grep -o 'number_of_executed_units: [0-9]*' "$log" | awk '{print $2}' | tail -1)
-if [ $rc -ne 0 ] || ls "$work/artifacts/"* >/dev/null 2>&1; then
-  mkdir -p "$ROOT/build/fuzz/findings" && cp "$work/artifacts/"* "$ROOT/build/fuzz/findings/" 2>/dev/null
-  write_xml 1 "finding after ${execs:-?} execs (input in build/fuzz/findings, log in fuzz.log)"
-  grep -m3 -E 'INVARIANT|ERROR|SUMMARY' "$log"
-  echo "fuzz: 0 passed, 1 failed (${execs:-?} execs)"; exit 1
-fi
-write_xml 0 ""
-echo "fuzz: 1 passed, 0 failed (${execs:-0} execs in ${SECONDS_RUN} s)"
+run() {  # target, seconds, seed dir or ""
+  local t="$1" secs="$2" seeds="$3" log="$RESULTS/$1.log"
+  mkdir -p "$work/$t/corpus" "$work/$t/artifacts"
+  # shellcheck disable=SC2086
+  "$ROOT/build/fuzz/$t" -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 -seed=1 -print_final_stats=1 \
+    -artifact_prefix="$work/$t/artifacts/" "$work/$t/corpus" $seeds >"$log" 2>&1
+  local rc=$?
+  local execs
+  execs=$(grep -ao 'number_of_executed_units: [0-9]*' "$log" | awk '{print $2}' | tail -1)
+  if [ $rc -ne 0 ] || ls "$work/$t/artifacts/"* >/dev/null 2>&1; then
+    mkdir -p "$ROOT/build/fuzz/findings" && cp "$work/$t/artifacts/"* "$ROOT/build/fuzz/findings/" 2>/dev/null
+    grep -a -m3 -E 'INVARIANT|ERROR|SUMMARY' "$log"
+    add_case "$t ${secs}s" "finding after ${execs:-?} execs (input in build/fuzz/findings, log in $t.log)"
+  else
+    echo "fuzz: $t ${execs:-0} execs in $secs s, no finding"
+    add_case "$t ${secs}s" ""
+  fi
+}
+run fuzz_line "$LINE_S" "$ROOT/build/fuzz/seeds"
+run fuzz_can "$CAN_S" ""
+finish

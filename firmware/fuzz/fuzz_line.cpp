@@ -75,10 +75,10 @@ void check_reply(const std::string& line, const std::string& reply, bool too_lon
     if (valid && !ok && r["error"].text == "parse_error") fail("valid JSON object called parse_error", line, reply);
     if (reader.saw_dup()) return;  // which of two ids counts is not defined; bad_arg was checked
     const bool id_ok = valid && q.count("id") && q["id"].kind == testjson::Scalar::number &&
-                       q["id"].text.find_first_of(".eE") == std::string::npos && q["id"].text[0] != '-' &&
-                       q["id"].num <= 2147483647.0;
+                       q["id"].text.find_first_of(".eE") == std::string::npos && q["id"].num >= 0 &&
+                       q["id"].num <= 2147483647.0;  // -0 is an integer literal equal to 0
     if (r.count("id")) {
-        if (!id_ok || r["id"].text != q["id"].text) fail("reply id differs from the request's", line, reply);
+        if (!id_ok || r["id"].num != q["id"].num) fail("reply id differs from the request's", line, reply);
     } else if (id_ok && !(r.count("error") && r["error"].text == "bad_arg")) {
         fail("valid id not echoed", line, reply);
     }

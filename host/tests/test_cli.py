@@ -110,7 +110,8 @@ def test_finger_and_servo_outputs(capsys: pytest.CaptureFixture[str]) -> None:
     assert math.hypot(*out["tip_gripper_mm"][:2]) == pytest.approx(d.base_radius - ref.x, rel=1e-12)
     assert cli.main(["--design", "continuum", "fk", "--beta1", "60", "--beta2", "60", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    # At the rest pose both servos sit at their zero angles.
-    assert out["servo_deg"] == pytest.approx([0.0, 0.0], abs=1e-9)
+    # At the rest pose both servos sit at their zero angles (beta_rest is held to 2^-28 rad, so
+    # 60 deg is 3.8e-8 deg from it: 8e-8 deg of servo angle).
+    assert out["servo_deg"] == pytest.approx([0.0, 0.0], abs=1e-6)
     assert cli.main(["finger", "--theta", "140"]) == 2
     assert "beta2_above_max" in capsys.readouterr().err

@@ -74,15 +74,29 @@ def test_rounding_is_symmetric() -> None:
         codegen.q16(40000.0)
 
 
-def test_firmware_ik_status_enum_matches() -> None:
-    """Until the firmware builds its enum from MIURA_IK_STATUSES, compare the two spellings."""
+def test_firmware_ik_status_enum_is_built_from_the_macro() -> None:
+    """The firmware's enum class IkStatus holds nothing but the generated MIURA_IK_STATUSES."""
     header = codegen.repo_root() / "firmware/lib/miura_core/src/kinematics.h"
-    if not header.exists():
-        pytest.skip("firmware kinematics.h not present")
     m = re.search(r"enum class IkStatus[^{]*\{(.*?)\};", header.read_text(), flags=re.S)
     assert m, "enum class IkStatus not found in kinematics.h"
-    body = re.sub(r"//[^\n]*|/\*.*?\*/", "", m.group(1), flags=re.S)
-    names = [n.split("=")[0].strip() for n in body.split(",") if n.strip()]
-    if any("MIURA_IK_STATUSES" in n for n in names):
-        return  # generated from the X-macro: nothing to compare
-    assert names == [s.name for s in IkStatus]
+    body = [ln.strip() for ln in re.sub(r"//[^\n]*|/\*.*?\*/", "", m.group(1), flags=re.S).splitlines() if ln.strip()]
+    assert len(body) == 3 and body[0].startswith("#define") and body[2].startswith("#undef"), body
+    assert body[1].startswith("MIURA_IK_STATUSES(")
+    rows = re.findall(r"X\((\w+), (\d+)\)", codegen.render())
+    assert [(n, int(c)) for n, c in rows] == [(s.name, int(s)) for s in IkStatus]
+
+
+def test_design_limits_are_generated() -> None:
+    d = _defines(codegen.render())
+    assert int(d["MIURA_RECT_TOL_Q16"]) == constants.RECTANGLE_TOL_Q16
+    limit = int(d["MIURA_THETA_MAX_LIMIT_QANG"])
+    assert limit == round(math.radians(constants.THETA_MAX_LIMIT_DEG) * 2**28)
+    assert limit <= 4 * 2**28  # fixmath.h: the u/sin(u) polynomial holds for |u| <= 2 rad
+    text = codegen.render()
+    assert "#define MIURA_THETA_MAX_LIMIT_TEXT" in text and f'"{constants.THETA_MAX_LIMIT_TEXT}"' in text
+    # The firmware uses them, not literals of its own.
+    src = codegen.repo_root() / "firmware/lib/miura_core/src"
+    assert "MIURA_THETA_MAX_LIMIT_QANG" in (src / "design.h").read_text()
+    assert "MIURA_RECT_TOL_Q16" in (src / "design.h").read_text()
+    assert "MIURA_THETA_MAX_LIMIT_TEXT" in (src / "design.cpp").read_text()
+    assert "229" not in (src / "design.cpp").read_text()

@@ -208,7 +208,8 @@ def test_each_limit_is_reported(d: Design, limit: str) -> None:
 def test_messages_say_by_how_much(d: Design) -> None:
     with pytest.raises(Unreachable, match=r"beta1 = 3 deg, 2 deg below beta_min = 5 deg"):
         ik(d, *_target(d, 3.0, 30.0))
-    with pytest.raises(Unreachable, match=r"S1 = 1.25, 0.25 above 1"):
+    # m h = 119.99991 mm (the design as the controller holds it): S1 = 300 / (2 m h) = 1.2500009.
+    with pytest.raises(Unreachable, match=r"S1 = 1.25, 0.250001 above 1"):
         ik(d, 0.0, 300.0)
 
 

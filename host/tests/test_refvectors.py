@@ -101,3 +101,22 @@ def test_deterministic(d: Design) -> None:
 
 def test_bad_design_exits_2(tmp_path: Path) -> None:
     assert refvectors.main(["--out", str(tmp_path / "x.csv"), "--design", str(tmp_path / "missing.toml")]) == 2
+
+
+def test_firmware_sample_is_current() -> None:
+    """firmware/test/test_kinematics/refvectors_sample.h is what the generator writes today."""
+    assert refvectors.main(["--firmware-sample", "--check"]) == 0, (
+        "stale firmware sample: run python -m miura.refvectors --firmware-sample"
+    )
+    text = (refvectors.repo_root() / refvectors.FIRMWARE_SAMPLE_REL).read_text()
+    csv_text = text.split('R"csv(', 1)[1].split(')csv"', 1)[0]
+    lines = csv_text.splitlines()
+    assert lines == refvectors.generate(load_design(), **refvectors.FIRMWARE_SAMPLE)
+    tags = {ln.rsplit(",", 1)[1] for ln in lines[1:]}
+    assert {"limit", "corner", "plane", "special"} <= tags
+    assert {int(ln.split(",")[7]) for ln in lines[1:] if ln.startswith("ik,")} == {int(s) for s in IkStatus}
+
+
+def test_firmware_sample_check_detects_drift(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setitem(refvectors.FIRMWARE_SAMPLE, "count", refvectors.FIRMWARE_SAMPLE["count"] + 1)
+    assert refvectors.main(["--firmware-sample", "--check"]) == 1

@@ -8,22 +8,20 @@ side is tools/bench/ik_accuracy_run.cpp, built here with g++ against firmware/li
 tip error evaluates the host's float64 FK (miura.model.kinematics.fk) at the firmware's angles,
 so the bench holds no copy of the model.
 
-The firmware receives a design as fixed-point numbers (Q16.16 mm, Q3.28 rad), so it holds the
-default design with a1 and b1 rounded by up to 6e-6 mm, which moves h by 1e-5 mm and m*h by 1e-4 mm
-(7e-7 relative), and the folding angles near beta_max by up to 3.5e-6 rad: two boundary tolerances.
-The bench therefore runs twice: on the design exactly as the firmware represents it (the crease
-lengths and folding limits rounded to their fixed-point values and written to a design file for the
-generator: the accuracy of the fixed-point IK itself, the headline), and on the decimal design
-file (prefix "exact_": the disagreement a host on the unrounded design would see).
+Both sides evaluate the packaged default design (designs/gripper.toml) as the controller holds
+it: the host rounds every design to Q16.16 mm / Q3.28 rad when it loads it (miura.model.quantize),
+and the firmware gets the same integers (model_constants_gen.h; passed explicitly to the runner
+here). So the figures are the fixed-point arithmetic's own error, and the two sides must agree
+about reachability on every case, the boundary probes included (ik_reachability_disagreements).
 
-Prints `name value unit` lines; the last is ik_max_beta_error_deg. Goals: <= 0.001 deg, <= 0.001 mm.
+Prints `name value unit` lines; the last is ik_max_beta_error_deg. Goals: >= 100000 points,
+0 reachability disagreements (ik and fk cases), <= 0.001 deg, <= 0.001 mm.
 Usage: tools/bench/ik_accuracy [--count N] [--keep DIR]
 """
 from __future__ import annotations
 
 import argparse
 import csv
-import math
 import subprocess
 import sys
 import tempfile
@@ -31,16 +29,14 @@ from pathlib import Path
 
 import numpy as np
 
-from miura.codegen import q16, qang
-from miura.model.design import load_design
+from miura.model import quantize
+from miura.model.design import Design, load_design
 from miura.model.kinematics import fk, ik_array
 
 ROOT = Path(__file__).resolve().parents[2]
 CORE = ROOT / "firmware" / "lib" / "miura_core" / "src"
 RUNNER_SRC = ROOT / "tools" / "bench" / "ik_accuracy_run.cpp"
-DESIGNS = ROOT / "host" / "src" / "miura" / "designs"
-Q16 = 1 << 16
-QANG = 1 << 28
+Q16 = quantize.Q16_ONE
 DEFAULT_COUNT = 120_000
 GOAL_DEG = 1e-3
 GOAL_MM = 1e-3
@@ -60,32 +56,24 @@ def read_csv(path: Path) -> list[list[str]]:
     return rows[1:]
 
 
-def representable(src: Path, dst: Path) -> list[int]:
-    """Writes src with its crease lengths and folding limits rounded to the firmware's fixed-point
-    values; returns those raw values (n, m, a0, b0, a1, b1, beta_min, beta_max)."""
-    d = load_design(src)
-    c = d.crease
-    raw = [c.n, c.m, q16(c.a0), q16(c.b0), q16(c.a1), q16(c.b1), qang(d.beta_min), qang(d.beta_max)]
-    values = {"a0": raw[2] / Q16, "b0": raw[3] / Q16, "a1": raw[4] / Q16, "b1": raw[5] / Q16,
-              "beta_min_deg": math.degrees(raw[6] / QANG), "beta_max_deg": math.degrees(raw[7] / QANG)}
-    out = []
-    for line in src.read_text(encoding="utf-8").splitlines():
-        key = line.split("=", 1)[0].strip()
-        out.append(f"{key} = {values[key]!r}" if "=" in line and key in values else line)
-    dst.write_text("\n".join(out) + "\n", encoding="utf-8")
-    return raw
+def fixed_params(design: Design) -> list[int]:
+    """The runner's design arguments: n, m, a0, b0, a1, b1 (Q16.16), beta_min, beta_max (Q3.28).
+
+    The design is already rounded, so these are exact, and equal the generated header's."""
+    c = design.crease
+    return [c.n, c.m, *(quantize.q16_raw(v) for v in (c.a0, c.b0, c.a1, c.b1)),
+            quantize.qang_raw(design.beta_min), quantize.qang_raw(design.beta_max)]
 
 
-def run(exe: Path, work: Path, design_file: Path, raw: list[int], count: int, prefix: str) -> dict[str, float]:
-    """Generates the vectors for design_file, runs the firmware on them, prints the figures."""
-    ref_path, res_path = work / f"{prefix}refvectors.csv", work / f"{prefix}results.csv"
-    subprocess.run([sys.executable, "-m", "miura.refvectors", "--out", str(ref_path), "--count", str(count),
-                    "--design", str(design_file)], check=True)
-    subprocess.run([str(exe), str(ref_path), str(res_path), *map(str, raw)], check=True)
+def run(exe: Path, work: Path, count: int) -> dict[str, float]:
+    """Generates the vectors for the packaged default design, runs the firmware on them, prints the figures."""
+    design = load_design()
+    ref_path, res_path = work / "refvectors.csv", work / "results.csv"
+    subprocess.run([sys.executable, "-m", "miura.refvectors", "--out", str(ref_path), "--count", str(count)], check=True)
+    subprocess.run([str(exe), str(ref_path), str(res_path), *map(str, fixed_params(design))], check=True)
     ref, res = read_csv(ref_path), read_csv(res_path)
     if len(ref) != len(res):
         raise SystemExit(f"ik_accuracy: {len(ref)} cases but {len(res)} results")
-    design = load_design(design_file)
 
     ik = [(r, q) for r, q in zip(ref, res) if r[0] == "ik"]
     ref_st = np.array([int(r[7]) for r, _ in ik])
@@ -116,21 +104,28 @@ def run(exe: Path, work: Path, design_file: Path, raw: list[int], count: int, pr
     fk_status_diff = sum(int(r[7]) != int(q[2]) for r, q in fkc)
 
     disagree = (ref_st != fw_st)
+    ik_tags = np.array([r[8] for r, _ in ik])
+    probe = np.isin(ik_tags, ("limit", "corner"))
     for i in np.flatnonzero(disagree)[:5]:
         r = ik[i][0]
-        sys.stderr.write(f"ik_accuracy: {prefix}status differs: x={r[1]} y={r[2]} ref={r[7]} fw={fw_st[i]} tag={r[8]}\n")
+        sys.stderr.write(f"ik_accuracy: status differs: x={r[1]} y={r[2]} ref={r[7]} fw={fw_st[i]} tag={r[8]}\n")
     for tag in sorted(set(tags.tolist())):
         m = tags == tag
-        print(f"{prefix}ik_max_beta_error_deg[{tag}] {beta_err[m].max():.3e} deg")
-    print(f"{prefix}ik_status_disagree {int(disagree.sum())} count")
-    print(f"{prefix}fk_points {fk_err.size} count")
-    print(f"{prefix}fk_status_disagree {fk_status_diff} count")
-    print(f"{prefix}fk_max_error_mm {fk_err.max():.3e} mm")
-    print(f"{prefix}ik_max_beta_error_rounded_target_deg {np.nanmax(algo_err):.3e} deg")
-    print(f"{prefix}ik_max_clamp_tip_shift_mm {clamp_shift.max():.3e} mm")
-    print(f"{prefix}ik_points {int(both.sum())} count")
-    print(f"{prefix}ik_max_tip_error_mm {tip_err.max():.3e} mm")
-    return {"beta": float(beta_err.max()), "tip": float(tip_err.max()), "points": float(both.sum())}
+        print(f"ik_max_beta_error_deg[{tag}] {beta_err[m].max():.3e} deg")
+    print(f"ik_status_disagree {int(disagree.sum())} count")
+    print(f"ik_boundary_probes {int(probe.sum())} count")
+    print(f"ik_boundary_probe_disagree {int((disagree & probe).sum())} count")
+    print(f"fk_points {fk_err.size} count")
+    print(f"fk_status_disagree {fk_status_diff} count")
+    print(f"fk_max_error_mm {fk_err.max():.3e} mm")
+    print(f"ik_max_beta_error_rounded_target_deg {np.nanmax(algo_err):.3e} deg")
+    print(f"ik_max_clamp_tip_shift_mm {clamp_shift.max():.3e} mm")
+    print(f"ik_points {int(both.sum())} count")
+    print(f"ik_max_tip_error_mm {tip_err.max():.3e} mm")
+    disagreements = int(disagree.sum()) + fk_status_diff
+    print(f"ik_reachability_disagreements {disagreements} count")
+    return {"beta": float(beta_err.max()), "tip": float(tip_err.max()), "points": float(both.sum()),
+            "disagree": float(disagreements)}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -142,12 +137,9 @@ def main(argv: list[str] | None = None) -> int:
         work = args.keep or Path(tmp)
         work.mkdir(parents=True, exist_ok=True)
         exe = build(work)
-        src = DESIGNS / "gripper.toml"
-        exact_raw = representable(src, work / "gripper_fixed.toml")
-        run(exe, work, src, exact_raw, args.count, "exact_")
-        got = run(exe, work, work / "gripper_fixed.toml", exact_raw, args.count, "")
-    ok = got["beta"] <= GOAL_DEG and got["tip"] <= GOAL_MM and got["points"] >= 100_000
-    sys.stderr.write(f"ik_accuracy: goals (>= 100000 points, <= {GOAL_DEG} deg, <= {GOAL_MM} mm) "
+        got = run(exe, work, args.count)
+    ok = got["beta"] <= GOAL_DEG and got["tip"] <= GOAL_MM and got["points"] >= 100_000 and got["disagree"] == 0
+    sys.stderr.write(f"ik_accuracy: goals (>= 100000 points, 0 disagreements, <= {GOAL_DEG} deg, <= {GOAL_MM} mm) "
                      f"{'met' if ok else 'NOT met'}\n")
     print(f"ik_max_beta_error_deg {got['beta']:.3e} deg")
     return 0

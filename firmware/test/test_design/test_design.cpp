@@ -175,9 +175,28 @@ TEST_CASE("scales of the hot path agree with the exact geometry") {
 TEST_CASE("derived values agree with the host's generated constants") {
     Design d{};
     REQUIRE_EQ(static_cast<int>(design_init(design_default_params(), &d)), 0);
+    // The host holds the design rounded as here (miura.model.quantize): only the fixed-point
+    // arithmetic differs, by an LSB of the lengths and ~2 LSB of sin(beta/2) times m h / r_d.
     CHECK(std::abs(d.h - MIURA_DEFAULT_H_Q16) <= 1);
-    CHECK(std::abs(d.mh - MIURA_DEFAULT_MH_Q16) <= 8);  // host: decimal a1, b1; here rounded
+    CHECK(std::abs(d.mh - MIURA_DEFAULT_MH_Q16) <= 1);
     CHECK(std::abs(d.r_d - MIURA_DEFAULT_R_D_Q16) <= 1);
-    CHECK(std::abs(d.theta_max - MIURA_DEFAULT_THETA_MAX_QANG) <= 2000);
-    CHECK(std::abs(d.theta_lim - MIURA_DEFAULT_THETA_LIMIT_QANG) <= 2000);
+    CHECK(std::abs(d.theta_max - MIURA_DEFAULT_THETA_MAX_QANG) <= 4);
+    CHECK(std::abs(d.theta_lim - MIURA_DEFAULT_THETA_LIMIT_QANG) <= 4);
+}
+
+TEST_CASE("the bending-range limit is the host's THETA_MAX_LIMIT_DEG") {
+    CHECK(DESIGN_THETA_MAX_LIMIT == MIURA_THETA_MAX_LIMIT_QANG);
+    CHECK(std::fabs(to_deg(DESIGN_THETA_MAX_LIMIT) - 229.0) < 1e-6);
+    CHECK(std::strcmp(design_error_text(DesignError::theta_max), MIURA_THETA_MAX_LIMIT_TEXT) == 0);
+    // The default crease with m = 13: beta_max 132 deg bends 228.69 deg, accepted; 132.5 deg bends
+    // 229.156 deg, inside the polynomial's 4 rad (229.18 deg) but refused, as the host refuses it
+    // (host/tests/test_design.py, test_theta_max_limit_is_the_firmware_one).
+    DesignParams p = design_default_params();
+    p.m = 13;
+    p.beta_max = deg(132.0);
+    Design d{};
+    REQUIRE_EQ(static_cast<int>(design_init(p, &d)), 0);
+    CHECK(std::fabs(to_deg(d.theta_lim) - 228.69) < 0.01);
+    p.beta_max = deg(132.5);
+    check_refused(p, DesignError::theta_max, "beta_max");
 }

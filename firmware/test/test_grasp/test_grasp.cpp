@@ -262,3 +262,20 @@ TEST_CASE("grasp unit: only the fingers in the mask take part") {
     CHECK(cmd[0].ms == 500);  // 50 % of the cycle
     CHECK_FALSE(cmd[1].move);
 }
+
+TEST_CASE("grasp: a watchdog fault mid-cycle ends the cycle with a phase event, holding") {
+    Rig r;
+    REQUIRE(r.enable() == Err::ok);
+    REQUIRE(r.ctl.grasp(GraspAction::close, params()) == Err::ok);
+    r.run_ms(2500);
+    REQUIRE(r.state() == State::grasping);
+    r.feed = false;
+    r.run_ms(1200);
+    const Status s = r.st();
+    CHECK(s.state == State::fault);
+    CHECK(s.fault == FaultReason::watchdog);
+    CHECK(s.phase == GraspPhase::none);
+    CHECK(r.events.phases().back() == GraspPhase::none);
+    for (int j = 0; j < 3; ++j) CHECK(s.seg[j].setpoint[0] == s.seg[j].target[0]);
+    for (auto& kv : r.bus.servo) CHECK(kv.second.torque);
+}

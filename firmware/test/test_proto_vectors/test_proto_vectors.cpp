@@ -39,8 +39,9 @@ TEST_CASE("stateless golden vectors") {
     int n = 0;
     for (const GoldenVector& v : kGolden) {
         ++n;
-        CAPTURE(v.name);
-        CAPTURE(v.request);
+        const std::string name = v.name, request = v.request;
+        CAPTURE(name);
+        CAPTURE(request);
         const std::string got_line = rig.send(v.request);
         CAPTURE(got_line);
         const testjson::Flat got = reply_of(got_line);
@@ -63,7 +64,8 @@ TEST_CASE("stateless golden vectors") {
 
 TEST_CASE("scripted sequences of the stateful commands") {
     for (const Sequence& sq : kSequences) {
-        CAPTURE(sq.name);
+        const std::string seq_name = sq.name;
+        CAPTURE(seq_name);
         testrig::ProtoRig rig(sq.rig);
         REQUIRE(rig.began);
         for (int i = 0; i < sq.nsteps; ++i) {
@@ -71,7 +73,8 @@ TEST_CASE("scripted sequences of the stateful commands") {
             CAPTURE(i);
             if (st.advance_ms > 0) rig.run_ms(static_cast<uint32_t>(st.advance_ms));
             if (st.send != nullptr) {
-                CAPTURE(st.send);
+                const std::string send = st.send;
+                CAPTURE(send);
                 const std::string line = rig.send(st.send);
                 CAPTURE(line);
                 const testjson::Flat got = reply_of(line);
@@ -91,7 +94,7 @@ TEST_CASE("scripted sequences of the stateful commands") {
                     seen = testjson::match(want, reply_of(last), 1e-2, true, [](const std::string&) { return false; }, &why);
                     if (!seen) rig.run_ms(10);
                 }
-                CHECK_MESSAGE(seen, st.until << " never seen; last " << last);
+                CHECK_MESSAGE(seen, std::string(st.until) << " never seen; last " << last);
             }
         }
     }

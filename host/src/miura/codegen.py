@@ -5,7 +5,9 @@
     python -m miura.codegen --stdout   print it instead
 
 Formats are those of docs/ARCHITECTURE.md: lengths Q16.16 mm (_Q16), angles Q3.28 rad (_QANG),
-each rounded to nearest (half away from zero); so MIURA_BOUNDARY_TOL_QANG, 1e-4 deg = 468.508
+each rounded to nearest (half away from zero) by miura.model.quantize, the rounding the host's
+designs and the firmware's decimal parser use too (the designs here are already rounded, so their
+values are exact); so MIURA_BOUNDARY_TOL_QANG, 1e-4 deg = 468.508
 qang, is 469, which widens the firmware's folding range by 1.8e-9 rad more than the host's: far
 below the fixed-point IK's own error, and far inside the 0.5-tolerance margin at which the
 reference vectors probe the boundary. Every value carries its decimal meaning in a comment. Designs: MIURA_DEFAULT_* is gripper.toml (the default design),
@@ -21,13 +23,14 @@ import sys
 from pathlib import Path
 
 from miura import constants
-from miura.model.design import KINDS, ROUTINGS, SERVO_BUSES, Design, load_design
+from miura.model import quantize
+from miura.model.design import KINDS, ROUTINGS, SERVO_BUSES, THETA_MAX_LIMIT_RAD, Design, load_design
 from miura.model.kinematics import IkStatus, theta_limit
 
 HEADER_REL = Path("firmware/lib/miura_core/src/model_constants_gen.h")
-Q16_ONE = 1 << 16
-QANG_ONE = 1 << 28
-INT32 = (-(1 << 31), (1 << 31) - 1)
+Q16_ONE = quantize.Q16_ONE
+QANG_ONE = quantize.QANG_ONE
+INT32 = quantize.INT32
 DESIGN_PREFIXES = (("DEFAULT", "gripper"), ("CONTINUUM", "continuum"))
 
 
@@ -36,19 +39,18 @@ def repo_root() -> Path:
     return Path(__file__).resolve().parents[3]
 
 
-def _fixed(value: float, one: int, name: str) -> int:
-    q = int(math.copysign(math.floor(abs(value) * one + 0.5), value))
+def _fits(q: int, value: float, name: str) -> int:
     if not INT32[0] <= q <= INT32[1]:
         raise ValueError(f"{name} = {value!r} does not fit its int32 fixed-point format")
     return q
 
 
 def q16(mm: float, name: str = "value") -> int:
-    return _fixed(mm, Q16_ONE, name)
+    return _fits(quantize.q16_raw(mm), mm, name)
 
 
 def qang(rad: float, name: str = "value") -> int:
-    return _fixed(rad, QANG_ONE, name)
+    return _fits(quantize.qang_raw(rad), rad, name)
 
 
 class _Writer:
@@ -132,6 +134,12 @@ def render(designs: dict[str, Design] | None = None) -> str:
     tol = math.radians(constants.BOUNDARY_TOL_DEG)
     w.define("MIURA_BOUNDARY_TOL_QANG", qang(tol), f"{constants.BOUNDARY_TOL_DEG!r} deg = {tol!r} rad")
     _length(w, "MIURA_LENGTH_LIMIT_Q16", constants.LENGTH_LIMIT_MM)
+    w.define("MIURA_RECT_TOL_Q16", constants.RECTANGLE_TOL_Q16, "a0 + b0 = a1 + b1 to this many LSB")
+    _angle(w, "MIURA_THETA_MAX_LIMIT_QANG", THETA_MAX_LIMIT_RAD)
+    text = constants.THETA_MAX_LIMIT_TEXT
+    if '"' in text or "\\" in text or "*/" in text:
+        raise ValueError(f"THETA_MAX_LIMIT_TEXT {text!r} cannot be a plain C string")
+    w.define("MIURA_THETA_MAX_LIMIT_TEXT", f'"{text}"', "design refused as beta_max: Theta_lim > THETA_MAX_LIMIT")
     lo, hi = constants.BETA_ARG_RANGE_DEG
     _angle(w, "MIURA_BETA_ARG_MIN_QANG", math.radians(lo))
     _angle(w, "MIURA_BETA_ARG_MAX_QANG", math.radians(hi))

@@ -14,6 +14,19 @@ import math
 # (model.md section 4). A folding angle within it outside the range is clamped onto the limit.
 BOUNDARY_TOL_DEG: float = 1e-4
 
+# The largest bending range a design may have: Theta_max widened by the boundary tolerance (the
+# IK's first check, kinematics.theta_limit) must not exceed it. The firmware evaluates u/sin(u),
+# u = Theta/2, as a polynomial valid for |u| <= 2 rad (fixmath.h FX_ARC_U_MAX), i.e. |Theta| <= 4 rad
+# = 229.18 deg; 229 deg keeps inside that after rounding. Host and firmware refuse the same designs.
+THETA_MAX_LIMIT_DEG: float = 229.0
+# What both sides say when refusing such a design (parameter beta_max; design.cpp's theta_max text).
+THETA_MAX_LIMIT_TEXT: str = f"bending range Theta_max exceeds {THETA_MAX_LIMIT_DEG:g} deg (firmware IK domain)"
+
+# a0 + b0 = a1 + b1 (the unit is a rectangle) is checked on the lengths as the controller holds
+# them (Q16.16 mm), to this many LSB = 4.6e-5 mm: four decimal inputs each rounded by up to half
+# an LSB never fail it, so a design exact in decimal is never refused for its rounding.
+RECTANGLE_TOL_Q16: int = 3
+
 # Integer major version of the command protocol, reported by `hello`.
 PROTO_MAJOR: int = 1
 

@@ -1,6 +1,12 @@
 """THE generator of float64 reference vectors for the firmware's accuracy tests and benchmark.
 
-    python -m miura.refvectors --out FILE [--count N] [--seed S] [--design F] [--json]
+    python -m miura.refvectors --out FILE [--count N] [--seed S] [--grid G] [--plane P] [--design F] [--json]
+    python -m miura.refvectors --firmware-sample [--check]
+
+The second form writes (or, with --check, exits 1 when it is stale) the small sample that the
+firmware's test_kinematics suite checks the fixed-point IK/FK against:
+firmware/test/test_kinematics/refvectors_sample.h, the CSV below for the packaged default design
+with the parameters of FIRMWARE_SAMPLE, inside a C++ raw string literal.
 
 Format (stable; bump FORMAT_VERSION and say so here if it ever changes): a CSV file, comma
 separated, no quoting, "\\n" line ends. The first line is the header
@@ -21,12 +27,13 @@ that strtod reads back the exact double; "nan" marks a value that does not exist
 - status: the integer IkStatus code (0 ok, 1 origin, 2 behind_base, 3 theta_max, 4 s1_below_0,
   5 s1_above_1, 6 s2_below_0, 7 s2_above_1, 8 beta1_below_min, 9 beta1_above_max,
   10 beta2_below_min, 11 beta2_above_max).
-- tag: where the case comes from: grid (a regular grid over the folding box, both ends included),
+- tag: where the case comes from: grid (a regular grid over the folding box, both ends included,
+  --grid points per axis),
   random (uniform over the box, --count of them, --seed), diagonal (beta1 = beta2 exactly),
   near_diagonal (beta2 - beta1 = +-1e-6 and +-1e-9 rad: Theta near 0), limit (each folding limit
   exactly, and 0.5 and 2 tolerances inside and outside it), corner (the four corners of the box and
   their tolerance neighbours), plane (targets on a grid over the plane around the workspace, mostly
-  unreachable), special (one target per IkStatus limit).
+  unreachable, --plane points per axis), special (one target per IkStatus limit).
 
 Every pose of grid, random, diagonal, near_diagonal, limit and corner appears twice: as an fk case
 at its angles and as an ik case at its FK tip. Angles are chosen in degrees and the model is
@@ -37,6 +44,7 @@ same inputs as the generator.
 from __future__ import annotations
 
 import argparse
+import difflib
 import json
 import math
 import sys
@@ -60,6 +68,10 @@ GRID_POINTS = 41  # per axis of the folding box
 PLANE_POINTS = 61  # per axis of the plane grid
 NEAR_DIAGONAL_RAD = (1e-6, -1e-6, 1e-9, -1e-9)
 PROGRESS_MIN_ROWS = 100_000
+LIMIT_OTHERS = 9  # angles of the other side at each folding-limit probe
+# The firmware test's sample: every kind of case, boundary probes in full, few grid points.
+FIRMWARE_SAMPLE_REL = Path("firmware/test/test_kinematics/refvectors_sample.h")
+FIRMWARE_SAMPLE = {"count": 40, "seed": DEFAULT_SEED, "grid": 5, "plane": 11}
 # Offsets from a limit in tolerances, positive = outward.
 LIMIT_STEPS = (0.0, 0.5, 2.0, -0.5, -2.0)
 
@@ -81,20 +93,20 @@ class Poses:
         self.tags.extend([tag] * b1.size)
 
 
-def _poses(design: Design, count: int, seed: int) -> Poses:
+def _poses(design: Design, count: int, seed: int, grid: int) -> Poses:
     lo, hi = math.degrees(design.beta_min), math.degrees(design.beta_max)
     p = Poses([], [], [])
-    g = np.linspace(lo, hi, GRID_POINTS)
+    g = np.linspace(lo, hi, grid)
     g1, g2 = np.meshgrid(g, g)
     p.add(g1, g2, "grid")
     rng = np.random.default_rng(seed)
     p.add(rng.uniform(lo, hi, count), rng.uniform(lo, hi, count), "random")
-    diag = np.linspace(lo, hi, 2 * GRID_POINTS - 1)
+    diag = np.linspace(lo, hi, 2 * grid - 1)
     p.add(diag, diag, "diagonal")
     for off in NEAR_DIAGONAL_RAD:
         inner = diag[1:-1]
         p.add(inner, inner + math.degrees(off), "near_diagonal")
-    others = np.linspace(lo, hi, 9)
+    others = np.linspace(lo, hi, LIMIT_OTHERS)
     for limit, outward in ((lo, -1.0), (hi, 1.0)):
         for step in LIMIT_STEPS:
             b = np.full_like(others, limit + outward * step * BOUNDARY_TOL_DEG)
@@ -144,9 +156,15 @@ def _rows(case: str, cols: list[FloatArray], status: npt.NDArray[np.int8], tags:
     return out
 
 
-def generate(design: Design, count: int = DEFAULT_COUNT, seed: int = DEFAULT_SEED) -> list[str]:
+def generate(
+    design: Design,
+    count: int = DEFAULT_COUNT,
+    seed: int = DEFAULT_SEED,
+    grid: int = GRID_POINTS,
+    plane: int = PLANE_POINTS,
+) -> list[str]:
     """All lines of the file, header first."""
-    p = _poses(design, count, seed)
+    p = _poses(design, count, seed, grid)
     b1_deg, b2_deg = np.concatenate(p.b1), np.concatenate(p.b2)
     b1, b2 = np.radians(b1_deg), np.radians(b2_deg)
     status = beta_status(design, b1, b2)
@@ -161,7 +179,7 @@ def generate(design: Design, count: int = DEFAULT_COUNT, seed: int = DEFAULT_SEE
     raw = fk(design, b1, b2)
     tags = list(p.tags)
     xs, ys = [raw.x], [raw.y]
-    px, py = np.meshgrid(np.linspace(-1.1, 1.1, PLANE_POINTS) * 2 * design.mh, np.linspace(-0.5, 1.1, PLANE_POINTS) * 2 * design.mh)
+    px, py = np.meshgrid(np.linspace(-1.1, 1.1, plane) * 2 * design.mh, np.linspace(-0.5, 1.1, plane) * 2 * design.mh)
     xs.append(px.ravel())
     ys.append(py.ravel())
     tags += ["plane"] * px.size
@@ -194,22 +212,74 @@ def _cross_check(design: Design, lines: list[str]) -> None:
         raise AssertionError(f"reference vectors fail their own FK(IK) check: {err} mm > {limit} mm")
 
 
+def repo_root() -> Path:
+    """The work tree this package lives in (host/src/miura/refvectors.py -> the root)."""
+    return Path(__file__).resolve().parents[3]
+
+
+def firmware_sample(design: Design | None = None) -> str:
+    """The text of FIRMWARE_SAMPLE_REL: the sample's CSV inside a C++ raw string literal."""
+    design = design or load_design()
+    lines = generate(design, **FIRMWARE_SAMPLE)
+    _cross_check(design, lines)
+    args = " ".join(f"--{k} {v}" for k, v in FIRMWARE_SAMPLE.items())
+    head = [
+        "/* GENERATED by `python -m miura.refvectors --firmware-sample` (host/src/miura/refvectors.py,",
+        f" * format {FORMAT_VERSION}) for the packaged default design {design.name!r}, {args}.",
+        " * Do not edit: regenerate; the host test test_refvectors.py fails while this file is stale.",
+        f" * {len(lines) - 1} cases: the CSV format documented in refvectors.py, one case a line. */",
+        "#ifndef MIURA_REFVECTORS_SAMPLE_H",
+        "#define MIURA_REFVECTORS_SAMPLE_H",
+        "",
+        "static const char kRefVectorsCsv[] = R\"csv(" + lines[0],
+    ]
+    return "\n".join([*head, *lines[1:], ')csv";', "", "#endif /* MIURA_REFVECTORS_SAMPLE_H */", ""])
+
+
+def _firmware_sample_main(check: bool) -> int:
+    out = repo_root() / FIRMWARE_SAMPLE_REL
+    text = firmware_sample()
+    if check:
+        current = out.read_text(encoding="utf-8") if out.exists() else ""
+        if current == text:
+            return 0
+        diff = difflib.unified_diff(current.splitlines(), text.splitlines(), str(out), "generated", lineterm="", n=0)
+        sys.stderr.write("\n".join(list(diff)[:20]) + "\n")
+        sys.stderr.write(f"refvectors: {out} is stale; run `python -m miura.refvectors --firmware-sample`\n")
+        return 1
+    out.write_text(text, encoding="utf-8")
+    sys.stderr.write(f"refvectors: wrote {out}\n")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m miura.refvectors", description=__doc__.split("\n\n")[0])
-    ap.add_argument("--out", required=True, type=Path, help="CSV file to write ('-' for stdout)")
+    ap.add_argument("--out", type=Path, help="CSV file to write ('-' for stdout); required without --firmware-sample")
     ap.add_argument("--count", type=int, default=DEFAULT_COUNT, help=f"random poses in the folding box (default {DEFAULT_COUNT})")
     ap.add_argument("--seed", type=int, default=DEFAULT_SEED, help="seed of the random poses")
+    ap.add_argument("--grid", type=int, default=GRID_POINTS, help=f"grid points per axis of the folding box (default {GRID_POINTS})")
+    ap.add_argument("--plane", type=int, default=PLANE_POINTS, help=f"points per axis of the plane grid (default {PLANE_POINTS})")
+    ap.add_argument("--firmware-sample", action="store_true", help=f"write {FIRMWARE_SAMPLE_REL} (the firmware test's sample)")
+    ap.add_argument("--check", action="store_true", help="with --firmware-sample: exit 1 if the committed sample is stale")
     ap.add_argument("--design", metavar="FILE", help="design TOML (default: the packaged gripper design)")
     ap.add_argument("--json", action="store_true", help="print a JSON summary of what was written")
     args = ap.parse_args(argv)
+    if args.firmware_sample:
+        return _firmware_sample_main(args.check)
+    if args.check:
+        ap.error("--check needs --firmware-sample")
+    if args.out is None:
+        ap.error("--out is required")
     if args.count < 0:
         ap.error("--count must be >= 0")
+    if args.grid < 2 or args.plane < 2:
+        ap.error("--grid and --plane must be >= 2")
     try:
         design = load_design(args.design)
     except (DesignError, OSError) as exc:
         sys.stderr.write(f"refvectors: {exc}\n")
         return 2
-    lines = generate(design, args.count, args.seed)
+    lines = generate(design, args.count, args.seed, args.grid, args.plane)
     _cross_check(design, lines)
     text = "\n".join(lines) + "\n"
     if str(args.out) == "-":

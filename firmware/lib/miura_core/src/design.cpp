@@ -105,7 +105,7 @@ DesignError design_init(const DesignParams& p, Design* out) {
     d.beta_hi = p.beta_max + MIURA_BOUNDARY_TOL_QANG;
     d.theta_max = bend_range(d.theta_per_ds, p.beta_min, p.beta_max);
     d.theta_lim = bend_range(d.theta_per_ds, d.beta_lo, d.beta_hi);
-    if (d.theta_lim > 2 * FX_ARC_U_MAX) return DesignError::theta_max;
+    if (d.theta_lim > DESIGN_THETA_MAX_LIMIT) return DesignError::theta_max;
     *out = d;
     return DesignError::ok;
 }
@@ -149,7 +149,7 @@ const char* design_error_text(DesignError e) {
         case DesignError::beta_range: return "beta_min must be below beta_max";
         case DesignError::size: return "tube length 2*m*h must be in [1, 4096] mm";
         case DesignError::radius: return "outer radius r_d = (a0 - b0) / (2 sin(pi/n)) must be in [1, 4096] mm";
-        case DesignError::theta_max: return "bending range Theta_max exceeds 229 deg (firmware IK domain)";
+        case DesignError::theta_max: return MIURA_THETA_MAX_LIMIT_TEXT;  // the host's message too
     }
     return "unknown design error";
 }

@@ -5,14 +5,16 @@
 // Accepted designs (anything else is refused, naming the parameter):
 //   3 <= n <= 64, 1 <= m <= 1000
 //   0 < a0, b0, a1, b1 <= DESIGN_MAX_LENGTH (2048 mm)
-//   a0 + b0 = a1 + b1 within DESIGN_RECT_TOL (3 LSB of Q16.16 = 4.6e-5 mm: the rounding of four
-//     decimal inputs to Q16.16, so a design exact in decimal is never refused for its rounding)
+//   a0 + b0 = a1 + b1 within DESIGN_RECT_TOL (MIURA_RECT_TOL_Q16 = 3 LSB of Q16.16 = 4.6e-5 mm: the
+//     rounding of four decimal inputs to Q16.16, so a design exact in decimal is never refused for
+//     its rounding; the host checks its rounded designs with the same constant)
 //   e_in = a1 - b1 > 0 and e_out = a0 - b0 > e_in
 //   0 <= beta_min < beta_max <= pi
 //   2*m*h and r_d within [DESIGN_MIN_SIZE, DESIGN_MAX_SIZE] = [1 mm, 4096 mm], so that every
 //     length of the kinematics (up to 2mh + r_d * 4 rad < 32768 mm) stays inside Q16.16
-//   Theta_max (with the boundary tolerance) <= 2 * FX_ARC_U_MAX = 4 rad (229 deg), the domain of
-//     the u/sin(u) polynomial; a design that bends further is refused as "theta_max"
+//   Theta_max (with the boundary tolerance) <= MIURA_THETA_MAX_LIMIT_QANG (229 deg, host
+//     constants.THETA_MAX_LIMIT_DEG), inside 2 * FX_ARC_U_MAX = 4 rad, the domain of the u/sin(u)
+//     polynomial; a design that bends further is refused as "theta_max", as the host refuses it
 #ifndef MIURA_DESIGN_H
 #define MIURA_DESIGN_H
 
@@ -20,13 +22,16 @@
 
 #include "fixed.h"
 #include "fixmath.h"
+#include "model_constants_gen.h"
 
 namespace miura {
 
 constexpr q16_t DESIGN_MAX_LENGTH = 2048 * Q16_ONE;
 constexpr q16_t DESIGN_MIN_SIZE = Q16_ONE;
 constexpr q16_t DESIGN_MAX_SIZE = 4096 * Q16_ONE;
-constexpr q16_t DESIGN_RECT_TOL = 3;
+constexpr q16_t DESIGN_RECT_TOL = MIURA_RECT_TOL_Q16;
+constexpr qang_t DESIGN_THETA_MAX_LIMIT = MIURA_THETA_MAX_LIMIT_QANG;
+static_assert(DESIGN_THETA_MAX_LIMIT <= 2 * FX_ARC_U_MAX, "the u/sin(u) polynomial holds for |Theta| <= 4 rad");
 constexpr int32_t DESIGN_MAX_N = 64;
 constexpr int32_t DESIGN_MAX_M = 1000;
 
@@ -80,7 +85,7 @@ enum class DesignError : uint8_t {
     beta_range,     // beta_min >= beta_max
     size,           // 2 m h outside [1, 4096] mm
     radius,         // r_d outside [1, 4096] mm
-    theta_max,      // bends beyond 4 rad
+    theta_max,      // bends beyond DESIGN_THETA_MAX_LIMIT (229 deg)
 };
 
 // Validates p and derives the design; *out is untouched unless the result is ok.

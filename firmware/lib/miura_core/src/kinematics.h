@@ -8,9 +8,11 @@
 // outputs are left untouched. The origin and the negative y axis are unreachable.
 //
 // Accuracy, default design (tools/bench/ik_accuracy, 122,657 reachable targets of the host's
-// float64 reference vectors): beta within 2.8e-5 deg of the reference at the requested target
-// (1.9e-6 deg of the host's IK at the Q16.16-rounded target the firmware receives), tip within
-// 2.0e-5 mm, no disagreement about reachability. Cost on a Cortex-M3: 662 instructions mean,
+// float64 reference vectors, on the design as both sides hold it: the host rounds every design
+// to these fixed-point formats, miura.model.quantize): beta within 2.8e-5 deg of the reference at
+// the requested target (1.9e-6 deg of the host's IK at the Q16.16-rounded target the firmware
+// receives), tip within 2.0e-5 mm, no disagreement about reachability on any of 248,289 cases
+// (200 IK boundary probes among them); test_kinematics checks a sample of the same vectors. Cost on a Cortex-M3: 662 instructions mean,
 // 792 max (tools/bench/ik_cost). Lengths are normalised to the design (Design::len_shift) so S_i carries ~2 LSB of Q1.30 error
 // for every design size; beta = 2 asin(S) amplifies that by 2/cos(beta/2), which only matters for
 // folding ranges reaching toward 180 deg (resolution 2 sqrt(2^-29) = 8.6e-5 rad at beta = pi).
@@ -21,6 +23,7 @@
 
 #include "design.h"
 #include "fixed.h"
+#include "model_constants_gen.h"
 
 namespace miura {
 
@@ -28,20 +31,23 @@ namespace miura {
 // beta = pi), taken as 0 or 1; beyond it the side-length limit is crossed.
 constexpr int32_t KIN_S_TOL = 4;
 
+// Built from the generated MIURA_IK_STATUSES(X) (host miura.model.kinematics.IkStatus), so that
+// names and codes cannot drift from the host's: ok, origin ((0, 0)), behind_base (x = 0, y < 0:
+// Theta would be 2 pi), theta_max (|Theta| beyond what the folding range allows), s1_below_0,
+// s1_above_1, s2_below_0, s2_above_1, beta1_below_min, beta1_above_max, beta2_below_min,
+// beta2_above_max. ik_status_text's switch has no default, so -Wswitch (an error here) catches a
+// status without a text.
 enum class IkStatus : uint8_t {
-    ok,
-    origin,       // (0, 0)
-    behind_base,  // x = 0, y < 0: Theta would be 2 pi
-    theta_max,    // |Theta| beyond what the folding range allows
-    s1_below_0,
-    s1_above_1,
-    s2_below_0,
-    s2_above_1,
-    beta1_below_min,
-    beta1_above_max,
-    beta2_below_min,
-    beta2_above_max,
+#define MIURA_IK_STATUS_ENUMERATOR(name, code) name = code,
+    MIURA_IK_STATUSES(MIURA_IK_STATUS_ENUMERATOR)
+#undef MIURA_IK_STATUS_ENUMERATOR
 };
+
+// How many statuses there are; their codes are 0 .. IK_STATUS_COUNT - 1.
+#define MIURA_IK_STATUS_ONE(name, code) +1
+constexpr int IK_STATUS_COUNT = 0 MIURA_IK_STATUSES(MIURA_IK_STATUS_ONE);
+#undef MIURA_IK_STATUS_ONE
+static_assert(static_cast<int>(IkStatus::beta2_above_max) == IK_STATUS_COUNT - 1, "IkStatus codes are 0 .. count - 1");
 
 // Short English text for an IkStatus ("ok", "beta1 below beta_min", ...); never null.
 const char* ik_status_text(IkStatus s);

@@ -9,6 +9,9 @@
 #define MIURA_PROTO_MAJOR                        1  /* protocol major version */
 #define MIURA_BOUNDARY_TOL_QANG                  469  /* 0.0001 deg = 1.7453292519943296e-06 rad */
 #define MIURA_LENGTH_LIMIT_Q16                   655360000  /* 10000.0 mm */
+#define MIURA_RECT_TOL_Q16                       3  /* a0 + b0 = a1 + b1 to this many LSB */
+#define MIURA_THETA_MAX_LIMIT_QANG               1072883901  /* 229.000000040351 deg = 3.9968039877712727 rad */
+#define MIURA_THETA_MAX_LIMIT_TEXT               "bending range Theta_max exceeds 229 deg (firmware IK domain)"  /* design refused as beta_max: Theta_lim > THETA_MAX_LIMIT */
 #define MIURA_BETA_ARG_MIN_QANG                  0  /* 0.0 deg = 0.0 rad */
 #define MIURA_BETA_ARG_MAX_QANG                  843314857  /* 180.0 deg = 3.141592653589793 rad */
 
@@ -41,11 +44,11 @@
 #define MIURA_DEFAULT_M                          8  /* unit rows along the axis */
 #define MIURA_DEFAULT_A0_Q16                     3358720  /* 51.25 mm */
 #define MIURA_DEFAULT_B0_Q16                     573440  /* 8.75 mm */
-#define MIURA_DEFAULT_A1_Q16                     2791162  /* 42.589745962 mm */
-#define MIURA_DEFAULT_B1_Q16                     1140998  /* 17.410254038 mm */
-#define MIURA_DEFAULT_BETA_MIN_QANG              23425413  /* 5.0 deg = 0.08726646259971647 rad */
-#define MIURA_DEFAULT_BETA_MAX_QANG              562209904  /* 119.99999999999999 deg = 2.0943951023931953 rad */
-#define MIURA_DEFAULT_BETA_REST_QANG             281104952  /* 59.99999999999999 deg = 1.0471975511965976 rad */
+#define MIURA_DEFAULT_A1_Q16                     2791162  /* 42.589752197265625 mm */
+#define MIURA_DEFAULT_B1_Q16                     1140998  /* 17.410247802734375 mm */
+#define MIURA_DEFAULT_BETA_MIN_QANG              23425413  /* 5.000000067989872 deg = 0.0872664637863636 rad */
+#define MIURA_DEFAULT_BETA_MAX_QANG              562209904  /* 119.99999992420963 deg = 2.094395101070404 rad */
+#define MIURA_DEFAULT_BETA_REST_QANG             281104952  /* 59.999999962104816 deg = 1.047197550535202 rad */
 #define MIURA_DEFAULT_PULLEY_Q16                 3145728  /* 48.0 mm */
 #define MIURA_DEFAULT_BASE_RADIUS_Q16            3932160  /* 60.0 mm */
 #define MIURA_DEFAULT_SEGMENTS                   3  /* segments (fingers) */
@@ -53,18 +56,18 @@
 #define MIURA_DEFAULT_ROUTING                    MIURA_ROUTING_ANTAGONISTIC  /* antagonistic */
 #define MIURA_DEFAULT_SERVO_BUS                  MIURA_SERVO_BUS_ZP  /* zp */
 /* derived (model.md s.1, s.4), for tests and static checks */
-#define MIURA_DEFAULT_H_Q16                      983040  /* 15.00000000026953 mm */
-#define MIURA_DEFAULT_MH_Q16                     7864320  /* 120.00000000215624 mm */
+#define MIURA_DEFAULT_H_Q16                      983039  /* 14.99998920047267 mm */
+#define MIURA_DEFAULT_MH_Q16                     7864314  /* 119.99991360378137 mm */
 #define MIURA_DEFAULT_R_D_Q16                    2785280  /* 42.50000000000001 mm */
-#define MIURA_DEFAULT_THETA_MAX_QANG             623330637  /* 133.04581775386714 deg = 2.3220875758133084 rad */
-#define MIURA_DEFAULT_THETA_LIMIT_QANG           623331629  /* 133.04602938415366 deg = 2.3220912694586047 rad */
+#define MIURA_DEFAULT_THETA_MAX_QANG             623330188  /* 133.04572181328686 deg = 2.322085901334296 rad */
+#define MIURA_DEFAULT_THETA_LIMIT_QANG           623331179  /* 133.04593344342103 deg = 2.322089594976934 rad */
 /* IK refuses |Theta| > THETA_LIMIT first: THETA_MAX widened by the boundary tolerance */
 #define MIURA_DEFAULT_SERVO_COUNT                3  /* servos of the layout below */
 /* X(seg, side, id, zero_qang, sign, min_qang, max_qang); side 0 = one-servo finger */
 #define MIURA_DEFAULT_SERVOS(X) \
-    X(0, 0, 1, 0, 1, -632486142, 632486142) /* id 1: seg 0 side 0, zero 0.0 deg, sign +1, range [-135.0, 135.0] deg */ \
-    X(1, 0, 2, 0, 1, -632486142, 632486142) /* id 2: seg 1 side 0, zero 0.0 deg, sign +1, range [-135.0, 135.0] deg */ \
-    X(2, 0, 3, 0, 1, -632486142, 632486142) /* id 3: seg 2 side 0, zero 0.0 deg, sign +1, range [-135.0, 135.0] deg */ \
+    X(0, 0, 1, 0, 1, -632486142, 632486142) /* id 1: seg 0 side 0, zero 0.0 deg, sign +1, range [-134.99999991473584, 134.99999991473584] deg */ \
+    X(1, 0, 2, 0, 1, -632486142, 632486142) /* id 2: seg 1 side 0, zero 0.0 deg, sign +1, range [-134.99999991473584, 134.99999991473584] deg */ \
+    X(2, 0, 3, 0, 1, -632486142, 632486142) /* id 3: seg 2 side 0, zero 0.0 deg, sign +1, range [-134.99999991473584, 134.99999991473584] deg */ \
     /* end */
 
 /* continuum design 'prototype-continuum' (designs/continuum.toml) */
@@ -72,11 +75,11 @@
 #define MIURA_CONTINUUM_M                        8  /* unit rows along the axis */
 #define MIURA_CONTINUUM_A0_Q16                   3358720  /* 51.25 mm */
 #define MIURA_CONTINUUM_B0_Q16                   573440  /* 8.75 mm */
-#define MIURA_CONTINUUM_A1_Q16                   2791162  /* 42.589745962 mm */
-#define MIURA_CONTINUUM_B1_Q16                   1140998  /* 17.410254038 mm */
-#define MIURA_CONTINUUM_BETA_MIN_QANG            23425413  /* 5.0 deg = 0.08726646259971647 rad */
-#define MIURA_CONTINUUM_BETA_MAX_QANG            562209904  /* 119.99999999999999 deg = 2.0943951023931953 rad */
-#define MIURA_CONTINUUM_BETA_REST_QANG           281104952  /* 59.99999999999999 deg = 1.0471975511965976 rad */
+#define MIURA_CONTINUUM_A1_Q16                   2791162  /* 42.589752197265625 mm */
+#define MIURA_CONTINUUM_B1_Q16                   1140998  /* 17.410247802734375 mm */
+#define MIURA_CONTINUUM_BETA_MIN_QANG            23425413  /* 5.000000067989872 deg = 0.0872664637863636 rad */
+#define MIURA_CONTINUUM_BETA_MAX_QANG            562209904  /* 119.99999992420963 deg = 2.094395101070404 rad */
+#define MIURA_CONTINUUM_BETA_REST_QANG           281104952  /* 59.999999962104816 deg = 1.047197550535202 rad */
 #define MIURA_CONTINUUM_PULLEY_Q16               3145728  /* 48.0 mm */
 #define MIURA_CONTINUUM_BASE_RADIUS_Q16          0  /* 0.0 mm */
 #define MIURA_CONTINUUM_SEGMENTS                 1  /* segments (fingers) */
@@ -84,17 +87,17 @@
 #define MIURA_CONTINUUM_ROUTING                  MIURA_ROUTING_ANTAGONISTIC  /* antagonistic */
 #define MIURA_CONTINUUM_SERVO_BUS                MIURA_SERVO_BUS_ZP  /* zp */
 /* derived (model.md s.1, s.4), for tests and static checks */
-#define MIURA_CONTINUUM_H_Q16                    983040  /* 15.00000000026953 mm */
-#define MIURA_CONTINUUM_MH_Q16                   7864320  /* 120.00000000215624 mm */
+#define MIURA_CONTINUUM_H_Q16                    983039  /* 14.99998920047267 mm */
+#define MIURA_CONTINUUM_MH_Q16                   7864314  /* 119.99991360378137 mm */
 #define MIURA_CONTINUUM_R_D_Q16                  2785280  /* 42.50000000000001 mm */
-#define MIURA_CONTINUUM_THETA_MAX_QANG           623330637  /* 133.04581775386714 deg = 2.3220875758133084 rad */
-#define MIURA_CONTINUUM_THETA_LIMIT_QANG         623331629  /* 133.04602938415366 deg = 2.3220912694586047 rad */
+#define MIURA_CONTINUUM_THETA_MAX_QANG           623330188  /* 133.04572181328686 deg = 2.322085901334296 rad */
+#define MIURA_CONTINUUM_THETA_LIMIT_QANG         623331179  /* 133.04593344342103 deg = 2.322089594976934 rad */
 /* IK refuses |Theta| > THETA_LIMIT first: THETA_MAX widened by the boundary tolerance */
 #define MIURA_CONTINUUM_SERVO_COUNT              2  /* servos of the layout below */
 /* X(seg, side, id, zero_qang, sign, min_qang, max_qang); side 0 = one-servo finger */
 #define MIURA_CONTINUUM_SERVOS(X) \
-    X(0, 1, 1, 0, 1, -632486142, 632486142) /* id 1: seg 0 side 1, zero 0.0 deg, sign +1, range [-135.0, 135.0] deg */ \
-    X(0, 2, 2, 0, -1, -632486142, 632486142) /* id 2: seg 0 side 2, zero 0.0 deg, sign -1, range [-135.0, 135.0] deg */ \
+    X(0, 1, 1, 0, 1, -632486142, 632486142) /* id 1: seg 0 side 1, zero 0.0 deg, sign +1, range [-134.99999991473584, 134.99999991473584] deg */ \
+    X(0, 2, 2, 0, -1, -632486142, 632486142) /* id 2: seg 0 side 2, zero 0.0 deg, sign -1, range [-134.99999991473584, 134.99999991473584] deg */ \
     /* end */
 
 #endif /* MIURA_MODEL_CONSTANTS_GEN_H */

@@ -41,20 +41,46 @@ const char* servo_field_name(int i, const char* field) {
     return buf;
 }
 
+// The generated header numbers its enums its own way; map them by name.
+RigKind rig_kind_of(int gen) { return gen == MIURA_RIG_KIND_CONTINUUM ? RigKind::continuum : RigKind::gripper; }
+Routing routing_of(int gen) { return gen == MIURA_ROUTING_SINGLE ? Routing::single : Routing::antagonistic; }
+BusKind bus_of(int gen) { return gen == MIURA_SERVO_BUS_STS ? BusKind::sts : BusKind::zp; }
+
 }  // namespace
 
 void config_defaults(Config* c, RigKind kind) {
     Config d{};
-    d.design = design_default_params();
     d.kind = kind;
-    d.pulley_r = MIURA_DEFAULT_PULLEY_Q16;
-    d.base_radius = kind == RigKind::gripper ? MIURA_DEFAULT_BASE_RADIUS_Q16 : 0;
-    d.routing = Routing::antagonistic;
-    d.beta_rest = MIURA_DEFAULT_BETA_REST_QANG;
-    d.bus = BusKind::zp;
-    d.bus_baud = 115200;
+    // Rig and servo layout of designs/gripper.toml or designs/continuum.toml, as generated.
+#define MIURA_X_SERVO(seg_, side_, id_, zero_, sign_, min_, max_)                                  \
+    if (d.nservo < MIURA_MAX_SERVO)                                                               \
+        d.servo[d.nservo++] = ServoConfig{id_, seg_, side_, sign_, zero_, min_, max_};
+    if (kind == RigKind::continuum) {
+        d.design = DesignParams{MIURA_CONTINUUM_N, MIURA_CONTINUUM_M, MIURA_CONTINUUM_A0_Q16, MIURA_CONTINUUM_B0_Q16,
+                                MIURA_CONTINUUM_A1_Q16, MIURA_CONTINUUM_B1_Q16, MIURA_CONTINUUM_BETA_MIN_QANG,
+                                MIURA_CONTINUUM_BETA_MAX_QANG};
+        d.nseg = MIURA_CONTINUUM_SEGMENTS;
+        d.pulley_r = MIURA_CONTINUUM_PULLEY_Q16;
+        d.base_radius = MIURA_CONTINUUM_BASE_RADIUS_Q16;
+        d.routing = routing_of(MIURA_CONTINUUM_ROUTING);
+        d.beta_rest = MIURA_CONTINUUM_BETA_REST_QANG;
+        d.bus = bus_of(MIURA_CONTINUUM_SERVO_BUS);
+        MIURA_CONTINUUM_SERVOS(MIURA_X_SERVO)
+    } else {
+        d.design = design_default_params();
+        d.nseg = MIURA_DEFAULT_SEGMENTS;
+        d.pulley_r = MIURA_DEFAULT_PULLEY_Q16;
+        d.base_radius = MIURA_DEFAULT_BASE_RADIUS_Q16;
+        d.routing = routing_of(MIURA_DEFAULT_ROUTING);
+        d.beta_rest = MIURA_DEFAULT_BETA_REST_QANG;
+        d.bus = bus_of(MIURA_DEFAULT_SERVO_BUS);
+        MIURA_DEFAULT_SERVOS(MIURA_X_SERVO)
+    }
+#undef MIURA_X_SERVO
+    // Controller tunables (ours, not the model's).
+    d.bus_baud = d.bus == BusKind::zp ? 115200 : 1000000;
     d.bus_echo = false;
-    d.reply_timeout_us = 10000;  // ZP hosts wait about 8 ms for a reply
+    d.reply_timeout_us = d.bus == BusKind::zp ? 10000 : 2000;  // ZP hosts wait about 8 ms
     d.retries = 1;
     d.loop_hz = 100;
     d.vel_max = deg_q(60);
@@ -66,24 +92,10 @@ void config_defaults(Config* c, RigKind kind) {
     d.grasp_ms = 10000;
     d.watchdog_ms = 1000;
     d.telemetry_ms = 0;
-    // Default layouts: ids from 1 in segment order, zeros at the servo's centre, the full
-    // range of the bus family; a two-servo segment's second servo winds the other way
-    // (designs/*.toml).
-    qang_t lo = 0, hi = 0;
-    servo_range(d.bus, &lo, &hi);
-    if (kind == RigKind::gripper) {
-        d.nseg = MIURA_MAX_SEG;
-        d.nservo = MIURA_MAX_SEG;
-        for (uint8_t i = 0; i < d.nservo; ++i)
-            d.servo[i] = ServoConfig{static_cast<uint8_t>(i + 1), i, 0, 1, 0, lo, hi};
-    } else {
-        d.nseg = 1;
-        d.nservo = 2;
-        d.servo[0] = ServoConfig{1, 0, 1, 1, 0, lo, hi};
-        d.servo[1] = ServoConfig{2, 0, 2, -1, 0, lo, hi};
-    }
     *c = d;
 }
+
+RigKind config_default_kind() { return rig_kind_of(MIURA_DEFAULT_RIG_KIND); }
 
 bool config_validate(const Config& c, const char** bad_field) {
     const char* bad = nullptr;

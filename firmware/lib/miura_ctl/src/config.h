@@ -69,6 +69,9 @@ struct Config {
 // Fills *c with the defaults of the given rig kind from model_constants_gen.h.
 void config_defaults(Config* c, RigKind kind);
 
+// The rig kind of the default design (gripper.toml): what a blank EEPROM starts as.
+RigKind config_default_kind();
+
 // True when c is usable. Otherwise false, and *bad_field (when not null) names the first
 // offending field the way the protocol spells it ("loop_hz", "servo[1].q_max", ...). A servo
 // field's name lives in a static buffer until the next failing call.

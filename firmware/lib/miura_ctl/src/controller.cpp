@@ -43,7 +43,7 @@ bool Controller::begin(Clock& clock, HalfDuplex& bus, Storage& storage, EventSin
     if (r == SettingsLoad::ok && apply_config(c, true) == Err::ok) {
         defaulted_ = false;
     } else {
-        config_defaults(&c, RigKind::gripper);
+        config_defaults(&c, config_default_kind());
         if (apply_config(c, true) != Err::ok) return false;
         defaulted_ = true;
     }
@@ -172,16 +172,7 @@ void Controller::tick(uint32_t now_ms) {
             break;
         }
     }
-    if (safety_.safety_watchdog(now_ms, cfg_.watchdog_ms)) {
-        grasp_.grasp_abort();
-        hold_all();
-        Event e{};
-        e.kind = EventKind::fault;
-        e.fault = FaultReason::watchdog;
-        e.servo_id = kNoServo;
-        e.seg = -1;
-        events_->emit(e);
-    }
+    if (safety_.safety_watchdog_due(now_ms, cfg_.watchdog_ms)) trip(FaultReason::watchdog, kNoServo);
     // Fixed-rate servo loop. A late tick runs once and re-phases: catching up in a burst
     // would step the trajectories faster than their limits allow.
     if (static_cast<int32_t>(now_us - next_step_us_) >= 0) {

@@ -6,7 +6,20 @@ radians inside the dataclass; the TOML files give them in degrees.
 
 Geometry-only designs: ``servos=()`` is accepted (the servo checks then have nothing to check),
 so that sensitivity studies can vary m, h or r_d without a servo layout that no longer covers
-the new tendon travel. TOML files must always list their servos.
+the new tendon travel. Such a design cannot be configured on a controller, so the controller's
+bending-range limit (constants.THETA_MAX_LIMIT_DEG, the firmware's DesignError::theta_max) is
+checked only for designs with servos: workspace studies may bend beyond it (even beyond a full
+turn). TOML files must always list their servos.
+
+Every design is held as the controller holds it: construction rounds each length (a0, b0, a1, b1,
+base_radius, pulley_radius) to the nearest 1/65536 mm and each angle (beta_min, beta_max,
+beta_rest, the servos' zero/min/max) to the nearest 2^-28 rad, ties away from zero, exactly as the
+firmware's decimal parser rounds the same numbers (model/quantize.py, the one place this happens;
+design files are read with exact decimals for it). Why: reachability at the folding limits is
+decided with a tolerance of 1e-4 deg on both sides (model.md s.4), and the unrounded default design
+(a1 = 42.589745962 mm) differs from the firmware's by up to 7.6e-6 mm in a1, b1, which moves m*h by
+~1e-4 mm and beta near 120 deg by about two tolerances. On the same rounded design the two differ
+only by the firmware's arithmetic (~1e-6 deg). So the default's h is 14.99998920 mm, not 15 mm.
 """
 
 from __future__ import annotations
@@ -15,6 +28,7 @@ import dataclasses
 import math
 import tomllib
 from dataclasses import dataclass
+from decimal import Decimal
 from importlib import resources
 from pathlib import Path
 from typing import Any, overload
@@ -22,11 +36,14 @@ from typing import Any, overload
 import numpy as np
 import numpy.typing as npt
 
-from miura.model import tendon
+from miura.constants import BOUNDARY_TOL_RAD, RECTANGLE_TOL_Q16, THETA_MAX_LIMIT_DEG, THETA_MAX_LIMIT_TEXT
+from miura.model import quantize, tendon
 
-# a0 + b0 = a1 + b1 (the unit is a rectangle) is checked to this many mm: far below any
-# fabrication tolerance, far above the float64 rounding of decimal inputs of a few digits.
-RECTANGLE_TOL_MM = 1e-6
+# a0 + b0 = a1 + b1 (the unit is a rectangle) is checked on the rounded lengths, to the firmware's
+# tolerance (constants.RECTANGLE_TOL_Q16 LSB of Q16.16).
+RECTANGLE_TOL_MM = RECTANGLE_TOL_Q16 / quantize.Q16_ONE
+# The bending-range limit as the firmware compares it (rounded to Q3.28), in rad.
+THETA_MAX_LIMIT_RAD = quantize.angle_of_deg(THETA_MAX_LIMIT_DEG)
 
 KINDS = ("gripper", "continuum")
 ROUTINGS = ("antagonistic", "single")
@@ -66,6 +83,11 @@ def _require_positive(param: str, value: object, unit: str = "mm") -> float:
     return v
 
 
+def _set(obj: object, name: str, value: float) -> None:
+    """Stores the rounded value in a frozen dataclass during its own validation."""
+    object.__setattr__(obj, name, value)
+
+
 def _require_choice(param: str, value: object, choices: tuple[str, ...]) -> str:
     if not isinstance(value, str) or value not in choices:
         raise DesignError(param, f"must be one of {', '.join(choices)}; got {value!r}")
@@ -88,14 +110,18 @@ class Crease:
             raise DesignError("n", f"the tube needs at least 3 units around it, got n = {self.n}")
         if _require_int("m", self.m) < 1:
             raise DesignError("m", f"the tube needs at least 1 unit row, got m = {self.m}")
+        raw = {}
         for name in ("a0", "b0", "a1", "b1"):
-            _require_positive(name, getattr(self, name))
-        outer, centre = self.a0 + self.b0, self.a1 + self.b1
-        if abs(outer - centre) > RECTANGLE_TOL_MM:
+            given = _require_positive(name, getattr(self, name))
+            raw[name] = quantize.q16_raw(given)
+            if raw[name] <= 0:
+                raise DesignError(name, f"{given!r} mm rounds to 0 at the controller's 1/65536 mm")
+            _set(self, name, raw[name] / quantize.Q16_ONE)
+        if abs(raw["a0"] + raw["b0"] - raw["a1"] - raw["b1"]) > RECTANGLE_TOL_Q16:
             raise DesignError(
                 "b1",
-                f"the unit must be a rectangle: a0 + b0 = {outer!r} mm but a1 + b1 = {centre!r} mm "
-                f"(tolerance {RECTANGLE_TOL_MM} mm)",
+                f"the unit must be a rectangle: a0 + b0 = {self.a0 + self.b0!r} mm but a1 + b1 = "
+                f"{self.a1 + self.b1!r} mm (tolerance {RECTANGLE_TOL_MM} mm)",
             )
         e_out, e_in = self.a0 - self.b0, self.a1 - self.b1
         if e_in <= 0.0:
@@ -131,11 +157,14 @@ class ServoSpec:
             raise DesignError("id", f"must be in 0..{SERVO_ID_MAX}, got {self.id}")
         if _require_int("sign", self.sign) not in (-1, 1):
             raise DesignError("sign", f"must be +1 or -1, got {self.sign}")
-        lo = _require_real("min_deg", self.min_deg)
-        hi = _require_real("max_deg", self.max_deg)
+        lo = quantize.angle_deg(_require_real("min_deg", self.min_deg))
+        hi = quantize.angle_deg(_require_real("max_deg", self.max_deg))
+        _set(self, "min_deg", lo)
+        _set(self, "max_deg", hi)
         if lo >= hi:
             raise DesignError("max_deg", f"servo {self.id}: max_deg {hi!r} must exceed min_deg {lo!r}")
-        q0 = _require_real("zero_deg", self.zero_deg)
+        q0 = quantize.angle_deg(_require_real("zero_deg", self.zero_deg))
+        _set(self, "zero_deg", q0)
         if not lo <= q0 <= hi:
             raise DesignError(
                 "zero_deg", f"servo {self.id}: zero_deg {q0!r} lies outside its range [{lo!r}, {hi!r}]"
@@ -164,8 +193,10 @@ class Design:
             raise DesignError("name", "must be a non-empty string")
         if not isinstance(self.crease, Crease):
             raise DesignError("crease", f"must be a Crease, got {type(self.crease).__name__}")
-        lo = _require_real("beta_min", self.beta_min)
-        hi = _require_real("beta_max", self.beta_max)
+        lo = quantize.angle(_require_real("beta_min", self.beta_min))
+        hi = quantize.angle(_require_real("beta_max", self.beta_max))
+        _set(self, "beta_min", lo)
+        _set(self, "beta_max", hi)
         if not 0.0 < lo < math.pi:
             raise DesignError("beta_min", f"must lie in (0, 180) deg, got {math.degrees(lo)!r} deg")
         if not 0.0 < hi < math.pi:
@@ -179,13 +210,18 @@ class Design:
         _require_choice("kind", self.kind, KINDS)
         if _require_int("segments", self.segments) < 1:
             raise DesignError("segments", f"must be >= 1, got {self.segments}")
-        br = _require_real("base_radius", self.base_radius)
+        br = quantize.length(_require_real("base_radius", self.base_radius))
+        _set(self, "base_radius", br)
         if br < 0.0 or (self.kind == "gripper" and br == 0.0):
             raise DesignError("base_radius", f"must be positive for a gripper, >= 0 otherwise; got {br!r}")
-        _require_positive("pulley_radius", self.pulley_radius)
+        rp = quantize.length(_require_positive("pulley_radius", self.pulley_radius))
+        if rp <= 0.0:
+            raise DesignError("pulley_radius", f"{self.pulley_radius!r} mm rounds to 0 at the controller's 1/65536 mm")
+        _set(self, "pulley_radius", rp)
         _require_choice("servo_bus", self.servo_bus, SERVO_BUSES)
         _require_choice("routing", self.routing, ROUTINGS)
-        rest = _require_real("beta_rest", self.beta_rest)
+        rest = quantize.angle(_require_real("beta_rest", self.beta_rest))
+        _set(self, "beta_rest", rest)
         if not lo <= rest <= hi:
             raise DesignError(
                 "beta_rest",
@@ -206,6 +242,13 @@ class Design:
             raise DesignError("servos", "must be a tuple of ServoSpec")
         if not self.servos:
             return
+        # A design with servos is one a controller can run: its IK's domain bounds the bending range.
+        if self.theta_lim > THETA_MAX_LIMIT_RAD:
+            raise DesignError(
+                "beta_max",
+                f"{THETA_MAX_LIMIT_TEXT}: Theta_max = {math.degrees(self.theta_max):.6g} deg "
+                f"({math.degrees(self.theta_lim):.6g} deg with the boundary tolerance)",
+            )
         ids = [s.id for s in self.servos]
         dup = sorted({i for i in ids if ids.count(i) > 1})
         if dup:
@@ -278,6 +321,13 @@ class Design:
         """Largest |Theta| (rad): the pose beta1 = beta_min, beta2 = beta_max."""
         return self.mh * (math.sin(self.beta_max / 2.0) - math.sin(self.beta_min / 2.0)) / self.r_d
 
+    @property
+    def theta_lim(self) -> float:
+        """|Theta| above which IK refuses first: Theta of the tolerance-widened extreme pose."""
+        lo = max(self.beta_min - BOUNDARY_TOL_RAD, 0.0)
+        hi = min(self.beta_max + BOUNDARY_TOL_RAD, math.pi)
+        return self.mh * (math.sin(hi / 2.0) - math.sin(lo / 2.0)) / self.r_d
+
     @overload
     def tube_length(self, beta: float) -> float: ...
 
@@ -333,6 +383,23 @@ _SCHEMA: dict[str, dict[str, str]] = {
     "finger": {"routing": "routing", "beta_rest_deg": "beta_rest"},
 }
 _SERVO_KEYS = tuple(f.name for f in dataclasses.fields(ServoSpec))
+# Real-valued keys, by how the controller rounds them (everything else is an int or a string).
+_LENGTH_FIELDS = ("a0", "b0", "a1", "b1", "base_radius", "pulley_radius")
+_SERVO_DEG_KEYS = ("zero_deg", "min_deg", "max_deg")
+
+
+def _from_toml(field: str, value: object, deg_to_rad: bool = False) -> Any:
+    """A TOML value for a field; exact Decimals of lengths and angles are rounded here, from the
+    literal, as the firmware rounds it. Anything else is left for the field's validation."""
+    if isinstance(value, Decimal):
+        if not value.is_finite() or field not in (*_LENGTH_FIELDS, *_SERVO_DEG_KEYS, "beta_min", "beta_max", "beta_rest"):
+            return float(value)
+        if field in _LENGTH_FIELDS:
+            return quantize.length(value)
+        return quantize.angle_of_deg(value) if deg_to_rad else quantize.angle_deg(value)
+    if deg_to_rad:
+        return math.radians(_require_real(field, value))
+    return value
 
 
 def _section(doc: dict[str, Any], name: str) -> dict[str, Any]:
@@ -350,7 +417,10 @@ def _section(doc: dict[str, Any], name: str) -> dict[str, Any]:
 
 
 def design_from_dict(doc: dict[str, Any]) -> Design:
-    """Build a Design from a parsed TOML document (the layout of designs/*.toml)."""
+    """Build a Design from a parsed TOML document (the layout of designs/*.toml).
+
+    Reals may be floats or, as load_design parses them, exact Decimals (rounded from the literal).
+    """
     top = set(doc) - {"name", "servo", *_SCHEMA}
     if top:
         raise DesignError(sorted(top)[0], "unknown top-level key")
@@ -358,10 +428,7 @@ def design_from_dict(doc: dict[str, Any]) -> Design:
     for name, keys in _SCHEMA.items():
         sec = _section(doc, name)
         for key, field in keys.items():
-            value = sec[key]
-            if key.endswith("_deg"):
-                value = math.radians(_require_real(field, value))
-            fields[field] = value
+            fields[field] = _from_toml(field, sec[key], deg_to_rad=key.endswith("_deg"))
     raw_servos = doc.get("servo")
     if not isinstance(raw_servos, list) or not raw_servos:
         raise DesignError("servo", "a design file must list its servos as [[servo]] tables")
@@ -375,7 +442,7 @@ def design_from_dict(doc: dict[str, Any]) -> Design:
         missing = [k for k in _SERVO_KEYS if k not in entry]
         if missing:
             raise DesignError(f"servo.{missing[0]}", "missing key in [[servo]]")
-        servos.append(ServoSpec(**entry))
+        servos.append(ServoSpec(**{k: _from_toml(k, v) for k, v in entry.items()}))
     crease = Crease(**{k: fields.pop(k) for k in _SCHEMA["crease"]})
     return Design(crease=crease, servos=tuple(servos), **fields)
 
@@ -397,7 +464,7 @@ def load_design(path: str | Path | None = None, kind: str = "gripper") -> Design
     else:
         text = Path(path).read_text(encoding="utf-8")
     try:
-        doc = tomllib.loads(text)
+        doc = tomllib.loads(text, parse_float=Decimal)
     except tomllib.TOMLDecodeError as exc:
         raise DesignError("toml", f"{path or kind}: {exc}") from exc
     return design_from_dict(doc)

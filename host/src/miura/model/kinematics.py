@@ -152,10 +152,11 @@ def fk(design: Design, beta1: float | FloatArray, beta2: float | FloatArray) -> 
 
 
 def theta_limit(design: Design) -> float:
-    """|Theta| above which IK refuses first: Theta of the tolerance-widened extreme pose."""
-    lo = max(design.beta_min - BOUNDARY_TOL_RAD, 0.0)
-    hi = min(design.beta_max + BOUNDARY_TOL_RAD, math.pi)
-    return design.mh * (math.sin(hi / 2.0) - math.sin(lo / 2.0)) / design.r_d
+    """|Theta| above which IK refuses first: Theta of the tolerance-widened extreme pose.
+
+    Design.theta_lim, where design validation also bounds it (constants.THETA_MAX_LIMIT_DEG).
+    """
+    return design.theta_lim
 
 
 class IkSolution(NamedTuple):

@@ -28,11 +28,14 @@ void Safety::safety_clear(uint32_t now_ms) {
 
 void Safety::safety_feed(uint32_t now_ms) { fed_ms_ = now_ms; }
 
-bool Safety::safety_watchdog(uint32_t now_ms, uint16_t ms) {
+bool Safety::safety_watchdog_due(uint32_t now_ms, uint16_t ms) const {
     if (ms == 0 || !enabled_ || fault_ != FaultReason::none) return false;
     // Unsigned difference: correct across the 49-day wrap of the ms counter.
-    if (now_ms - fed_ms_ <= ms) return false;
-    return safety_trip(FaultReason::watchdog);
+    return now_ms - fed_ms_ > ms;
+}
+
+bool Safety::safety_watchdog(uint32_t now_ms, uint16_t ms) {
+    return safety_watchdog_due(now_ms, ms) && safety_trip(FaultReason::watchdog);
 }
 
 Err Safety::safety_motion_allowed() const {

@@ -20,6 +20,8 @@ public:
     bool safety_trip(FaultReason reason);
     void safety_clear(uint32_t now_ms);
     void safety_feed(uint32_t now_ms);
+    // Whether the watchdog has run out (armed: enabled, not faulted, ms != 0).
+    bool safety_watchdog_due(uint32_t now_ms, uint16_t ms) const;
     // True once, when the watchdog runs out now (and latches the fault). ms = 0: off.
     bool safety_watchdog(uint32_t now_ms, uint16_t ms);
 
