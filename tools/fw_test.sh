@@ -17,12 +17,16 @@ JOBS="${FW_JOBS:-2}"
 "$ROOT/tools/pio_setup.sh" >/dev/null || exit 1
 rm -f "$RESULTS"/fw_*.xml
 # A build folder of its own: PlatformIO cleans and rewrites its build folder per test suite, so a
-# `pio test` running at the same time in firmware/.pio would delete this run's objects. The
-# object cache (build_cache_dir in platformio.ini) is shared and keeps the fresh folder cheap.
-mkdir -p "$ROOT/build"
-PLATFORMIO_BUILD_DIR="$(mktemp -d "$ROOT/build/pio-fw.XXXXXX")"
-export PLATFORMIO_BUILD_DIR
-trap 'rm -rf "$PLATFORMIO_BUILD_DIR"' EXIT
+# `pio test` running at the same time in firmware/.pio would delete this run's objects. It stays
+# at one path because the object cache (build_cache_dir) keys on the output paths; a lock
+# serialises two fw_test runs on it.
+mkdir -p "$ROOT/build/pio-fw"
+export PLATFORMIO_BUILD_DIR="$ROOT/build/pio-fw"
+exec 9>"$ROOT/build/pio-fw.lock"
+if ! flock -n 9; then
+  echo "fw_test: waiting for another fw_test run to finish"
+  flock 9
+fi
 cd "$ROOT/firmware"
 
 status=0

@@ -5,12 +5,15 @@
 #include <stdint.h>
 
 #include "cmsdk_uart.h"
+#include "qemu_hal.h"
 #include "systick.h"
 
 int main() {
     qemu::uart0_init(115200u);
     qemu::systick_start_cycles();
-    qemu::uart0_write("miura qemu_m3: harness up\r\n");
+    qemu::Uart0Stream link;
+    static const char kBanner[] = "miura qemu_m3: harness up\r\n";
+    link.write(reinterpret_cast<const uint8_t*>(kBanner), sizeof kBanner - 1u);
 
     // A countdown of known length; with -icount the tick count is the same in every run.
     const uint32_t t0 = qemu::systick_now();

@@ -86,3 +86,40 @@ TEST_CASE("config_get lists every configuration field once and the configured se
     CHECK(f["pulley_r"].num == doctest::Approx(48.0));
     CHECK(f["beta_max"].num == doctest::Approx(120.0).epsilon(1e-6));
 }
+
+TEST_CASE("telemetry arrives as status events at the chosen period, and stops at 0") {
+    testrig::ProtoRig rig("gripper");
+    rig.events.lines.clear();
+    REQUIRE(rig.send("{\"id\":1,\"cmd\":\"telemetry\",\"ms\":100}") == "{\"id\":1,\"ok\":true,\"ms\":100}\n");
+    rig.run_ms(1000);
+    int status = 0;
+    for (const std::string& l : rig.events.lines) {
+        testjson::Flat f;
+        REQUIRE(testjson::parse(l.substr(0, l.size() - 1), &f));
+        if (f["evt"].text == "status") {
+            ++status;
+            CHECK(testjson::has(f, "segs[2].target"));
+        }
+    }
+    CHECK(status >= 8);
+    CHECK(status <= 11);
+    REQUIRE(rig.send("{\"id\":2,\"cmd\":\"telemetry\",\"ms\":0}") == "{\"id\":2,\"ok\":true,\"ms\":0}\n");
+    rig.events.lines.clear();
+    rig.run_ms(500);
+    CHECK(rig.events.lines.empty());
+}
+
+TEST_CASE("a scan replies at once and reports every servo as events") {
+    testrig::ProtoRig rig("gripper");
+    rig.events.lines.clear();
+    REQUIRE(rig.send("{\"id\":1,\"cmd\":\"scan\"}") == "{\"id\":1,\"ok\":true}\n");
+    std::string all;
+    for (int t = 0; t < 100 && all.find("scan_done") == std::string::npos; ++t) {
+        rig.run_ms(100);
+        for (const std::string& l : rig.events.lines) all += l;
+        rig.events.lines.clear();
+    }
+    CHECK(all.find("{\"evt\":\"scan_result\",\"servo\":1}") != std::string::npos);
+    CHECK(all.find("{\"evt\":\"scan_result\",\"servo\":3}") != std::string::npos);
+    CHECK(all.find("{\"evt\":\"scan_done\",\"count\":3}") != std::string::npos);
+}

@@ -14,7 +14,8 @@
 //     length of the kinematics (up to 2mh + r_d * 4 rad < 32768 mm) stays inside Q16.16
 //   Theta_max (with the boundary tolerance) <= MIURA_THETA_MAX_LIMIT_QANG (229 deg, host
 //     constants.THETA_MAX_LIMIT_DEG), inside 2 * FX_ARC_U_MAX = 4 rad, the domain of the u/sin(u)
-//     polynomial; a design that bends further is refused as "theta_max", as the host refuses it
+//     polynomial; a design that bends further is refused as "theta_max", as the host refuses a
+//     design with servos (one it could configure here)
 #ifndef MIURA_DESIGN_H
 #define MIURA_DESIGN_H
 

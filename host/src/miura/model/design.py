@@ -386,17 +386,21 @@ _SERVO_KEYS = tuple(f.name for f in dataclasses.fields(ServoSpec))
 # Real-valued keys, by how the controller rounds them (everything else is an int or a string).
 _LENGTH_FIELDS = ("a0", "b0", "a1", "b1", "base_radius", "pulley_radius")
 _SERVO_DEG_KEYS = ("zero_deg", "min_deg", "max_deg")
+_ROUNDED_FIELDS = (*_LENGTH_FIELDS, *_SERVO_DEG_KEYS, "beta_min", "beta_max", "beta_rest")
 
 
 def _from_toml(field: str, value: object, deg_to_rad: bool = False) -> Any:
     """A TOML value for a field; exact Decimals of lengths and angles are rounded here, from the
     literal, as the firmware rounds it. Anything else is left for the field's validation."""
     if isinstance(value, Decimal):
-        if not value.is_finite() or field not in (*_LENGTH_FIELDS, *_SERVO_DEG_KEYS, "beta_min", "beta_max", "beta_rest"):
+        if not value.is_finite() or field not in _ROUNDED_FIELDS:
             return float(value)
-        if field in _LENGTH_FIELDS:
-            return quantize.length(value)
-        return quantize.angle_of_deg(value) if deg_to_rad else quantize.angle_deg(value)
+        try:
+            if field in _LENGTH_FIELDS:
+                return quantize.length(value)
+            return quantize.angle_of_deg(value) if deg_to_rad else quantize.angle_deg(value)
+        except OverflowError:  # beyond float64 (1e400): let validation say so
+            return float(value)
     if deg_to_rad:
         return math.radians(_require_real(field, value))
     return value

@@ -6,6 +6,9 @@ namespace {
 constexpr uint32_t kMoveTimeMinMs = 10;   // ZP move time T: the servo's own interpolation
 constexpr uint32_t kMoveTimeMaxMs = 100;  // between our setpoints, bounded
 constexpr uint8_t kFailCap = 250;
+// Unchanged setpoints are sent again this often: no family acknowledges a move, so a frame
+// lost to noise would otherwise leave a servo short of its target for good.
+constexpr uint32_t kRefreshUs = 250000;
 }  // namespace
 
 void ServoScheduler::sched_begin(ServoBus* bus, uint8_t nservo, const uint8_t* ids) {
@@ -66,7 +69,7 @@ bool ServoScheduler::start_next(uint32_t now_us) {
         --torque_sends_;
         if (n_ > 0 && bus_->start_torque(ids, n_, torque_on_, now_us)) return true;
     }
-    const bool want_move = moves_on_ && dirty_ && n_ > 0;
+    const bool want_move = moves_on_ && n_ > 0 && (dirty_ || now_us - last_move_us_ >= kRefreshUs);
     if (want_move && (last_was_move_ == false || scanning_)) {
         uint32_t t_ms = (now_us - last_move_us_) / 1000;
         t_ms = t_ms < kMoveTimeMinMs ? kMoveTimeMinMs : (t_ms > kMoveTimeMaxMs ? kMoveTimeMaxMs : t_ms);

@@ -1,8 +1,9 @@
 // The bus scheduler: decides, each time the bus falls idle, what it does next, so that the
 // bus is shared fairly between setpoints and feedback at whatever speed it has:
 //   1. a pending torque command (enable/disable), sent twice because no family acknowledges it
-//   2. the latest setpoints of every servo in one grouped frame, when they changed, taking
-//      turns with reads so that neither starves (ZP: ~4 ms move + ~8 ms read)
+//   2. the latest setpoints of every servo in one grouped frame, when they changed (and every
+//      250 ms regardless), taking turns with reads so that neither starves (ZP: ~4 ms move
+//      + ~8 ms read)
 //   3. position reads, round robin over the servos
 //   4. during a scan, presence queries of every id instead of reads
 // It keeps each servo's feedback and counts its failed reads; what they mean (faults,
