@@ -63,16 +63,23 @@ if [ -s "$OUT/failed" ]; then
   echo "  (per-file logs in $OUT/log)" >&2
   exit 1
 fi
-avr-g++ $MCU -Os -Wl,--gc-sections -o "$OUT/miura_mega2560.elf" "$OUT"/obj/*.o -lm || {
-  echo "avr_compile_check: link FAILED" >&2; exit 1; }
+fits=1
+if ! avr-g++ $MCU -Os -Wl,--gc-sections -o "$OUT/miura_mega2560.elf" "$OUT"/obj/*.o -lm 2> "$OUT/link.log"; then
+  grep -q "not within region" "$OUT/link.log" || { cat "$OUT/link.log" >&2; echo "avr_compile_check: link FAILED" >&2; exit 1; }
+  # Out of RAM: link again with room to spare, only to measure by how much.
+  fits=0
+  avr-g++ $MCU -Os -Wl,--gc-sections -Wl,--defsym=__DATA_REGION_LENGTH__=0xff00 \
+    -o "$OUT/miura_mega2560.elf" "$OUT"/obj/*.o -lm || { echo "avr_compile_check: link FAILED" >&2; exit 1; }
+fi
 avr-size -A "$OUT/miura_mega2560.elf" > "$OUT/size.txt"
 text=$(awk '$1==".text"{print $2}' "$OUT/size.txt")
 data=$(awk '$1==".data"{print $2}' "$OUT/size.txt")
 bss=$(awk '$1==".bss"{print $2}' "$OUT/size.txt")
 ram=$((data + bss))
 echo "avr_compile_check: atmega2560 flash $((text + data)) of 253952 bytes, static RAM $ram of 8192 bytes"
-if [ $((text + data)) -gt 253952 ] || [ "$ram" -gt 7168 ]; then
-  echo "avr_compile_check: image does not fit (static RAM must leave 1 KB for the stack)" >&2
+if [ "$fits" = 0 ] || [ $((text + data)) -gt 253952 ] || [ "$ram" -gt 7168 ]; then
+  echo "avr_compile_check: image does not fit (static RAM must leave 1 KB for the stack); largest RAM users:" >&2
+  avr-nm -S --size-sort -C "$OUT/miura_mega2560.elf" | awk '$3 ~ /^[bBdD]$/' | tail -8 | sed 's/^/    /' >&2
   exit 1
 fi
 echo "avr_compile_check: ok ($OUT/miura_mega2560.elf)"

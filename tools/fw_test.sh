@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Firmware tests, offline: every doctest suite under firmware/test/ (pio test -e native) and
-# the Cortex-M3 image (pio run -e qemu_m3, build only). JUnit XML goes to RESULTS_DIR:
+# Firmware tests, offline: every doctest suite under firmware/test/ (pio test -e native), and
+# the Cortex-M3 image (pio run -e qemu_m3) built and smoke-run in QEMU. JUnit XML goes to RESULTS_DIR:
 # fw_<suite>.xml per suite (written by firmware/test/test_custom_runner.py) and fw_build.xml
 # for the cross build. Prints "fw: N passed, N failed"; exits non-zero on any failure.
 set -uo pipefail
@@ -42,22 +42,43 @@ fi
 cat "$build_log"
 build_secs=$(( $(date +%s) - build_start ))
 
-"$ROOT/.venv/bin/python" - "$RESULTS" "$build_ok" "$build_secs" "$build_log" <<'PY' || status=1
+# Smoke run of the image in QEMU: start-up, UART0 both ways, SysTick, semihosting exit.
+smoke_log="$(mktemp)"
+smoke_ok=0
+if [ "$build_ok" = 1 ]; then
+  elf="$PLATFORMIO_BUILD_DIR/qemu_m3/program.elf"
+  if printf 'ping\nexit\n' | timeout 60 qemu-system-arm -M mps2-an385 -nographic -monitor none \
+       -serial stdio -semihosting-config enable=on,target=native -icount shift=5 \
+       -kernel "$elf" >"$smoke_log" 2>&1 && grep -q "echo: ping" "$smoke_log" && grep -q "bye" "$smoke_log"; then
+    smoke_ok=1
+  fi
+  cat "$smoke_log"
+fi
+[ "$smoke_ok" = 1 ] || status=1
+
+"$ROOT/.venv/bin/python" - "$RESULTS" "$build_ok" "$build_secs" "$build_log" "$smoke_ok" "$smoke_log" <<'PY' || status=1
 import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
 from xml.sax.saxutils import escape
 
 results, build_ok, secs, log = Path(sys.argv[1]), sys.argv[2] == "1", sys.argv[3], sys.argv[4]
-failure = "" if build_ok else (
-    '<failure message="pio run -e qemu_m3 failed">%s</failure>'
-    % escape(Path(log).read_text(errors="replace")[-4000:])
-)
+smoke_ok, smoke_log = sys.argv[5] == "1", sys.argv[6]
+
+
+def case(name: str, ok: bool, what: str, log_path: str) -> str:
+    failure = "" if ok else '<failure message="%s">%s</failure>' % (
+        escape(what), escape(Path(log_path).read_text(errors="replace")[-4000:]))
+    return f'<testcase classname="fw_build" name="{name}">{failure}</testcase>'
+
+
+cases = [case("qemu_m3_build", build_ok, "pio run -e qemu_m3 failed", log),
+         case("qemu_m3_smoke", smoke_ok, "qemu_m3 image did not echo and exit", smoke_log)]
+bad = sum("<failure" in c for c in cases)
 (results / "fw_build.xml").write_text(
     '<?xml version="1.0" encoding="UTF-8"?>\n'
-    f'<testsuites><testsuite name="fw_build" tests="1" failures="{0 if build_ok else 1}" '
-    f'errors="0" skipped="0" time="{secs}"><testcase classname="fw_build" name="qemu_m3" '
-    f'time="{secs}">{failure}</testcase></testsuite></testsuites>\n'
+    f'<testsuites><testsuite name="fw_build" tests="{len(cases)}" failures="{bad}" '
+    f'errors="0" skipped="0" time="{secs}">{"".join(cases)}</testsuite></testsuites>\n'
 )
 
 passed = failed = 0
@@ -70,5 +91,5 @@ for f in files:
 print(f"fw: {passed} passed, {failed} failed")
 sys.exit(1 if failed or passed == 0 else 0)
 PY
-rm -f "$build_log"
+rm -f "$build_log" "$smoke_log"
 exit $status

@@ -12,6 +12,7 @@
 #include "../fakes/fake_hal.h"
 #include "servo/servo_bus.h"
 #include "servo/servo_feetech.h"
+#include "servo/servo_sched.h"
 #include "servo/servo_zp.h"
 
 using namespace miura;
@@ -319,4 +320,66 @@ TEST_CASE("bus: wire time") {
     bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 8000, 0});
     CHECK(bus.wire_us(1) == 87);
     CHECK(bus.wire_us(47) == 4080);  // the three-servo move frame: about 4 ms
+}
+
+TEST_CASE("scheduler: torque first, then grouped moves taking turns with round-robin reads") {
+    ZpProtocol zp;
+    ScriptedBus io;
+    // Torque is sent twice (nothing acknowledges it), then the move, then reads in turn.
+    io.expect("#001PULR!#002PULR!");
+    io.expect("#001PULR!#002PULR!");
+    io.expect("{#001P1600T0010!#002P1400T0010!}");
+    io.expect("#001PRAD!", "#001P1598!");
+    io.expect("#002PRAD!", "#002P1401!");
+    ServoBus bus;
+    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 10000, 0});
+    ServoScheduler sch;
+    const uint8_t ids[2] = {1, 2};
+    sch.sched_begin(&bus, 2, ids);
+    sch.sched_torque(true);
+    const qang_t q[2] = {ZpProtocol::zp_q_from_pulse(1600), ZpProtocol::zp_q_from_pulse(1400)};
+    sch.sched_set_targets(q);
+    uint32_t now = 0;
+    int reads = 0;
+    for (int k = 0; k < 400 && reads < 2; ++k, now += 100) {
+        SchedReport r{};
+        sch.sched_poll(now, &r);
+        if (r.news == SchedNews::read) ++reads;
+    }
+    CHECK(reads == 2);
+    CHECK(io.mismatches == 0);
+    CHECK(sch.feedback(0).online);
+    CHECK(sch.feedback(0).q == ZpProtocol::zp_q_from_pulse(1598));
+    CHECK(sch.feedback(1).q == ZpProtocol::zp_q_from_pulse(1401));
+}
+
+TEST_CASE("scheduler: a scan pings every id once and reports what answered") {
+    FeetechProtocol sts(feetech_format_sts());
+    ScriptedBus io;
+    for (int id = 0; id <= 3; ++id) {
+        std::vector<uint8_t> ping = {0xFF, 0xFF, static_cast<uint8_t>(id), 0x02, 0x01,
+                                     static_cast<uint8_t>(~(id + 3))};
+        std::vector<uint8_t> ans;
+        if (id == 1 || id == 3) ans = {0xFF, 0xFF, static_cast<uint8_t>(id), 0x02, 0x00, static_cast<uint8_t>(~(id + 2))};
+        io.expect_bytes(ping, ans);
+    }
+    ServoBus bus;
+    bus.servo_bus_begin(&io, &sts, ServoBusConfig{1000000, false, 1000, 3});
+    ServoScheduler sch;
+    sch.sched_begin(&bus, 0, nullptr);
+    REQUIRE(sch.sched_scan(3));
+    CHECK_FALSE(sch.sched_scan(3));
+    std::vector<int> found;
+    int done = -1;
+    for (uint32_t now = 0; now < 100000 && done < 0; now += 50) {
+        SchedReport r{};
+        sch.sched_poll(now, &r);
+        if (r.news == SchedNews::scan_found) found.push_back(r.id);
+        if (r.news == SchedNews::scan_done) done = r.count;
+    }
+    CHECK(found == std::vector<int>{1, 3});
+    CHECK(done == 2);
+    CHECK(io.mismatches == 0);
+    CHECK(io.done());  // one ping per id: no retries during a scan
+    CHECK_FALSE(sch.sched_scanning());
 }
