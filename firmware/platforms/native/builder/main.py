@@ -13,12 +13,20 @@ env.Replace(CC="gcc", CXX="g++", AR="ar", RANLIB="ranlib", PROGSUFFIX="")
 if env.get("LINKCOMSTR"):  # quiet mode: say "Linking" for the shared library too
     env.Replace(SHLINKCOMSTR=env["LINKCOMSTR"])
 
+# custom_artifact: program (default), shared, or none for a test-only environment, which
+# `pio run` then passes over instead of failing with "Nothing to build".
 artifact = (env.GetProjectOption("custom_artifact", "program") or "program").strip()
 if "test" in env.GetBuildType():
     artifact = "program"  # a test run always needs its doctest executable
-if artifact not in ("program", "shared"):
-    sys.stderr.write("Error: custom_artifact must be 'program' or 'shared', not '%s'\n" % artifact)
+if artifact not in ("program", "shared", "none"):
+    sys.stderr.write(
+        "Error: custom_artifact must be 'program', 'shared' or 'none', not '%s'\n" % artifact
+    )
     env.Exit(1)
+if artifact == "none":
+    print("%s builds only with `pio test -e %s`" % (env["PIOENV"], env["PIOENV"]))
+    Default(None)
+    env.Exit(0)
 
 
 def build_shared_library(env):

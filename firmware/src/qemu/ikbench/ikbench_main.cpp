@@ -52,6 +52,34 @@ __attribute__((noinline)) uint32_t time_nothing() {
     return qemu::systick_elapsed(t0, t1);
 }
 
+// Stack high-water mark of a call: paint the kStackProbe bytes below the caller's stack pointer,
+// run the call, and find the deepest word that changed. Both helpers are inlined into main, so
+// they run in main's frame and never write below its live stack pointer into their own frame.
+constexpr uint32_t kStackProbe = 4096;
+constexpr uint32_t kPaint = 0xA5C3E1F7u;
+
+__attribute__((always_inline)) inline uint32_t* stack_pointer() {
+    uint32_t* sp;
+    __asm__ volatile("mov %0, sp" : "=r"(sp));
+    return sp;
+}
+
+__attribute__((always_inline)) inline void paint_stack(uint32_t* sp) {
+    volatile uint32_t* p = sp;
+    for (uint32_t i = 1; i <= kStackProbe / 4u; ++i) {
+        *(p - i) = kPaint;
+    }
+}
+
+__attribute__((always_inline)) inline uint32_t stack_used(uint32_t* sp) {
+    volatile uint32_t* p = sp;
+    uint32_t deepest = 0;
+    for (uint32_t i = 1; i <= kStackProbe / 4u; ++i) {
+        if (*(p - i) != kPaint) deepest = i;
+    }
+    return deepest * 4u;
+}
+
 void write_field(int32_t v) {
     qemu::uart0_put(' ');
     qemu::uart0_write_i32(v);
@@ -149,6 +177,30 @@ int main() {
         }
 #endif
     }
+#if IKB_WITH_FIXED && IKB_WITH_DOUBLE
+    // Stack depth of each solver over every target (the timed loop above kept none of it).
+    {
+        uint32_t* sp = stack_pointer();
+        paint_stack(sp);
+        for (uint32_t i = 0; i < count; ++i) {
+            miura::qang_t b1, b2;
+            (void)miura::kin_ik(design, in->target[i][0], in->target[i][1], &b1, &b2);
+        }
+        const uint32_t fixed_stack = stack_used(sp);
+        // The targets go in as doubles built by a multiply, whose libgcc routine uses no stack.
+        paint_stack(sp);
+        for (uint32_t i = 0; i < count; ++i) {
+            double b1, b2;
+            (void)ikd_solve(&dd, in->target[i][0] * (1.0 / 65536.0), in->target[i][1] * (1.0 / 65536.0),
+                            &b1, &b2);
+        }
+        const uint32_t double_stack = stack_used(sp);
+        uart0_write("S");
+        write_field(static_cast<int32_t>(fixed_stack));
+        write_field(static_cast<int32_t>(double_stack));
+        uart0_write("\r\n");
+    }
+#endif
     uart0_write("D\r\n");
     return 0;
 }
