@@ -43,7 +43,8 @@ hil-test:
 bench-ik: setup
 	$(PY) tools/bench/ik_cost
 
-# The qemu_m3 image in QEMU (mps2-an385), UART0 on this terminal.
+# The qemu_m3 image (the controller firmware) in QEMU (mps2-an385), its command link (UART0) on
+# this terminal; the servo bus (UART1) has no peer here: `miura sim --target qemu` gives it one.
 qemu-run: setup
 	cd firmware && $(CURDIR)/$(VENV)/bin/pio run -e qemu_m3 -t exec
 

@@ -1,10 +1,13 @@
-"""One suite, three kinds of target:
+"""One suite, four kinds of target:
 
     pytest hil_tests                                   # --target sil (default): lockstep, in-process
+    pytest hil_tests --target qemu                     # the firmware image on an emulated Cortex-M3
     pytest hil_tests --target serial:/dev/ttyUSB0 --rig hil_tests/rigs/bench_gripper.toml
     pytest hil_tests --target can:slcan:/dev/ttyACM0 --rig hil_tests/rigs/bench_continuum.toml
 
-Under sil every test gets a fresh simulated controller of the rig it asks for. On hardware the
+Under sil every test gets a fresh simulated controller of the rig it asks for; under qemu a fresh
+emulated board (qemu-system-arm) with the servos and plant simulated in real time behind its
+servo UART, seen, as hardware is, only through its command link. On hardware the
 rig file says what is connected; a test for another rig kind, or one that needs the simulator's
 internals (fault injection, the true tip), is skipped with the reason.
 """
@@ -18,6 +21,7 @@ from typing import Any
 import pytest
 
 from miura.client import Client, ControllerError
+from miura.sim.emulated import QemuSim, qemu_path, wait_online
 from miura.sim.plant import Imperfections
 from miura.sim.world import WorldConfig
 from miura.transport import Transport, open_transport
@@ -31,7 +35,7 @@ Opener = Callable[..., Session]
 
 
 def pytest_addoption(parser: pytest.Parser) -> None:
-    parser.addoption("--target", default="sil", help="sil (default) | serial:URL | can:INTERFACE:CHANNEL")
+    parser.addoption("--target", default="sil", help="sil (default) | qemu | serial:URL | can:INTERFACE:CHANNEL")
     parser.addoption("--rig", default=None, help="rig file of the connected hardware (hil_tests/rigs/*.toml)")
 
 
@@ -45,15 +49,17 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
 @pytest.fixture(scope="session")
 def target(request: pytest.FixtureRequest) -> str:
     t = str(request.config.getoption("--target"))
-    if t != "sil" and not t.startswith(("serial:", "can:")):
-        raise pytest.UsageError(f"--target must be sil, serial:URL or can:IF:CH, not {t!r}")
+    if t not in ("sil", "qemu") and not t.startswith(("serial:", "can:")):
+        raise pytest.UsageError(f"--target must be sil, qemu, serial:URL or can:IF:CH, not {t!r}")
+    if t == "qemu" and qemu_path() is None:
+        pytest.skip("--target qemu needs qemu-system-arm (apt: qemu-system-arm)")
     return t
 
 
 @pytest.fixture(scope="session")
 def hardware_rig(request: pytest.FixtureRequest, target: str) -> Rig | None:
-    if target == "sil":
-        return None
+    if target in ("sil", "qemu"):
+        return None  # the rig is whatever each test asks for
     path = request.config.getoption("--rig")
     if not path:
         raise pytest.UsageError("a hardware target needs --rig FILE describing the connected rig")
@@ -70,16 +76,24 @@ def artifacts() -> Path:
 def open_rig(target: str, hardware_rig: Rig | None) -> Iterator[Opener]:
     """open_rig(kind, obj=None, imperfections=None, servo=None, payload_g=None) -> Session."""
     opened: list[Session] = []
+    boards: list[QemuSim] = []
 
     def opener(kind: str, obj: str | None = None, imperfections: Imperfections | None = None,
                servo: str | None = None, payload_g: float | None = None, timeout: float = 1.0) -> Session:
-        if hardware_rig is None:
+        if target == "qemu":
+            rig = load_rig(RIG_DIR / f"qemu_{kind}.toml")
+            board = QemuSim(WorldConfig(rig=kind, servo=servo or rig.servo, obj=obj,
+                                        imperfections=imperfections or Imperfections(), payload_g=payload_g))
+            boards.append(board)
+            transport: Transport = open_transport(board.start_background())
+            sim: Any = None  # its world runs in this process, but the suite sees the link only
+        elif hardware_rig is None:
             rig = load_rig(RIG_DIR / f"sil_{kind}.toml")
             cfg = WorldConfig(rig=kind, servo=servo or rig.servo, obj=obj,
                               imperfections=imperfections or Imperfections(), payload_g=payload_g)
             inproc = InprocTransport(cfg=cfg)
-            transport: Transport = inproc
-            sim: Any = inproc.sim
+            transport = inproc
+            sim = inproc.sim
         else:
             rig = hardware_rig
             if rig.kind != kind:
@@ -94,6 +108,8 @@ def open_rig(target: str, hardware_rig: Rig | None) -> Iterator[Opener]:
             sim = None
         client = Client(transport, timeout=timeout)
         client.connect()
+        if target == "qemu":
+            wait_online(client)  # a board just powered up: enable is refused until then
         if sim is None:
             # Real hardware keeps its state between tests: start each from disabled, no fault.
             for cmd in ("stop", "clear", "disable"):
@@ -113,6 +129,8 @@ def open_rig(target: str, hardware_rig: Rig | None) -> Iterator[Opener]:
         except Exception:
             pass
         s.client.t.close()
+    for b in boards:
+        b.stop()
 
 
 @pytest.fixture

@@ -57,7 +57,7 @@ class Session:
     @property
     def world(self) -> World:
         if self.sim is None:
-            pytest.skip(f"needs the simulator's internals; {self.rig.name} is real hardware")
+            pytest.skip(f"needs the simulator's internals; {self.rig.name} is seen only through its link")
         return self.sim.world
 
     @property

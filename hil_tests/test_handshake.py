@@ -46,7 +46,7 @@ def test_requests_without_id_get_replies_without_id(continuum: Session) -> None:
 def test_miura_sim_program_serves_a_pty(target: str) -> None:
     """`miura sim` (real time, the native program) prints its port first and answers on it."""
     if target != "sil":
-        pytest.skip("starts the simulator; the target is real hardware")
+        pytest.skip(f"starts the native simulator program; the target is {target}")
     proc = subprocess.Popen([sys.executable, "-m", "miura", "sim", "--rig", "continuum"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:

@@ -12,7 +12,7 @@ FW="$ROOT/firmware"
 CORE_SRC="${MIURA_CORE_SRC:-$FW/lib/miura_core/src}"
 JOBS="${AVR_JOBS:-2}"
 
-for tool in avr-gcc avr-g++ avr-size; do
+for tool in avr-gcc avr-g++ avr-ar avr-size avr-nm; do
   command -v "$tool" >/dev/null || { echo "avr_compile_check: $tool missing (apt: gcc-avr avr-libc)" >&2; exit 1; }
 done
 [ -d "$CORE/cores/arduino" ] || { echo "avr_compile_check: $CORE missing (apt: arduino-core-avr)" >&2; exit 1; }
@@ -31,7 +31,8 @@ INC="-I$CORE/cores/arduino -I$CORE/variants/mega -I$CORE/libraries/EEPROM/src -I
      -I$CORE_SRC -I$FW/lib/miura_hal/src -I$FW/lib/miura_ctl/src -I$FW/src/arduino"
 COMMON="$MCU $DEFS -Os -g -ffunction-sections -fdata-sections -Wall"
 CXXFLAGS="$COMMON -std=gnu++1z -fno-exceptions -fno-threadsafe-statics -fno-rtti"
-OURFLAGS="$CXXFLAGS -Wextra -Werror"
+# -fstack-usage: per-function frames (*.su beside the objects), to check the stack budget below.
+OURFLAGS="$CXXFLAGS -Wextra -Werror -fstack-usage"
 CFLAGS="$COMMON -std=gnu11"
 
 list="$OUT/list"; : > "$list"
@@ -63,22 +64,40 @@ if [ -s "$OUT/failed" ]; then
   echo "  (per-file logs in $OUT/log)" >&2
   exit 1
 fi
+# The core goes in as an archive, as the Arduino builders link it: only the members the program
+# refers to are linked, so a UART it never names (Serial2, Serial3: 157 bytes of RAM each)
+# stays out.
+rm -f "$OUT/core.a"
+avr-ar rcs "$OUT/core.a" "$OUT"/obj/usr_share_arduino_*.o
+ours=$(ls "$OUT"/obj/*.o | grep -v '/obj/usr_share_arduino_')
 fits=1
-if ! avr-g++ $MCU -Os -Wl,--gc-sections -o "$OUT/miura_mega2560.elf" "$OUT"/obj/*.o -lm 2> "$OUT/link.log"; then
+# shellcheck disable=SC2086
+if ! avr-g++ $MCU -Os -Wl,--gc-sections -o "$OUT/miura_mega2560.elf" $ours "$OUT/core.a" -lm 2> "$OUT/link.log"; then
   grep -q "not within region" "$OUT/link.log" || { cat "$OUT/link.log" >&2; echo "avr_compile_check: link FAILED" >&2; exit 1; }
   # Out of RAM: link again with room to spare, only to measure by how much.
   fits=0
+  # shellcheck disable=SC2086
   avr-g++ $MCU -Os -Wl,--gc-sections -Wl,--defsym=__DATA_REGION_LENGTH__=0xff00 \
-    -o "$OUT/miura_mega2560.elf" "$OUT"/obj/*.o -lm || { echo "avr_compile_check: link FAILED" >&2; exit 1; }
+    -o "$OUT/miura_mega2560.elf" $ours "$OUT/core.a" -lm || { echo "avr_compile_check: link FAILED" >&2; exit 1; }
 fi
 avr-size -A "$OUT/miura_mega2560.elf" > "$OUT/size.txt"
 text=$(awk '$1==".text"{print $2}' "$OUT/size.txt")
 data=$(awk '$1==".data"{print $2}' "$OUT/size.txt")
 bss=$(awk '$1==".bss"{print $2}' "$OUT/size.txt")
 ram=$((data + bss))
-echo "avr_compile_check: atmega2560 flash $((text + data)) of 253952 bytes, static RAM $ram of 8192 bytes"
-if [ "$fits" = 0 ] || [ $((text + data)) -gt 253952 ] || [ "$ram" -gt 7168 ]; then
-  echo "avr_compile_check: image does not fit (static RAM must leave 1 KB for the stack); largest RAM users:" >&2
+# What static RAM must leave free: the deepest call chain is a request line being parsed, loop ->
+# proto_stream_feed -> proto_handle_line -> proto_json_parse (about 2.45 KB with avr-g++ 5.4 -Os;
+# a config_set through design_init is about as deep), plus the interrupts' frames. The largest
+# frames are printed below, so a change that deepens the chain shows up here.
+STACK="${AVR_STACK_BUDGET:-2560}"
+limit=$((8192 - STACK))
+echo "avr_compile_check: atmega2560 flash $((text + data)) of 253952 bytes, static RAM $ram of 8192 bytes" \
+     "(data $data + bss $bss; at most $limit, leaving $STACK for the stack)"
+echo "avr_compile_check: largest stack frames (bytes):"
+cat "$OUT"/obj/*.su 2>/dev/null | sort -t"$(printf '\t')" -k2 -n | tail -4 |
+  awk -F'\t' '{n=$1; sub(/\(.*/, "", n); sub(/.*[ :]/, "", n); printf "    %5d %s\n", $2, n}'
+if [ "$fits" = 0 ] || [ $((text + data)) -gt 253952 ] || [ "$ram" -gt "$limit" ]; then
+  echo "avr_compile_check: image does not fit (static RAM must leave $STACK bytes for the stack); largest RAM users:" >&2
   avr-nm -S --size-sort -C "$OUT/miura_mega2560.elf" | awk '$3 ~ /^[bBdD]$/' | tail -8 | sed 's/^/    /' >&2
   exit 1
 fi

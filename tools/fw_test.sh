@@ -2,7 +2,8 @@
 # Firmware tests, offline: every doctest suite under firmware/test/ (pio test -e native), and
 # the Cortex-M3 image (pio run -e qemu_m3) built and smoke-run in QEMU. JUnit XML goes to RESULTS_DIR:
 # fw_<suite>.xml per suite (written by firmware/test/test_custom_runner.py) and fw_build.xml
-# for the cross build. Prints "fw: N passed, N failed"; exits non-zero on any failure.
+# for the cross build, fw_avr.xml for the Mega 2560 compile check (tools/avr_compile_check.sh).
+# Prints "fw: N passed, N failed"; exits non-zero on any failure.
 set -uo pipefail
 ROOT="$(cd "$(dirname "$0")/.." && pwd)"
 RESULTS="$(mkdir -p "${1:-$ROOT/build/test-results}" && cd "${1:-$ROOT/build/test-results}" && pwd)"
@@ -42,19 +43,52 @@ fi
 cat "$build_log"
 build_secs=$(( $(date +%s) - build_start ))
 
-# Smoke run of the image in QEMU: start-up, UART0 both ways, SysTick, semihosting exit.
+# Smoke run of the image in QEMU: start-up, UART0 both ways, SysTick, the controller answering
+# hello on its command link (UART1, the servo bus, has no peer here; host/tests/test_sim_qemu.py
+# runs it against the servo simulator). The firmware never exits, so QEMU is stopped once the
+# reply is there (or after 20 s).
 smoke_log="$(mktemp)"
 smoke_ok=0
 if [ "$build_ok" = 1 ]; then
   elf="$PLATFORMIO_BUILD_DIR/qemu_m3/program.elf"
-  if printf 'ping\nexit\n' | timeout 60 qemu-system-arm -M mps2-an385 -nographic -monitor none \
-       -serial stdio -semihosting-config enable=on,target=native -icount shift=5 \
-       -kernel "$elf" >"$smoke_log" 2>&1 && grep -q "echo: ping" "$smoke_log" && grep -q "bye" "$smoke_log"; then
-    smoke_ok=1
-  fi
-  cat "$smoke_log"
+  qemu-system-arm -M mps2-an385 -nographic -monitor none -serial stdio \
+    -semihosting-config enable=on,target=native -kernel "$elf" \
+    <<<'{"id":1,"cmd":"hello"}' >"$smoke_log" 2>&1 &
+  qemu_pid=$!
+  for _ in $(seq 200); do
+    if grep -q '"id":1,"ok":true,"proto"' "$smoke_log"; then smoke_ok=1; break; fi
+    kill -0 "$qemu_pid" 2>/dev/null || break
+    sleep 0.1
+  done
+  kill "$qemu_pid" 2>/dev/null; wait "$qemu_pid" 2>/dev/null
+  cat "$smoke_log"; echo
 fi
 [ "$smoke_ok" = 1 ] || status=1
+
+# The Arduino layer for the Mega 2560 against Debian's AVR core (tools/avr_compile_check.sh):
+# compiles, links and checks that static RAM leaves the stack its room; a few seconds. A missing
+# gcc-avr or arduino-core-avr fails this case loudly, never skips it: tools/apt-packages.txt
+# installs both. Its own JUnit file (fw_avr.xml), counted by the summary below.
+avr_start=$(date +%s)
+avr_log="$(mktemp)"
+if "$ROOT/tools/avr_compile_check.sh" "$ROOT/build/avr-mega2560" >"$avr_log" 2>&1; then avr_ok=1; else avr_ok=0; status=1; fi
+cat "$avr_log"
+"$ROOT/.venv/bin/python" - "$RESULTS" "$avr_ok" "$(( $(date +%s) - avr_start ))" "$avr_log" <<'PY' || status=1
+import sys
+from pathlib import Path
+from xml.sax.saxutils import escape
+
+results, ok, secs = Path(sys.argv[1]), sys.argv[2] == "1", sys.argv[3]
+log = escape(Path(sys.argv[4]).read_text(errors="replace")[-4000:])
+failure = "" if ok else f'<failure message="tools/avr_compile_check.sh failed">{log}</failure>'
+(results / "fw_avr.xml").write_text(
+    '<?xml version="1.0" encoding="UTF-8"?>\n'
+    f'<testsuites><testsuite name="fw_avr" tests="1" failures="{0 if ok else 1}" errors="0" skipped="0" '
+    f'time="{secs}"><testcase classname="fw_build" name="avr_mega2560_build" time="{secs}">{failure}'
+    f'<system-out>{log}</system-out></testcase></testsuite></testsuites>\n'
+)
+PY
+rm -f "$avr_log"
 
 "$ROOT/.venv/bin/python" - "$RESULTS" "$build_ok" "$build_secs" "$build_log" "$smoke_ok" "$smoke_log" <<'PY' || status=1
 import sys
@@ -73,7 +107,7 @@ def case(name: str, ok: bool, what: str, log_path: str) -> str:
 
 
 cases = [case("qemu_m3_build", build_ok, "pio run -e qemu_m3 failed", log),
-         case("qemu_m3_smoke", smoke_ok, "qemu_m3 image did not echo and exit", smoke_log)]
+         case("qemu_m3_smoke", smoke_ok, "qemu_m3 image did not answer hello", smoke_log)]
 bad = sum("<failure" in c for c in cases)
 (results / "fw_build.xml").write_text(
     '<?xml version="1.0" encoding="UTF-8"?>\n'

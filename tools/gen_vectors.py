@@ -165,6 +165,26 @@ def vectors() -> list[dict[str, Any]]:
         ('{"id":6,"cmd":"move","seg":0,"x":0,"y":120,"ms":100.5}', "fractional duration", ["ms"]),
         ('{"id":6,"cmd":"grasp","action":"squeeze"}', "unknown enum value", ["action"]),
         ('{"id":6,"cmd":"grasp"}', "missing action", ["action"]),
+        ('{"id":6,"cmd":"grasp","action":"close","speed":-5}', "grasp speed negative", ["speed", "1"]),
+        ('{"id":6,"cmd":"grasp","action":"close","speed":0}', "grasp speed zero", ["speed", "1"]),
+        ('{"id":6,"cmd":"grasp","action":"close","speed":450.5}', "grasp speed beyond its type's range", ["speed", "450"]),
+        ('{"id":6,"cmd":"grasp","action":"close","speed":60.000001}', "grasp speed above the configured vel_max",
+         ["speed", "vel_max", "60"]),
+        ('{"id":6,"cmd":"grasp","action":"close","speed":"20"}', "grasp speed a string", ["speed"]),
+        ('{"id":6,"cmd":"grasp","action":"close","speed":[20]}', "grasp speed an array", ["speed"]),
+        ('{"id":6,"cmd":"grasp","action":"open","speed":20}', "grasp speed with open", ["speed", "close"]),
+        ('{"id":6,"cmd":"grasp","action":"release","contact_err":3}', "grasp threshold with release",
+         ["contact_err", "close"]),
+        ('{"id":6,"cmd":"grasp","action":"close","contact_err":180.5}', "grasp contact_err above 180", ["contact_err", "180"]),
+        ('{"id":6,"cmd":"grasp","action":"close","contact_err":0}', "grasp contact_err zero", ["contact_err", "0.1"]),
+        ('{"id":6,"cmd":"grasp","action":"close","contact_err":null}', "grasp contact_err null", ["contact_err"]),
+        ('{"id":6,"cmd":"grasp","action":"close","contact_load":1001}', "grasp contact_load above 1000",
+         ["contact_load", "1000"]),
+        ('{"id":6,"cmd":"grasp","action":"close","contact_load":0}', "grasp contact_load zero", ["contact_load"]),
+        ('{"id":6,"cmd":"grasp","action":"close","contact_load":2.5}', "grasp contact_load not an integer", ["contact_load"]),
+        ('{"id":6,"cmd":"grasp","action":"close","contact_load":true}', "grasp contact_load a bool", ["contact_load"]),
+        ('{"id":6,"cmd":"grasp","action":"close","contact_load":300}', "grasp contact_load on a ZP bus",
+         ["contact_load", "contact_err"]),
         ('{"id":6,"cmd":"watchdog","ms":60001}', "watchdog beyond 60000 ms", ["ms"]),
         ('{"id":6,"cmd":"config_set","servo":0,"sign":2}', "config value out of range", ["sign"]),
         ('{"id":6,"cmd":"config_set","loop_hz":"fast"}', "config value ill-typed", ["loop_hz"]),
@@ -173,6 +193,9 @@ def vectors() -> list[dict[str, Any]]:
     ]
     for req, name, has in ba:
         out.append(err(req, "bad_arg", name, 6, msg_has=has))
+    # Well-formed overrides get past the argument checks to the controller's state.
+    out.append(err('{"id":7,"cmd":"grasp","action":"close","speed":20,"contact_err":3}', "disabled",
+                   "grasp with valid speed and contact_err, while disabled", 7))
     return out
 
 

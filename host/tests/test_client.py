@@ -104,3 +104,43 @@ def test_non_finite_arguments_never_leave_the_host(make: Callable[[Script], tupl
     with pytest.raises(ValueError):
         c.move(0, float("nan"), 100.0)
     assert peer.received == []
+
+
+def _grasp_peer(bus: str) -> Script:
+    def script(r: dict[str, Any], n: int) -> list[dict[str, Any]]:
+        if r["cmd"] == "config_get":
+            return [{"id": r["id"], "ok": True, "bus": bus, "vel_max": 60}]
+        return [{"id": r["id"], "ok": True}]
+    return script
+
+
+@pytest.mark.parametrize(("bus", "field", "value"), [("zp", "contact_err", 3.0), ("sts", "contact_load", 300),
+                                                     ("scs", "contact_load", 300)])
+def test_grasp_threshold_goes_in_the_bus_unit(make: Callable[[Script], tuple[Client, TcpPeer]], bus: str,
+                                              field: str, value: float) -> None:
+    c, peer = make(_grasp_peer(bus))
+    c.grasp("close", speed=20, threshold=3.0 if field == "contact_err" else 300, ms=8000)
+    sent = json.loads(peer.received[-1])
+    assert sent["cmd"] == "grasp"
+    assert {k: v for k, v in sent.items() if k != "id"} == {"cmd": "grasp", "action": "close", "ms": 8000,
+                                                            "speed": 20, field: value}
+    assert type(sent[field]) is type(value)  # a load goes as an integer literal
+
+
+def test_grasp_explicit_fields_need_no_lookup(make: Callable[[Script], tuple[Client, TcpPeer]]) -> None:
+    c, peer = make(_grasp_peer("zp"))
+    c.grasp("close", contact_load=250, open_theta=-5.0, close_theta=90.0, fingers=3)
+    assert len(peer.received) == 1  # no config_get
+    sent = json.loads(peer.received[0])
+    assert (sent["contact_load"], sent["open"], sent["close"], sent["fingers"]) == (250, -5.0, 90.0, 3)
+
+
+def test_grasp_bad_thresholds_never_leave_the_host(make: Callable[[Script], tuple[Client, TcpPeer]]) -> None:
+    c, peer = make(_grasp_peer("sts"))
+    with pytest.raises(ValueError, match="integer"):
+        c.grasp("close", threshold=2.5)  # a load threshold is an integer
+    with pytest.raises(ValueError, match="not both"):
+        c.grasp("close", threshold=3, contact_err=3.0)
+    with pytest.raises(ValueError, match="finite"):
+        c.grasp("close", threshold=float("inf"))
+    assert all(json.loads(line)["cmd"] != "grasp" for line in peer.received)

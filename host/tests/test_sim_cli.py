@@ -87,3 +87,54 @@ def test_demo_writes_plots(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -
     for name in ("grasp_sequence.png", "line_tracking.png", "demo.json"):
         assert (tmp_path / name).stat().st_size > 1000 or name == "demo.json"
     assert (tmp_path / "grasp_sequence.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_grasp_speed_and_threshold_reach_the_controller(capsys: pytest.CaptureFixture[str]) -> None:
+    """`miura --port URL grasp close --speed 20 --threshold 3` sends the ZP threshold as contact_err."""
+    import threading
+
+    from peers import TcpPeer
+
+    sent: list[dict[str, object]] = []
+    lock = threading.Lock()
+
+    def handler(line: bytes) -> bytes:
+        req = json.loads(line)
+        with lock:
+            sent.append(req)
+        body: dict[str, object] = {"id": req["id"], "ok": True}
+        if req["cmd"] == "hello":
+            body.update(proto=1, minor=1, fw="peer", segments=3, max_line=256, kind="gripper")
+        if req["cmd"] == "config_get":
+            body.update(bus="zp", vel_max=60)
+        return json.dumps(body).encode() + b"\n"
+
+    peer = TcpPeer(handler)
+    try:
+        code, out, err = run(capsys, "--port", peer.url, "--json", "grasp", "close", "--speed", "20", "--threshold", "3")
+    finally:
+        peer.close()
+    assert code == 0, err
+    grasp = [r for r in sent if r["cmd"] == "grasp"]
+    assert len(grasp) == 1
+    assert {k: v for k, v in grasp[0].items() if k != "id"} == {"cmd": "grasp", "action": "close", "speed": 20.0,
+                                                                "contact_err": 3.0}
+    assert json.loads(out) == {"ok": True}
+
+
+def test_grasp_speed_above_the_limit_is_exit_2_on_the_sim(capsys: pytest.CaptureFixture[str]) -> None:
+    # Argument checks come before the state: a disabled controller still names the bad speed.
+    code, out, err = run(capsys, "--port", "sim:gripper", "--json", "grasp", "close", "--speed", "100")
+    assert code == 2
+    reply = json.loads(out)
+    assert reply["error"] == "bad_arg" and "vel_max" in reply["msg"] and "60" in reply["msg"]
+    code, out, _ = run(capsys, "--port", "sim:gripper", "--json", "grasp", "close", "--contact-load", "300")
+    assert code == 2 and "contact_err" in json.loads(out)["msg"]  # a ZP bus senses position error
+    code, out, _ = run(capsys, "--port", "sim:gripper", "--json", "grasp", "close", "--speed", "20", "--threshold", "3")
+    assert code == 1 and json.loads(out)["error"] == "disabled"  # well-formed: refused only for the state
+
+
+def test_grasp_load_threshold_must_be_an_integer(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as e:  # argparse refuses it before anything is sent
+        run(capsys, "--port", "sim:gripper", "grasp", "close", "--contact-load", "2.5")
+    assert e.value.code == 2 and "--contact-load" in capsys.readouterr().err

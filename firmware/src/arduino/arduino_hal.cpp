@@ -53,15 +53,7 @@ bool UartHalfDuplex::tx_done() {
     // clears TXC on every write, so a set TXC after our write is ours.
     if (port_.availableForWrite() < SERIAL_TX_BUFFER_SIZE - 1) return false;
     if (!wrote_) return true;
-#if defined(__AVR__) && defined(UCSR1A)
-    if (&port_ == &Serial1) return (UCSR1A & _BV(TXC1)) != 0;
-#endif
-#if defined(__AVR__) && defined(UCSR2A)
-    if (&port_ == &Serial2) return (UCSR2A & _BV(TXC2)) != 0;
-#endif
-#if defined(__AVR__) && defined(UCSR3A)
-    if (&port_ == &Serial3) return (UCSR3A & _BV(TXC3)) != 0;
-#endif
+    if (txc_reg_ != nullptr) return (*txc_reg_ & (1u << txc_bit_)) != 0;
     // Elsewhere flush() returns once the last byte is out; the buffer is empty, so it
     // waits at most one character time.
     port_.flush();

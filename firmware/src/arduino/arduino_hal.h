@@ -18,10 +18,15 @@ public:
 };
 
 // The servo bus on a hardware UART. dir_pin < 0: no transceiver (a single wire that echoes,
-// or a full-duplex adapter); the direction calls then do nothing.
+// or a full-duplex adapter); the direction calls then do nothing. On AVR, txc_reg/txc_bit name
+// the UART's status register and TXC bit (&UCSR1A, TXC1 for Serial1): set once the last stop
+// bit is out. The composition root passes them, so that this file refers to no UART but the
+// one it drives: naming Serial2 and Serial3 here linked their buffers (314 bytes of RAM).
+// Without them, tx_done() falls back to flush().
 class UartHalfDuplex final : public HalfDuplex {
 public:
-    UartHalfDuplex(HardwareSerial& port, int dir_pin) : port_(port), dir_pin_(dir_pin) {}
+    UartHalfDuplex(HardwareSerial& port, int dir_pin, volatile uint8_t* txc_reg = nullptr, uint8_t txc_bit = 0)
+        : port_(port), dir_pin_(dir_pin), txc_reg_(txc_reg), txc_bit_(txc_bit) {}
     void begin(uint32_t baud);
     size_t read(uint8_t* buf, size_t max) override;
     size_t write(const uint8_t* buf, size_t len) override;
@@ -32,6 +37,8 @@ public:
 private:
     HardwareSerial& port_;
     int dir_pin_;
+    volatile uint8_t* txc_reg_;
+    uint8_t txc_bit_;
     uint32_t baud_ = 0;
     bool wrote_ = false;
 };
@@ -55,10 +62,13 @@ public:
     uint32_t dropped() const { return dropped_; }
 
 private:
+    // At least one whole reply (MIURA_PROTO_REPLY_CAP, proto_board.h), or the longest lines
+    // could never be sent; on AVR exactly one (8 KB of RAM in all on a Mega), elsewhere two
+    // so that an event can queue behind a reply.
 #if defined(__AVR__)
-    static constexpr size_t kRing = 256;  // 8 KB of RAM in all on a Mega
+    static constexpr size_t kRing = MIURA_PROTO_REPLY_CAP;
 #else
-    static constexpr size_t kRing = 1024;
+    static constexpr size_t kRing = 2 * MIURA_PROTO_REPLY_CAP;
 #endif
     Stream& port_;
     uint8_t ring_[kRing];

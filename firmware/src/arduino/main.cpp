@@ -21,7 +21,11 @@
 namespace {
 
 miura::ArduinoClock g_clock;
+#if defined(__AVR__) && defined(UCSR1A)
+miura::UartHalfDuplex g_bus(Serial1, MIURA_BUS_DIR_PIN, &UCSR1A, TXC1);  // TXC: last stop bit out
+#else
 miura::UartHalfDuplex g_bus(Serial1, MIURA_BUS_DIR_PIN);
+#endif
 miura::EepromStorage g_storage;
 miura::SerialLineSink g_sink(Serial);
 miura::ProtoEventWriter g_events;

@@ -1,15 +1,14 @@
-// Composition root of the simulated board: wires the controller core and the command layer to
-// the byte queues of sil_hal.h and exposes them through the C ABI of sil_api.h. Instances live
-// in a static pool (placement new), so nothing touches the heap.
+// Composition root of the simulated board: wires the controller and its command stream (the Node
+// of lib/miura_node, shared with the emulated board in src/qemu) to the byte queues of sil_hal.h
+// and exposes them through the C ABI of sil_api.h. Instances live in a static pool (placement
+// new), so nothing touches the heap.
 #include "sil_api.h"
 
 #include <new>
 #include <string.h>
 
 #include "can/can_map.h"
-#include "config.h"
-#include "controller.h"
-#include "proto/proto.h"
+#include "node.h"
 #include "sil_hal.h"
 
 #ifndef MIURA_FW_VERSION
@@ -35,20 +34,6 @@ private:
     simhw::Link& link_;
 };
 
-// The controller has one event sink; the command link and the CAN port both want its events.
-class FanOut final : public EventSink {
-public:
-    FanOut(EventSink& a, EventSink& b) : a_(a), b_(b) {}
-    void emit(const Event& e) override {
-        a_.emit(e);
-        b_.emit(e);
-    }
-
-private:
-    EventSink& a_;
-    EventSink& b_;
-};
-
 constexpr uint8_t kCanNode = 1;  // the first controller id on a bus (0 is broadcast)
 
 }  // namespace
@@ -58,14 +43,10 @@ struct sil {
     simhw::Link link;
     simhw::Bus bus{clock};
     simhw::Storage storage;
-    Controller ctl;
-    ProtoEventWriter events;
+    Node node;
     simhw::Can can_port;
     CanLink can_link;
-    FanOut fan{events, can_link};
     LinkSink sink{link};
-    Proto proto;
-    ProtoStream stream;
     RigKind rig = RigKind::gripper;
     BusKind bus_kind = BusKind::zp;
     uint32_t reply_timeout_us = 0;
@@ -80,24 +61,11 @@ bool g_used[SIL_MAX_INSTANCES];
 // The controller starts on the first advance, so that a storage image loaded after create is
 // what it finds, as a board finds its EEPROM at power-on.
 void start(sil_t* s) {
-    s->events.attach(&s->sink);
-    if (!s->ctl.begin(s->clock, s->bus, s->storage, s->fan)) return;
-    Status st;
-    s->ctl.status(&st);
-    if (st.config_defaulted) {
-        // An empty EEPROM: the rig this simulator was started as, not the firmware's default.
-        Config c;
-        config_defaults(&c, s->rig);
-        c.bus = s->bus_kind;
-        if (s->bus_kind == BusKind::sts) c.bus_baud = 1000000;
-        if (s->reply_timeout_us) c.reply_timeout_us = static_cast<uint16_t>(s->reply_timeout_us);
-        s->ctl.config_set(c);
-    }
-    const uint32_t baud = s->ctl.config().bus_baud;
+    const NodeDefaults d{s->rig, s->bus_kind, static_cast<uint16_t>(s->reply_timeout_us)};
+    if (!s->node.begin(s->clock, s->bus, s->storage, s->sink, &s->can_link, d, MIURA_FW_VERSION)) return;
+    const uint32_t baud = s->node.controller().config().bus_baud;
     s->bus.byte_us = baud ? (10000000u + baud - 1) / baud : 87;
-    proto_init(s->proto, s->ctl, MIURA_FW_VERSION);
-    proto_stream_init(s->stream, s->proto, s->sink);
-    s->can_link.begin(s->proto, s->can_port, kCanNode);
+    s->can_link.begin(s->node.proto(), s->can_port, kCanNode);
     s->begun = true;
 }
 
@@ -106,10 +74,10 @@ void pass(sil_t* s) {
     uint8_t chunk[256];
     size_t n;
     while ((n = s->link.rx.pop(chunk, sizeof chunk)) > 0) {
-        proto_stream_feed(s->stream, chunk, n, now_ms);
+        s->node.feed(chunk, n, now_ms);
     }
     s->can_link.poll(now_ms);
-    s->ctl.tick(now_ms);
+    s->node.tick(now_ms);
 }
 
 }  // namespace

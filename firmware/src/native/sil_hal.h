@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "hal.h"
+#include "node.h"
 
 namespace simhw {
 
@@ -120,22 +121,7 @@ private:
     size_t rx_head_ = 0, rx_count_ = 0, tx_head_ = 0, tx_count_ = 0;
 };
 
-class Storage final : public miura::Storage {
-public:
-    static constexpr size_t kSize = 1024;
-    uint8_t image[kSize];
-    Storage() { memset(image, 0xFF, sizeof image); }  // an erased EEPROM reads 0xFF
-    size_t size() override { return kSize; }
-    bool read(size_t off, uint8_t* buf, size_t len) override {
-        if (off > kSize || len > kSize - off) return false;
-        memcpy(buf, image + off, len);
-        return true;
-    }
-    bool write(size_t off, const uint8_t* buf, size_t len) override {
-        if (off > kSize || len > kSize - off) return false;
-        memcpy(image + off, buf, len);
-        return true;
-    }
-};
+// The EEPROM: a RAM image, loaded and saved through the C ABI.
+using Storage = miura::RamStorage<1024>;
 
 }  // namespace simhw

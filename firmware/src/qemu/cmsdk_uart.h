@@ -1,6 +1,7 @@
-// UART0 of the MPS2 AN385 (an ARM CMSDK APB UART at 0x40004000). Transmit polls the TX-full
-// flag; receive is interrupt driven into a fixed ring buffer, so bytes that arrive while the
-// main loop is busy are kept (up to kRxCapacity) instead of overrunning the one-byte register.
+// UART0 and UART1 of the MPS2 AN385 (ARM CMSDK APB UARTs at 0x40004000 and 0x40005000).
+// Transmit polls the TX-full flag; receive is interrupt driven into a fixed ring buffer per
+// UART, so bytes that arrive while the main loop is busy are kept (up to kRxCapacity) instead of
+// overrunning the one-byte register. UART0 is the command link, UART1 the servo bus.
 #pragma once
 
 #include <stddef.h>
@@ -8,7 +9,7 @@
 
 namespace qemu {
 
-constexpr size_t kRxCapacity = 512;  // two maximal protocol lines
+constexpr size_t kRxCapacity = 512;  // two maximal protocol lines; many servo replies
 
 void uart0_init(uint32_t baud);
 void uart0_put(uint8_t byte);
@@ -23,6 +24,18 @@ uint32_t uart0_dropped();
 
 // Sleeps until an interrupt arrives unless a byte is already waiting (no lost wake-up).
 void uart0_wait_rx();
+
+// UART1, the same way. uart1_tx_idle: nothing is waiting in the transmit register (the CMSDK
+// UART has no separate shift-register flag; QEMU sends a byte as soon as it is written).
+void uart1_init(uint32_t baud);
+void uart1_write(const uint8_t* data, size_t len);
+size_t uart1_read(uint8_t* buf, size_t max);
+size_t uart1_available();
+bool uart1_tx_idle();
+uint32_t uart1_dropped();
+
+// Sleeps until an interrupt (UART receive, SysTick) unless either ring already holds a byte.
+void wait_rx_any();
 
 // Decimal and hex formatting for harness output (no printf: it pulls in too much of libc).
 void uart0_write_u32(uint32_t v);

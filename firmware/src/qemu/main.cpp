@@ -1,68 +1,78 @@
-// Composition root of the qemu_m3 image (MPS2 AN385, Cortex-M3 in qemu-system-arm).
-// For now it proves the harness: start-up, UART0 both ways (interrupt-driven receive), SysTick in
-// both modes and the semihosting exit that ends QEMU with main's status. It echoes each received
-// line and ends on "exit" or after kIdleMs without input. The controller (lib/miura_ctl) is wired
-// here once its servo bus has a QEMU-side peer (UART1 to a host servo simulator).
+// Composition root of the qemu_m3 image (MPS2 AN385, Cortex-M3 in qemu-system-arm): the real
+// controller firmware, processor in the loop. UART0 is the JSON-lines command link, UART1 the
+// servo bus (to the host's servo simulator, `miura sim --target qemu`), SysTick the clock, and
+// the settings live in RAM (every boot starts from an erased image).
+//
+// Boot parameters: the host may load two words at __host_input before reset (QEMU
+// -device loader, see mps2_an385.ld and miura.sim.emulated): kBootMagic, then
+// rig | bus << 8 | reply_timeout_us << 16. They say what an erased settings image comes up as,
+// as sil_config does for the simulated board; without them it is the firmware's default rig.
 #include <stdint.h>
 
 #include "cmsdk_uart.h"
+#include "node.h"
 #include "qemu_hal.h"
 #include "systick.h"
 
+#ifndef MIURA_FW_VERSION
+#define MIURA_FW_VERSION "0.1.0-qemu"
+#endif
+
+extern "C" const uint32_t __host_input[];
+
 namespace {
 
-constexpr uint32_t kIdleMs = 3000;
-constexpr size_t kLineMax = 256;
+constexpr uint32_t kBootMagic = 0x4252494Du;  // "MIRB" in memory order
 
-void say(miura::ByteStream& link, const char* text) {
-    size_t n = 0;
-    while (n < kLineMax && text[n] != '\0') ++n;
-    link.write(reinterpret_cast<const uint8_t*>(text), n);
+// Replies and events go out whole: UART0's transmit register polls, and QEMU drains it at once.
+class Uart0LineSink final : public miura::ProtoSink {
+public:
+    void write(const char* line, size_t len) override {
+        qemu::uart0_write(reinterpret_cast<const uint8_t*>(line), len);
+    }
+};
+
+miura::NodeDefaults boot_defaults() {
+    miura::NodeDefaults d{miura::config_default_kind(), miura::BusKind::zp, 0u};
+    if (__host_input[0] != kBootMagic) return d;
+    const uint32_t w = __host_input[1];
+    const uint32_t rig = w & 0xFFu;
+    const uint32_t bus = (w >> 8) & 0xFFu;
+    if (rig <= static_cast<uint32_t>(miura::RigKind::gripper)) d.rig = static_cast<miura::RigKind>(rig);
+    if (bus <= static_cast<uint32_t>(miura::BusKind::scs)) d.bus = static_cast<miura::BusKind>(bus);
+    d.reply_timeout_us = static_cast<uint16_t>(w >> 16);
+    return d;
 }
+
+qemu::SysTickClock g_clock;
+qemu::Uart0Stream g_link;
+qemu::Uart1Bus g_bus;
+miura::RamStorage<1024> g_storage;
+Uart0LineSink g_sink;
+miura::Node g_node;
 
 }  // namespace
 
 int main() {
     qemu::uart0_init(115200u);
-    qemu::Uart0Stream link;
-    say(link, "miura qemu_m3: harness up\r\n");
-
-    // A countdown of known length; with -icount the tick count is the same in every run.
-    qemu::systick_start_cycles();
-    const uint32_t t0 = qemu::systick_now();
-    for (volatile uint32_t i = 1000u; i != 0u; i = i - 1u) {
-    }
-    const uint32_t ticks = qemu::systick_elapsed(t0, qemu::systick_now());
-    say(link, "systick ticks for 1000 loop iterations: ");
-    qemu::uart0_write_u32(ticks);
-    say(link, "\r\n");
-
+    qemu::uart1_init(115200u);  // QEMU does not model the baud rate; the divider is for a board
     qemu::systick_start_ms();
-    qemu::SysTickClock clock;
-    uint8_t line[kLineMax];
-    size_t len = 0;
-    uint32_t last_input = clock.now_ms();
-    while (clock.now_ms() - last_input < kIdleMs) {
-        uint8_t byte;
-        if (link.read(&byte, 1) == 0u) {
-            qemu::uart0_wait_rx();  // the 1 ms tick wakes it too, so the idle timeout runs
-            continue;
-        }
-        last_input = clock.now_ms();
-        if (byte == '\r') continue;
-        if (byte != '\n') {
-            if (len < kLineMax) line[len++] = byte;
-            continue;
-        }
-        if (len == 4 && line[0] == 'e' && line[1] == 'x' && line[2] == 'i' && line[3] == 't') {
-            say(link, "bye\r\n");
-            return 0;
-        }
-        say(link, "echo: ");
-        link.write(line, len);
-        say(link, "\r\n");
-        len = 0;
+    if (!g_node.begin(g_clock, g_bus, g_storage, g_sink, nullptr, boot_defaults(), MIURA_FW_VERSION)) {
+        qemu::uart0_write("miura qemu_m3: the controller did not start\r\n");
+        return 1;
     }
-    say(link, "idle, stopping\r\n");
-    return qemu::uart0_dropped() == 0u ? 0 : 1;
+    for (;;) {
+        const uint32_t now = g_clock.now_ms();
+        uint8_t chunk[64];
+        // Bounded per pass, so a flood of input cannot starve the servo loop.
+        for (int k = 0; k < 8; ++k) {
+            const size_t n = g_link.read(chunk, sizeof chunk);
+            if (n == 0u) break;
+            g_node.feed(chunk, n, now);
+        }
+        g_node.tick(now);
+        // Sleep until the next byte or the next 1 ms tick, whichever comes first: the servo
+        // loop runs on time, not on traffic, and an idle guest must not spin QEMU's core.
+        qemu::wait_rx_any();
+    }
 }

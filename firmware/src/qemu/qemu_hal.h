@@ -1,6 +1,6 @@
-// The HAL (lib/miura_hal) on the emulated MPS2 AN385: the SysTick millisecond clock and UART0 as
-// the command link. The servo bus (UART1 to a host-side servo simulator) and storage come with
-// the controller's composition root.
+// The HAL (lib/miura_hal) on the emulated MPS2 AN385: the SysTick millisecond clock, UART0 as
+// the command link and UART1 as the half-duplex servo bus (the host's servo simulator answers
+// on the same stream, as servos answer on the one wire).
 #pragma once
 
 #include "cmsdk_uart.h"
@@ -24,6 +24,25 @@ public:
         return len;
     }
     size_t available() override { return uart0_available(); }
+};
+
+// UART1 behind a transceiver: while the direction is "transmit" nothing is received (the
+// receiver is off), so the controller never reads its own bytes back. What arrives meanwhile
+// stays in the ring, as on the simulated board's bus (src/native/sil_hal.h), and the bus driver
+// drains stale bytes before each query anyway.
+class Uart1Bus final : public miura::HalfDuplex {
+public:
+    size_t read(uint8_t* buf, size_t max) override { return transmitting_ ? 0u : uart1_read(buf, max); }
+    size_t write(const uint8_t* buf, size_t len) override {
+        uart1_write(buf, len);
+        return len;
+    }
+    size_t available() override { return transmitting_ ? 0u : uart1_available(); }
+    void set_direction(bool tx) override { transmitting_ = tx; }
+    bool tx_done() override { return uart1_tx_idle(); }
+
+private:
+    bool transmitting_ = false;
 };
 
 }  // namespace qemu

@@ -19,6 +19,7 @@ void Default_Handler();
 void HardFault_Handler();
 void SysTick_Handler() __attribute__((weak, alias("Default_Handler")));
 void UART0RX_IRQHandler() __attribute__((weak, alias("Default_Handler")));
+void UART1RX_IRQHandler() __attribute__((weak, alias("Default_Handler")));
 }
 
 namespace {
@@ -63,6 +64,8 @@ __attribute__((section(".isr_vector"), used)) const VectorTable g_vectors = {
     },
     {
         UART0RX_IRQHandler,  // IRQ 0: UART0 receive
+        Default_Handler,     // IRQ 1: UART0 transmit (not enabled)
+        UART1RX_IRQHandler,  // IRQ 2: UART1 receive
     },
 };
 

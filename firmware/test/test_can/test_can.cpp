@@ -4,6 +4,7 @@
 #define DOCTEST_CONFIG_NO_EXCEPTIONS_BUT_WITH_ALL_ASSERTS
 #include <doctest/doctest.h>
 
+#include <stdio.h>
 #include <stdlib.h>
 
 #include <deque>
@@ -165,7 +166,9 @@ TEST_CASE("the link answers in order and pushes back on a full mailbox") {
     for (int i = 0; i < 8; ++i) link.poll(rig.clock.now_ms());
     REQUIRE(port.tx.size() == 16);
     CHECK((port.tx[14].data[0] & 0x80) != 0);
-    CHECK(text(port.tx[15]) == "411:8000010003000101");
+    char hello[32];
+    snprintf(hello, sizeof hello, "411:800001%02X03000101", PROTO_MINOR);  // ok, proto 1, minor, 3 segs, 256, gripper
+    CHECK(text(port.tx[15]) == hello);
     // Events share the queue.
     Event e{};
     e.kind = EventKind::grasp_phase;

@@ -45,6 +45,64 @@ GraspParams params() {
     return p;
 }
 
+// Milliseconds from the first event of phase `from` to the first of phase `to` after it.
+struct PhaseClock {
+    Rig& r;
+    explicit PhaseClock(Rig& rig) : r(rig) {}
+    uint32_t at(GraspPhase ph) {
+        REQUIRE(r.run_until([&] { return r.st().phase == ph; }, 120000, 500));
+        return r.clock.now_ms();
+    }
+};
+
+// Largest folding-angle change (rad, as qang) of a finger between two bends.
+int64_t sweep_qang(const Rig& r, qang_t from_theta, qang_t to_theta) {
+    TendonRig rig{};
+    REQUIRE(segmap_rig(r.ctl.config(), r.ctl.design(), &rig));
+    qang_t a1 = 0, a2 = 0, b1 = 0, b2 = 0;
+    REQUIRE(segmap_finger_betas(r.ctl.config(), r.ctl.design(), rig, from_theta, &a1, &a2) == TendonStatus::ok);
+    REQUIRE(segmap_finger_betas(r.ctl.config(), r.ctl.design(), rig, to_theta, &b1, &b2) == TendonStatus::ok);
+    const int64_t d1 = llabs(static_cast<int64_t>(b1) - a1), d2 = llabs(static_cast<int64_t>(b2) - a2);
+    return d1 > d2 ? d1 : d2;
+}
+
+qang_t finger_limit(const Rig& r) {
+    TendonRig rig{};
+    REQUIRE(segmap_rig(r.ctl.config(), r.ctl.design(), &rig));
+    qang_t lo = 0, hi = 0;
+    segmap_finger_theta_range(r.ctl.config(), r.ctl.design(), rig, &lo, &hi);
+    return hi;
+}
+
+// One closing sweep with nothing to meet: how long acquire took (ms) and the fastest
+// folding-angle rate (deg/s) any finger's setpoint moved at meanwhile.
+struct Sweep {
+    double ms;
+    double peak_deg_s;
+};
+Sweep acquire_sweep(Rig& r, const GraspParams& p) {
+    REQUIRE(r.ctl.grasp(GraspAction::close, p) == Err::ok);
+    REQUIRE(r.run_until([&] { return r.st().phase == GraspPhase::acquire; }, 20000));
+    const uint32_t t0 = r.clock.now_ms();
+    double peak = 0;
+    Status prev = r.st();
+    uint32_t tprev = t0;
+    while (r.st().phase == GraspPhase::acquire) {
+        r.run_ms(20);
+        const Status now = r.st();
+        const uint32_t t = r.clock.now_ms();
+        for (int j = 0; j < 3; ++j)
+            for (int k = 0; k < 2; ++k) {
+                const double rate = fabs(to_deg(now.seg[j].setpoint[k] - prev.seg[j].setpoint[k])) * 1000.0 / (t - tprev);
+                peak = rate > peak ? rate : peak;
+            }
+        prev = now;
+        tprev = t;
+        REQUIRE(t - t0 < 120000);
+    }
+    return Sweep{static_cast<double>(r.clock.now_ms() - t0), peak};
+}
+
 }  // namespace
 
 TEST_CASE("grasp: with nothing to hold every finger closes to its limit") {
@@ -278,4 +336,231 @@ TEST_CASE("grasp: a watchdog fault mid-cycle ends the cycle with a phase event, 
     CHECK(r.events.phases().back() == GraspPhase::none);
     for (int j = 0; j < 3; ++j) CHECK(s.seg[j].setpoint[0] == s.seg[j].target[0]);
     for (auto& kv : r.bus.servo) CHECK(kv.second.torque);
+}
+
+// ---------------------------------------------------------------- per-grasp speed and threshold
+
+TEST_CASE("grasp: a given closing speed sets the sweep's pace; half the speed takes twice as long") {
+    Rig r;
+    REQUIRE(r.enable() == Err::ok);
+    const Config before = r.ctl.config();
+    const int64_t d = sweep_qang(r, 0, finger_limit(r));
+    REQUIRE(d > deg(20));
+    double took[2] = {0, 0};
+    const double speeds[2] = {40, 20};
+    for (int i = 0; i < 2; ++i) {
+        GraspParams p = params();
+        p.speed = deg(speeds[i]);
+        const Sweep sw = acquire_sweep(r, p);
+        took[i] = sw.ms;
+        // Trapezoid at that speed: d / v + v / a (the ramps), give or take the loop's ticks.
+        const double want = to_deg(static_cast<qang_t>(d)) / speeds[i] + speeds[i] / to_deg(before.acc_max);
+        CHECK(fabs(sw.ms / 1000.0 - want) < 0.05 * want + 0.05);
+        CHECK(sw.peak_deg_s <= speeds[i] * 1.02 + 0.5);   // never faster than asked
+        CHECK(sw.peak_deg_s >= speeds[i] * 0.95);         // and it does cruise at it
+        REQUIRE(r.run_until([&] { return r.state() != State::grasping; }, 20000));
+        REQUIRE(r.ctl.grasp(GraspAction::open, params()) == Err::ok);
+        REQUIRE(r.run_until([&] { return r.st().phase == GraspPhase::open; }, 20000));
+    }
+    // Proportional: the sweep is long against the ramps, so half the speed is about twice the time.
+    CHECK(took[1] / took[0] > 1.7);
+    CHECK(took[1] / took[0] < 2.0);
+    // For that cycle only: the configuration is untouched and the next close paces by ms again,
+    // its sweep taking its 50 % share of the cycle (grasp_ms 10 s: 5 s).
+    CHECK(r.ctl.config().vel_max == before.vel_max);
+    CHECK(r.ctl.config().grasp_ms == before.grasp_ms);
+    const Sweep dflt = acquire_sweep(r, params());
+    CHECK(fabs(dflt.ms - before.grasp_ms * Grasp::kAcquirePct / 100.0) < 100);
+}
+
+TEST_CASE("grasp: ms is the whole cycle, and a given speed replaces only the sweep's share") {
+    Rig r;
+    REQUIRE(r.enable() == Err::ok);
+    GraspParams p = params();
+    p.cycle_ms = 8000;
+    p.speed = r.ctl.config().vel_max;  // the fastest allowed
+    const uint32_t t0 = r.clock.now_ms();
+    REQUIRE(r.ctl.grasp(GraspAction::close, p) == Err::ok);
+    REQUIRE(r.run_until([&] { return r.st().phase == GraspPhase::acquire; }, 20000));
+    const uint32_t pregrasp = r.clock.now_ms() - t0;
+    // Pregrasp still takes its 20 % share of ms (the fingers are there already: 0 distance).
+    CHECK(pregrasp <= 8000 * Grasp::kPregraspPct / 100 + 50);
+    REQUIRE(r.run_until([&] { return r.st().phase == GraspPhase::secure; }, 20000));
+    const uint32_t sweep = r.clock.now_ms() - t0 - pregrasp;
+    const double want = to_deg(static_cast<qang_t>(sweep_qang(r, 0, finger_limit(r)))) / 60.0 + 60.0 / 180.0;
+    CHECK(fabs(sweep / 1000.0 - want) < 0.05 * want + 0.05);
+    CHECK(sweep < 8000 * Grasp::kAcquirePct / 100);  // not its 4 s share
+}
+
+namespace {
+// Closes on an object that finger 0 meets at 40 deg of bend, at a fixed speed; returns the ms
+// from the start of acquire until finger 0 reports contact, and the bend it stopped at.
+struct Touch {
+    double ms;
+    double theta_deg;
+    double overshoot_deg;  // how far the setpoint had gone past the object when contact was seen
+};
+Touch touch(Rig& r, const GraspParams& p) {
+    REQUIRE(r.enable() == Err::ok);
+    block(r, 1, 40);
+    REQUIRE(r.ctl.grasp(GraspAction::close, p) == Err::ok);
+    REQUIRE(r.run_until([&] { return r.st().phase == GraspPhase::acquire; }, 20000, 250));
+    const uint32_t t0 = r.clock.now_ms();
+    double set_theta = 0;
+    REQUIRE(r.run_until(
+        [&] {
+            const Status s = r.st();
+            set_theta = to_deg(segmap_theta(r.ctl.design(), s.seg[0].setpoint[0], s.seg[0].setpoint[1]));
+            return s.seg[0].contact;
+        },
+        20000, 250));
+    Touch t{static_cast<double>(r.clock.now_ms() - t0), 0, set_theta - 40};
+    REQUIRE(r.run_until([&] { return r.state() != State::grasping; }, 30000));
+    t.theta_deg = target_theta_deg(r, 0) - to_deg(r.ctl.config().preload);
+    return t;
+}
+}  // namespace
+
+TEST_CASE("grasp: ZP - a tighter contact_err sees the object sooner, a looser one later") {
+    GraspParams p = params();
+    p.speed = deg(20);
+    Rig tight_rig, loose_rig, cfg_rig;
+    p.contact_err = deg(3);
+    const Touch tight = touch(tight_rig, p);
+    p.contact_err = deg(16);
+    const Touch loose = touch(loose_rig, p);
+    p.contact_err = -1;  // the configuration's 8 deg
+    const Touch dflt = touch(cfg_rig, p);
+    CAPTURE(tight.ms);
+    CAPTURE(dflt.ms);
+    CAPTURE(loose.ms);
+    // The position error grows as the setpoint runs on past the blocked servo: the threshold is
+    // crossed sooner the smaller it is, and the setpoint has overshot the object less.
+    CHECK(tight.ms < dflt.ms);
+    CHECK(dflt.ms < loose.ms);
+    CHECK(tight.overshoot_deg < dflt.overshoot_deg);
+    CHECK(dflt.overshoot_deg < loose.overshoot_deg);
+    // Every finger still stops at the object: the contact pose comes from feedback.
+    for (const Touch* t : {&tight, &dflt, &loose}) CHECK(fabs(t->theta_deg - 40) < 1.5);
+    // The error is servo angle; the overshoot in bend scales with it (r_d / r_p servo degrees per
+    // bend degree), so the looser threshold lets the setpoint run (16 - 3) deg of servo further.
+    const double servo_per_bend = servo_of_theta(tight_rig, 1.0) * 180 / M_PI;
+    CHECK(fabs((loose.overshoot_deg - tight.overshoot_deg) * servo_per_bend - 13) < 3);
+    // The override was for that cycle: the configuration kept its threshold.
+    CHECK(tight_rig.ctl.config().contact_err == cfg_rig.ctl.config().contact_err);
+}
+
+TEST_CASE("grasp: STS - a lower contact_load sees the object sooner, a higher one later") {
+    GraspParams p = params();
+    p.speed = deg(10);
+    double ms[3] = {0, 0, 0};
+    const int16_t loads[3] = {150, -1, 850};  // -1: the configuration's 500
+    for (int i = 0; i < 3; ++i) {
+        Rig r(RigKind::gripper, SimServoBus::Kind::sts);
+        p.contact_load = loads[i];
+        const Touch t = touch(r, p);
+        CHECK(fabs(t.theta_deg - 40) < 1.5);
+        ms[i] = t.ms;
+        CHECK(r.ctl.config().contact_load == 500);
+    }
+    CAPTURE(ms[0]);
+    CAPTURE(ms[1]);
+    CAPTURE(ms[2]);
+    // The load rises with how far the goal is past the object: a lower threshold trips earlier.
+    CHECK(ms[0] < ms[1]);
+    CHECK(ms[1] < ms[2]);
+}
+
+TEST_CASE("grasp: a threshold override ends with its cycle") {
+    Rig r;
+    REQUIRE(r.enable() == Err::ok);
+    GraspParams p = params();
+    p.contact_err = deg(0.5);  // below the tracking error of a moving ZP servo: contact at once
+    p.speed = deg(40);
+    REQUIRE(r.ctl.grasp(GraspAction::close, p) == Err::ok);
+    REQUIRE(r.run_until([&] { return r.st().seg[0].contact; }, 20000));
+    CHECK(theta_deg(r, 0) < 30);  // a false contact, as physics says for so tight a threshold
+    REQUIRE(r.ctl.stop() == Err::ok);
+    // The cycle is over: a plain bend at the same speed uses the configuration's 8 deg again.
+    int32_t planned = 0;
+    REQUIRE(r.ctl.bend(0, deg(0), -1, &planned) == Err::ok);
+    r.run_ms(static_cast<uint32_t>(planned) + 300);
+    REQUIRE(r.ctl.bend(0, deg(60), -1, &planned) == Err::ok);
+    bool seen = false;
+    for (uint32_t t = 0; t < static_cast<uint32_t>(planned) + 300; t += 10) {
+        r.run_ms(10);
+        seen = seen || r.st().seg[0].contact;
+    }
+    CHECK_FALSE(seen);
+    CHECK(fabs(theta_deg(r, 0) - 60) < 0.5);
+}
+
+TEST_CASE("grasp: speed and threshold overrides refused where they do not apply, changing nothing") {
+    Rig r;
+    REQUIRE(r.enable() == Err::ok);
+    const qang_t vmax = r.ctl.config().vel_max;
+    GraspParams p = params();
+    p.speed = vmax + 1;  // above the velocity limit: refused, not clamped
+    CHECK(r.ctl.grasp(GraspAction::close, p) == Err::bad_arg);
+    p.speed = 0;
+    CHECK(r.ctl.grasp(GraspAction::close, p) == Err::bad_arg);
+    p.speed = -5;
+    CHECK(r.ctl.grasp(GraspAction::close, p) == Err::bad_arg);
+    p = params();
+    p.contact_load = 300;  // a ZP bus has no load feedback
+    CHECK(r.ctl.grasp(GraspAction::close, p) == Err::bad_arg);
+    p = params();
+    p.contact_err = 0;
+    CHECK(r.ctl.grasp(GraspAction::close, p) == Err::bad_arg);
+    p.contact_err = deg(181);
+    CHECK(r.ctl.grasp(GraspAction::close, p) == Err::bad_arg);
+    p = params();
+    p.speed = deg(20);  // close only
+    CHECK(r.ctl.grasp(GraspAction::open, p) == Err::bad_arg);
+    CHECK(r.st().phase == GraspPhase::none);
+    CHECK(r.events.phases().empty());
+    // At the limit itself it is accepted.
+    p = params();
+    p.speed = vmax;
+    CHECK(r.ctl.grasp(GraspAction::close, p) == Err::ok);
+
+    Rig s(RigKind::gripper, SimServoBus::Kind::sts);
+    REQUIRE(s.enable() == Err::ok);
+    p = params();
+    p.contact_err = deg(3);  // an STS bus senses load
+    CHECK(s.ctl.grasp(GraspAction::close, p) == Err::bad_arg);
+    p = params();
+    p.contact_load = 1001;
+    CHECK(s.ctl.grasp(GraspAction::close, p) == Err::bad_arg);
+    p.contact_load = 0;
+    CHECK(s.ctl.grasp(GraspAction::close, p) == Err::bad_arg);
+    CHECK(s.st().phase == GraspPhase::none);
+    p.contact_load = 1000;
+    CHECK(s.ctl.grasp(GraspAction::close, p) == Err::ok);
+}
+
+TEST_CASE("grasp unit: a given speed plans the closing sweep at that speed, not by the cycle") {
+    Grasp g;
+    GraspParams p = params();
+    p.cycle_ms = 1000;
+    p.preload = deg(2);
+    p.close_theta = deg(90);
+    p.speed = deg(25);
+    GraspLimits lim{deg(-100), deg(100), 500};
+    REQUIRE(g.grasp_start(GraspAction::close, p, 3, lim, 0) == Err::ok);
+    GraspFinger io[3] = {{false, true, 0}, {false, true, 0}, {false, true, 0}};
+    GraspCmd cmd[3];
+    bool changed = false;
+    uint8_t stalled = 0;
+    g.grasp_step(0, io, cmd, &changed, &stalled);
+    CHECK(cmd[0].ms == 200);  // pregrasp: still its share of the cycle
+    CHECK(cmd[0].vel == 0);
+    g.grasp_step(10, io, cmd, &changed, &stalled);
+    REQUIRE(g.phase() == GraspPhase::acquire);
+    CHECK(cmd[0].theta == deg(90));
+    CHECK(cmd[0].ms == -1);
+    CHECK(cmd[0].vel == deg(25));
+    p.speed = 0;
+    Grasp h;
+    CHECK(h.grasp_start(GraspAction::close, p, 3, lim, 0) == Err::bad_arg);
 }

@@ -288,7 +288,7 @@ TEST_CASE("S limits and Theta_max name the limit crossed") {
 TEST_CASE("status texts and beta range check") {
     CHECK(IK_STATUS_COUNT == 12);
     for (int s = 0; s < IK_STATUS_COUNT; ++s) {
-        CHECK(std::strlen(ik_status_text(static_cast<IkStatus>(s))) > 1);
+        CHECK(std::strlen(ik_status_text(static_cast<IkStatus>(s)).p) > 1);  // plain memory on the host
     }
     const Design d = make(design_default_params());
     const qang_t mid = rad(deg(60));

@@ -20,7 +20,7 @@ TEST_CASE("a reply with every kind of field is valid JSON with the values writte
     o.put_deg("a", 843314857);
     o.put_deg2("b", 0, 421657428);
     o.put_bool("t", true);
-    static const char* const names[] = {"zero", "one"};
+    static const RomStr names[] = {{"zero"}, {"one"}};  // a MIURA_ROM table is plain memory here
     o.put_enum("e", names, 2, 1);
     o.put_enum("bad", names, 2, 9);
     o.put_str("s", "q\"b\\\x01\xe9");
@@ -79,7 +79,7 @@ TEST_CASE("the widest status of a full rig fits max_reply") {
     char buf[PROTO_MAX_REPLY];
     ProtoJsonOut o(buf, sizeof buf);
     o.begin_reply(PROTO_ID_MAX);
-    static const char* const longest[] = {"servo_out_of_range"};
+    static const RomStr longest[] = {{"servo_out_of_range"}};
     o.put_enum("state", longest, 1, 0);
     o.put_enum("fault", longest, 1, 0);
     o.put_enum("phase", longest, 1, 0);

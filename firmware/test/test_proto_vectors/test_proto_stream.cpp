@@ -74,12 +74,14 @@ TEST_CASE("config_get lists every configuration field once and the configured se
     testjson::Flat f;
     REQUIRE(testjson::parse(line.substr(0, line.size() - 1), &f));
     for (uint8_t i = 0; i < PROTO_CONFIG_COUNT; ++i) {
-        const ProtoConfigField& cf = proto_config_fields[i];
-        CAPTURE(cf.name);
+        const ProtoConfigField cf = rom_get(proto_config_fields[i]);
+        char name[ROM_NAME_MAX];
+        rom_copy(name, sizeof name, cf.name);
+        CAPTURE(name);
         if (cf.servo) {
-            CHECK(testjson::has(f, std::string("servos[2].") + cf.name));
+            CHECK(testjson::has(f, std::string("servos[2].") + name));
         } else {
-            CHECK(testjson::has(f, cf.name));
+            CHECK(testjson::has(f, name));
         }
     }
     CHECK_FALSE(testjson::has(f, "servos[3]"));

@@ -7,8 +7,8 @@ static const double kVecTolMm = 0.001;
 static const double kVecTolDeg = 0.001;
 
 static const GoldenVector kGolden[] = {
-    {"hello", "{\"id\":1,\"cmd\":\"hello\"}", "{\"id\":1,\"ok\":true,\"proto\":1,\"minor\":0,\"segments\":3,\"max_line\":256,\"kind\":\"gripper\",\"fw\":\"\"}", {nullptr, nullptr, nullptr}, {nullptr, nullptr}, {"fw", nullptr}},
-    {"hello without id", "{\"cmd\":\"hello\"}", "{\"ok\":true,\"proto\":1,\"minor\":0,\"segments\":3,\"max_line\":256,\"kind\":\"gripper\",\"fw\":\"\"}", {nullptr, nullptr, nullptr}, {"id", nullptr}, {"fw", nullptr}},
+    {"hello", "{\"id\":1,\"cmd\":\"hello\"}", "{\"id\":1,\"ok\":true,\"proto\":1,\"minor\":1,\"segments\":3,\"max_line\":256,\"kind\":\"gripper\",\"fw\":\"\"}", {nullptr, nullptr, nullptr}, {nullptr, nullptr}, {"fw", nullptr}},
+    {"hello without id", "{\"cmd\":\"hello\"}", "{\"ok\":true,\"proto\":1,\"minor\":1,\"segments\":3,\"max_line\":256,\"kind\":\"gripper\",\"fw\":\"\"}", {nullptr, nullptr, nullptr}, {"id", nullptr}, {"fw", nullptr}},
     {"fk 60,60", "{\"id\":100,\"cmd\":\"fk\",\"seg\":0,\"beta\":[60,60]}", "{\"id\":100,\"ok\":true,\"x\":0.0,\"y\":119.999914,\"theta\":0.0,\"s\":119.999914}", {nullptr, nullptr, nullptr}, {nullptr, nullptr}, {nullptr, nullptr}},
     {"ik of fk 60,60", "{\"id\":200,\"cmd\":\"ik\",\"seg\":0,\"x\":0.0,\"y\":119.9999}", "{\"id\":200,\"ok\":true,\"beta\":[59.999992,59.999992]}", {nullptr, nullptr, nullptr}, {nullptr, nullptr}, {nullptr, nullptr}},
     {"fk 5,5", "{\"id\":101,\"cmd\":\"fk\",\"seg\":1,\"beta\":[5,5]}", "{\"id\":101,\"ok\":true,\"x\":0.0,\"y\":10.468645,\"theta\":0.0,\"s\":10.468645}", {nullptr, nullptr, nullptr}, {nullptr, nullptr}, {nullptr, nullptr}},
@@ -70,7 +70,7 @@ static const GoldenVector kGolden[] = {
     {"invalid id true", "{\"id\":true,\"cmd\":\"hello\"}", "{\"ok\":false,\"error\":\"bad_arg\",\"msg\":\"\"}", {"id", nullptr, nullptr}, {"id", nullptr}, {nullptr, nullptr}},
     {"invalid id [1]", "{\"id\":[1],\"cmd\":\"hello\"}", "{\"ok\":false,\"error\":\"bad_arg\",\"msg\":\"\"}", {"id", nullptr, nullptr}, {"id", nullptr}, {nullptr, nullptr}},
     {"duplicated id", "{\"id\":1,\"id\":2,\"cmd\":\"hello\"}", "{\"ok\":false,\"error\":\"bad_arg\",\"msg\":\"\"}", {"id", nullptr, nullptr}, {"id", nullptr}, {nullptr, nullptr}},
-    {"largest id", "{\"id\":2147483647,\"cmd\":\"hello\"}", "{\"id\":2147483647,\"ok\":true,\"proto\":1,\"minor\":0,\"segments\":3,\"max_line\":256,\"kind\":\"gripper\",\"fw\":\"\"}", {nullptr, nullptr, nullptr}, {nullptr, nullptr}, {"fw", nullptr}},
+    {"largest id", "{\"id\":2147483647,\"cmd\":\"hello\"}", "{\"id\":2147483647,\"ok\":true,\"proto\":1,\"minor\":1,\"segments\":3,\"max_line\":256,\"kind\":\"gripper\",\"fw\":\"\"}", {nullptr, nullptr, nullptr}, {nullptr, nullptr}, {"fw", nullptr}},
     {"missing field", "{\"id\":6,\"cmd\":\"ik\",\"seg\":0,\"x\":1}", "{\"id\":6,\"ok\":false,\"error\":\"bad_arg\",\"msg\":\"\"}", {"y", nullptr, nullptr}, {nullptr, nullptr}, {nullptr, nullptr}},
     {"unknown field", "{\"id\":6,\"cmd\":\"ik\",\"seg\":0,\"x\":1,\"y\":2,\"z\":3}", "{\"id\":6,\"ok\":false,\"error\":\"bad_arg\",\"msg\":\"\"}", {"z", nullptr, nullptr}, {nullptr, nullptr}, {nullptr, nullptr}},
     {"unknown field on a command without arguments", "{\"id\":6,\"cmd\":\"hello\",\"extra\":1}", "{\"id\":6,\"ok\":false,\"error\":\"bad_arg\",\"msg\":\"\"}", {"extra", nullptr, nullptr}, {nullptr, nullptr}, {nullptr, nullptr}},
@@ -99,11 +99,28 @@ static const GoldenVector kGolden[] = {
     {"fractional duration", "{\"id\":6,\"cmd\":\"move\",\"seg\":0,\"x\":0,\"y\":120,\"ms\":100.5}", "{\"id\":6,\"ok\":false,\"error\":\"bad_arg\",\"msg\":\"\"}", {"ms", nullptr, nullptr}, {nullptr, nullptr}, {nullptr, nullptr}},
     {"unknown enum value", "{\"id\":6,\"cmd\":\"grasp\",\"action\":\"squeeze\"}", "{\"id\":6,\"ok\":false,\"error\":\"bad_arg\",\"msg\":\"\"}", {"action", nullptr, nullptr}, {nullptr, nullptr}, {nullptr, nullptr}},
     {"missing action", "{\"id\":6,\"cmd\":\"grasp\"}", "{\"id\":6,\"ok\":false,\"error\":\"bad_arg\",\"msg\":\"\"}", {"action", nullptr, nullptr}, {nullptr, nullptr}, {nullptr, nullptr}},
+    {"grasp speed negative", "{\"id\":6,\"cmd\":\"grasp\",\"action\":\"close\",\"speed\":-5}", "{\"id\":6,\"ok\":false,\"error\":\"bad_arg\",\"msg\":\"\"}", {"speed", "1", nullptr}, {nullptr, nullptr}, {nullptr, nullptr}},
+    {"grasp speed zero", "{\"id\":6,\"cmd\":\"grasp\",\"action\":\"close\",\"speed\":0}", "{\"id\":6,\"ok\":false,\"error\":\"bad_arg\",\"msg\":\"\"}", {"speed", "1", nullptr}, {nullptr, nullptr}, {nullptr, nullptr}},
+    {"grasp speed beyond its type's range", "{\"id\":6,\"cmd\":\"grasp\",\"action\":\"close\",\"speed\":450.5}", "{\"id\":6,\"ok\":false,\"error\":\"bad_arg\",\"msg\":\"\"}", {"speed", "450", nullptr}, {nullptr, nullptr}, {nullptr, nullptr}},
+    {"grasp speed above the configured vel_max", "{\"id\":6,\"cmd\":\"grasp\",\"action\":\"close\",\"speed\":60.000001}", "{\"id\":6,\"ok\":false,\"error\":\"bad_arg\",\"msg\":\"\"}", {"speed", "vel_max", "60"}, {nullptr, nullptr}, {nullptr, nullptr}},
+    {"grasp speed a string", "{\"id\":6,\"cmd\":\"grasp\",\"action\":\"close\",\"speed\":\"20\"}", "{\"id\":6,\"ok\":false,\"error\":\"bad_arg\",\"msg\":\"\"}", {"speed", nullptr, nullptr}, {nullptr, nullptr}, {nullptr, nullptr}},
+    {"grasp speed an array", "{\"id\":6,\"cmd\":\"grasp\",\"action\":\"close\",\"speed\":[20]}", "{\"id\":6,\"ok\":false,\"error\":\"bad_arg\",\"msg\":\"\"}", {"speed", nullptr, nullptr}, {nullptr, nullptr}, {nullptr, nullptr}},
+    {"grasp speed with open", "{\"id\":6,\"cmd\":\"grasp\",\"action\":\"open\",\"speed\":20}", "{\"id\":6,\"ok\":false,\"error\":\"bad_arg\",\"msg\":\"\"}", {"speed", "close", nullptr}, {nullptr, nullptr}, {nullptr, nullptr}},
+    {"grasp threshold with release", "{\"id\":6,\"cmd\":\"grasp\",\"action\":\"release\",\"contact_err\":3}", "{\"id\":6,\"ok\":false,\"error\":\"bad_arg\",\"msg\":\"\"}", {"contact_err", "close", nullptr}, {nullptr, nullptr}, {nullptr, nullptr}},
+    {"grasp contact_err above 180", "{\"id\":6,\"cmd\":\"grasp\",\"action\":\"close\",\"contact_err\":180.5}", "{\"id\":6,\"ok\":false,\"error\":\"bad_arg\",\"msg\":\"\"}", {"contact_err", "180", nullptr}, {nullptr, nullptr}, {nullptr, nullptr}},
+    {"grasp contact_err zero", "{\"id\":6,\"cmd\":\"grasp\",\"action\":\"close\",\"contact_err\":0}", "{\"id\":6,\"ok\":false,\"error\":\"bad_arg\",\"msg\":\"\"}", {"contact_err", "0.1", nullptr}, {nullptr, nullptr}, {nullptr, nullptr}},
+    {"grasp contact_err null", "{\"id\":6,\"cmd\":\"grasp\",\"action\":\"close\",\"contact_err\":null}", "{\"id\":6,\"ok\":false,\"error\":\"bad_arg\",\"msg\":\"\"}", {"contact_err", nullptr, nullptr}, {nullptr, nullptr}, {nullptr, nullptr}},
+    {"grasp contact_load above 1000", "{\"id\":6,\"cmd\":\"grasp\",\"action\":\"close\",\"contact_load\":1001}", "{\"id\":6,\"ok\":false,\"error\":\"bad_arg\",\"msg\":\"\"}", {"contact_load", "1000", nullptr}, {nullptr, nullptr}, {nullptr, nullptr}},
+    {"grasp contact_load zero", "{\"id\":6,\"cmd\":\"grasp\",\"action\":\"close\",\"contact_load\":0}", "{\"id\":6,\"ok\":false,\"error\":\"bad_arg\",\"msg\":\"\"}", {"contact_load", nullptr, nullptr}, {nullptr, nullptr}, {nullptr, nullptr}},
+    {"grasp contact_load not an integer", "{\"id\":6,\"cmd\":\"grasp\",\"action\":\"close\",\"contact_load\":2.5}", "{\"id\":6,\"ok\":false,\"error\":\"bad_arg\",\"msg\":\"\"}", {"contact_load", nullptr, nullptr}, {nullptr, nullptr}, {nullptr, nullptr}},
+    {"grasp contact_load a bool", "{\"id\":6,\"cmd\":\"grasp\",\"action\":\"close\",\"contact_load\":true}", "{\"id\":6,\"ok\":false,\"error\":\"bad_arg\",\"msg\":\"\"}", {"contact_load", nullptr, nullptr}, {nullptr, nullptr}, {nullptr, nullptr}},
+    {"grasp contact_load on a ZP bus", "{\"id\":6,\"cmd\":\"grasp\",\"action\":\"close\",\"contact_load\":300}", "{\"id\":6,\"ok\":false,\"error\":\"bad_arg\",\"msg\":\"\"}", {"contact_load", "contact_err", nullptr}, {nullptr, nullptr}, {nullptr, nullptr}},
     {"watchdog beyond 60000 ms", "{\"id\":6,\"cmd\":\"watchdog\",\"ms\":60001}", "{\"id\":6,\"ok\":false,\"error\":\"bad_arg\",\"msg\":\"\"}", {"ms", nullptr, nullptr}, {nullptr, nullptr}, {nullptr, nullptr}},
     {"config value out of range", "{\"id\":6,\"cmd\":\"config_set\",\"servo\":0,\"sign\":2}", "{\"id\":6,\"ok\":false,\"error\":\"bad_arg\",\"msg\":\"\"}", {"sign", nullptr, nullptr}, {nullptr, nullptr}, {nullptr, nullptr}},
     {"config value ill-typed", "{\"id\":6,\"cmd\":\"config_set\",\"loop_hz\":\"fast\"}", "{\"id\":6,\"ok\":false,\"error\":\"bad_arg\",\"msg\":\"\"}", {"loop_hz", nullptr, nullptr}, {nullptr, nullptr}, {nullptr, nullptr}},
     {"servo field without servo", "{\"id\":6,\"cmd\":\"config_set\",\"q0\":10}", "{\"id\":6,\"ok\":false,\"error\":\"bad_arg\",\"msg\":\"\"}", {"servo", nullptr, nullptr}, {nullptr, nullptr}, {nullptr, nullptr}},
     {"config_set with nothing", "{\"id\":6,\"cmd\":\"config_set\"}", "{\"id\":6,\"ok\":false,\"error\":\"bad_arg\",\"msg\":\"\"}", {"nothing", nullptr, nullptr}, {nullptr, nullptr}, {nullptr, nullptr}},
+    {"grasp with valid speed and contact_err, while disabled", "{\"id\":7,\"cmd\":\"grasp\",\"action\":\"close\",\"speed\":20,\"contact_err\":3}", "{\"id\":7,\"ok\":false,\"error\":\"disabled\",\"msg\":\"\"}", {nullptr, nullptr, nullptr}, {nullptr, nullptr}, {nullptr, nullptr}},
 };
 
 static const SeqStep kSeq0[] = {
@@ -177,6 +194,19 @@ static const SeqStep kSeq4[] = {
     {"{\"id\":9,\"cmd\":\"grasp\",\"action\":\"open\"}", "{\"id\":9,\"ok\":true}", 0, nullptr, 0},
     {nullptr, nullptr, 0, "{\"state\":\"idle\",\"phase\":\"open\"}", 20000},
 };
+static const SeqStep kSeq5[] = {
+    {"{\"id\":1,\"cmd\":\"enable\"}", "{\"id\":1,\"ok\":true}", 0, nullptr, 0},
+    {"{\"id\":2,\"cmd\":\"watchdog\",\"ms\":0}", "{\"id\":2,\"ok\":true,\"ms\":0}", 0, nullptr, 0},
+    {"{\"id\":3,\"cmd\":\"grasp\",\"action\":\"close\",\"speed\":61}", "{\"id\":3,\"ok\":false,\"error\":\"bad_arg\"}", 0, nullptr, 0},
+    {"{\"id\":4,\"cmd\":\"grasp\",\"action\":\"close\",\"contact_load\":300}", "{\"id\":4,\"ok\":false,\"error\":\"bad_arg\"}", 0, nullptr, 0},
+    {"{\"id\":5,\"cmd\":\"grasp\",\"action\":\"open\",\"speed\":20}", "{\"id\":5,\"ok\":false,\"error\":\"bad_arg\"}", 0, nullptr, 0},
+    {"{\"id\":6,\"cmd\":\"status\"}", "{\"id\":6,\"ok\":true,\"state\":\"idle\",\"phase\":\"none\"}", 0, nullptr, 0},
+    {"{\"id\":7,\"cmd\":\"grasp\",\"action\":\"close\",\"speed\":30,\"contact_err\":3}", "{\"id\":7,\"ok\":true}", 0, nullptr, 0},
+    {"{\"id\":8,\"cmd\":\"status\"}", "{\"id\":8,\"ok\":true,\"state\":\"grasping\"}", 0, nullptr, 0},
+    {nullptr, nullptr, 0, "{\"state\":\"idle\",\"phase\":\"hold\"}", 20000},
+    {"{\"id\":9,\"cmd\":\"status\"}", "{\"id\":9,\"segs[0].contact\":false,\"segs[1].contact\":false,\"segs[2].contact\":false}", 0, nullptr, 0},
+    {"{\"id\":10,\"cmd\":\"config_get\"}", "{\"id\":10,\"ok\":true,\"vel_max\":60,\"contact_err\":8,\"grasp_ms\":10000}", 0, nullptr, 0},
+};
 
 static const Sequence kSequences[] = {
     {"gripper: refused while disabled, enable, bend, status, stop, disable", "gripper", kSeq0, 11},
@@ -184,4 +214,5 @@ static const Sequence kSequences[] = {
     {"watchdog: silence faults, motion refused until clear, heartbeat keeps it quiet", "continuum", kSeq2, 16},
     {"config: set is all or nothing and validated; telemetry period", "gripper", kSeq3, 9},
     {"gripper: grasp close with nothing to hold, then open", "gripper", kSeq4, 11},
+    {"gripper: grasp close with a per-grasp speed and contact threshold; refused overrides change nothing", "gripper", kSeq5, 11},
 };

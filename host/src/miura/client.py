@@ -195,8 +195,43 @@ class Client:
     def bend(self, seg: int, theta: float, ms: int | None = None) -> int:
         return self._timed("bend", ms, seg=seg, theta=theta)
 
-    def grasp(self, action: str, **params: Any) -> dict[str, Any]:
-        return self.request("grasp", action=action, **params)
+    def contact_threshold_field(self) -> str:
+        """The grasp argument that sets the contact threshold on this controller's servo bus:
+        `contact_err` (deg of position error) on ZP, `contact_load` (|load|, 0..1000) on STS/SCS."""
+        bus = self.request("config_get").get("bus")
+        if bus == "zp":
+            return "contact_err"
+        if bus in ("sts", "scs"):
+            return "contact_load"
+        raise ClientError(f"config_get reports an unknown servo bus {bus!r}")
+
+    def grasp(self, action: str, *, ms: int | None = None, speed: float | None = None,
+              threshold: float | None = None, contact_err: float | None = None, contact_load: int | None = None,
+              preload: float | None = None, open_theta: float | None = None, close_theta: float | None = None,
+              fingers: int | None = None) -> dict[str, Any]:
+        """grasp close / open / release (spec.md). ms: the whole cycle's nominal duration (as
+        config grasp_ms); speed: the closing sweep's folding-angle speed, deg/s (close only, at most
+        config vel_max); the contact threshold for this cycle (close only) either as `contact_err`
+        (deg, ZP) / `contact_load` (STS/SCS), or as `threshold` in the unit of the controller's bus
+        (asks config_get which one that is). open_theta/close_theta: the `open`/`close` bends, deg."""
+        if threshold is not None and (contact_err is not None or contact_load is not None):
+            raise ValueError("grasp: give threshold or contact_err/contact_load, not both")
+        args: dict[str, Any] = {}
+        for key, value in (("ms", ms), ("speed", speed), ("contact_err", contact_err), ("contact_load", contact_load),
+                           ("preload", preload), ("open", open_theta), ("close", close_theta), ("fingers", fingers)):
+            if value is not None:
+                args[key] = value
+        if threshold is not None:
+            if not math.isfinite(threshold):
+                raise ValueError(f"grasp: threshold must be finite, got {threshold}")
+            field = self.contact_threshold_field()
+            if field == "contact_load":
+                if threshold != int(threshold):
+                    raise ValueError(f"grasp: this bus senses load; its threshold is an integer 1..1000, got {threshold}")
+                args[field] = int(threshold)
+            else:
+                args[field] = float(threshold)
+        return self.request("grasp", action=action, **args)
 
     def status(self) -> dict[str, Any]:
         return self.request("status")

@@ -10,6 +10,7 @@
 #ifndef MIURA_FIXED_H
 #define MIURA_FIXED_H
 
+#include <limits.h>
 #include <stdint.h>
 
 namespace miura {
@@ -22,9 +23,10 @@ constexpr int Q16_FRAC = 16;
 constexpr int QANG_FRAC = 28;
 constexpr int Q30_FRAC = 30;
 
-constexpr q16_t Q16_ONE = 1 << Q16_FRAC;
-constexpr q30_t Q30_ONE = 1 << Q30_FRAC;
-constexpr qang_t QANG_ONE = 1 << QANG_FRAC;
+// Shifted as int32_t, never as int: int is 16 bits on AVR, where 1 << 16 is undefined.
+constexpr q16_t Q16_ONE = static_cast<int32_t>(1) << Q16_FRAC;
+constexpr q30_t Q30_ONE = static_cast<int32_t>(1) << Q30_FRAC;
+constexpr qang_t QANG_ONE = static_cast<int32_t>(1) << QANG_FRAC;
 
 // round(pi * 2^28) and friends; the Q1.60 value keeps range reduction exact to 1e-18 rad.
 constexpr qang_t QANG_PI = 843314857;
@@ -55,6 +57,16 @@ constexpr int64_t fx_rshift_round_sym(int64_t v, int sh) {
 constexpr int32_t fx_narrow_shift(int64_t v, int sh) {
     return static_cast<int32_t>((static_cast<uint32_t>(static_cast<uint64_t>(v) >> 32) << (32 - sh)) |
                                 (static_cast<uint32_t>(static_cast<uint64_t>(v)) >> sh));
+}
+
+// Leading zeros of a non-zero 32-bit value. __builtin_clz takes an unsigned int, which is 16 bits
+// on AVR (it would truncate v there); unsigned long is the 32-bit type on such targets.
+inline int fx_clz32(uint32_t v) {
+#if UINT_MAX >= 0xFFFFFFFFUL
+    return __builtin_clz(v);
+#else
+    return __builtin_clzl(v);
+#endif
 }
 
 // a * b / 2^sh, rounded, saturated to int32.

@@ -1,18 +1,19 @@
 #include "fixmath.h"
 
 #include "fixmath_poly.h"
+#include "miura_rom.h"
 
 namespace miura {
 namespace {
 
 // 1/sqrt(M) over each sixteenth [i/16, (i+1)/16) of M (entries 4..15: M >= 1/4), Q2.30, chosen as
 // 2 / (sqrt(lo) + sqrt(hi)) so the seed is within 5.6%; three Newton steps then reach 2e-9.
-constexpr uint32_t kRsqrtSeed[16] = {0,          0,          0,          0,
+constexpr uint32_t kRsqrtSeed[16] MIURA_ROM = {0,          0,          0,          0,
                                      2027808486, 1833279004, 1685874034, 1569173291,
                                      1473799776, 1393954487, 1325831753, 1266816279,
                                      1215043330, 1169142594, 1128081402, 1091064748};
 
-constexpr uint32_t kQ30One = 1u << 30;
+constexpr uint32_t kQ30One = static_cast<uint32_t>(1) << 30;  // not 1u: 16-bit unsigned on AVR
 
 }  // namespace
 
@@ -23,7 +24,7 @@ uint32_t fx_sqrt_u64(uint64_t v) {
     // Normalise by an even shift so that M = m32 / 2^32 lies in [1/4, 1): sqrt(v) = sqrt(M) 2^32 >> lz/2.
     const int lz = __builtin_clzll(v) & ~1;
     const uint32_t m32 = static_cast<uint32_t>((v << lz) >> 32);
-    uint32_t y = kRsqrtSeed[m32 >> 28];  // ~1/sqrt(M), Q2.30
+    uint32_t y = rom_get(kRsqrtSeed[m32 >> 28]);  // ~1/sqrt(M), Q2.30
     for (int i = 0; i < 3; ++i) {
         // y <- y (3 - M y^2) / 2
         const uint32_t my = static_cast<uint32_t>((static_cast<uint64_t>(m32) * y) >> 32);
@@ -79,7 +80,7 @@ qang_t fx_atan2(int32_t y, int32_t x) {
     const bool steep = ay > ax;
     uint32_t num = steep ? ax : ay;
     uint32_t den = steep ? ay : ax;
-    const int sh = __builtin_clz(den);
+    const int sh = fx_clz32(den);
     den <<= sh;  // D = den / 2^32 in [1/2, 1)
     num <<= sh;  // num <= den
     // 1/D in Q2.30: a 16-bit quotient (hardware UDIV), then one Newton step to 30 bits.
@@ -112,7 +113,7 @@ void fx_sincos(qang_t a_in, q30_t* s, q30_t* c) {
     // a 2^32 reaches 2^63 for a = 2^31; the difference is small, so form it modulo 2^64.
     const int64_t r60 = static_cast<int64_t>((static_cast<uint64_t>(a) << 32) -
                                              static_cast<uint64_t>(k) * static_cast<uint64_t>(QANG60_HALF_PI));
-    const int32_t r = fx_narrow_shift(r60 + (1 << 29), 30);  // Q2.30, |r| <= pi/4, rounded
+    const int32_t r = fx_narrow_shift(r60 + (static_cast<int64_t>(1) << 29), 30);  // Q2.30, |r| <= pi/4, rounded
     const int32_t t = fx_narrow_shift(static_cast<int64_t>(r) * r, 30);
     const int32_t sr = static_cast<int32_t>(fx_rshift_round(static_cast<int64_t>(r) * poly::horner(poly::kSinW, t), 30));
     const int32_t cr = poly::horner(poly::kCosW, t);
@@ -168,7 +169,7 @@ int32_t arc_t(qang_t u) {
     } else if (u < -FX_ARC_U_MAX) {
         u = -FX_ARC_U_MAX;
     }
-    return fx_narrow_shift(static_cast<int64_t>(u) * u + (1 << 27), 28);  // rounded
+    return fx_narrow_shift(static_cast<int64_t>(u) * u + (static_cast<int64_t>(1) << 27), 28);  // rounded
 }
 }  // namespace
 

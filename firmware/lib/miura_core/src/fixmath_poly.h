@@ -13,6 +13,7 @@
 #include <stdint.h>
 
 #include "fixed.h"
+#include "miura_rom.h"
 
 namespace miura {
 namespace poly {
@@ -48,25 +49,40 @@ static_assert(abs_sum(kSinc) < INT32_MAX, "sinc partial sums overflow");
 
 // A coefficient table widened for Horner's rule: c * 2^30 + 2^29, so that one multiply-accumulate
 // (SMLAL on a Cortex-M3) both adds the coefficient and rounds the product.
+// The widened tables are MIURA_ROM (flash on AVR, read with rom_get; plain constants elsewhere).
 template <int N>
 struct Wide {
     int64_t c[N];
     constexpr explicit Wide(const int32_t (&src)[N]) : c{} {
         for (int i = 0; i < N; ++i) {
-            c[i] = static_cast<int64_t>(src[i]) * (static_cast<int64_t>(1) << 30) + (1 << 29);
+            c[i] = static_cast<int64_t>(src[i]) * (static_cast<int64_t>(1) << 30) + (static_cast<int64_t>(1) << 29);
         }
     }
 };
 
-template <int K, int N>
-inline int32_t horner_step(const Wide<N>& w, int32_t acc, int32_t t) {
-    acc = fx_narrow_shift(w.c[K] + static_cast<int64_t>(acc) * t, 30);
-    if constexpr (K > 0) {
-        return horner_step<K - 1>(w, acc, t);
-    } else {
+template <int N>
+constexpr Wide<N> widen(const int32_t (&src)[N]) {
+    return Wide<N>(src);
+}
+
+// Step K of the unrolled rule, then K - 1 down to 0. A class template with the end (K = -1)
+// specialised rather than `if constexpr`: gcc-avr 5.4 (the Arduino AVR toolchain) has no
+// `if constexpr`, and this unrolls to exactly the same steps.
+template <int K>
+struct HornerStep {
+    template <int N>
+    static inline int32_t run(const Wide<N>& w, int32_t acc, int32_t t) {
+        acc = fx_narrow_shift(rom_get(w.c[K]) + static_cast<int64_t>(acc) * t, 30);
+        return HornerStep<K - 1>::run(w, acc, t);
+    }
+};
+template <>
+struct HornerStep<-1> {
+    template <int N>
+    static inline int32_t run(const Wide<N>&, int32_t acc, int32_t) {
         return acc;
     }
-}
+};
 
 // c[0] + c[1] t + ... in the coefficients' format; t in Q2.30 within [0, 2^30]. Each step is
 // acc = c[k] + round(acc * t / 2^30), exactly as tools/fit_poly.py emulates it, unrolled at
@@ -76,15 +92,15 @@ inline int32_t horner(const Wide<N>& w, int32_t t) {
     // An empty asm hides what GCC knows of t's range (no instruction): knowing t >= 0 it would
     // multiply with UMULL plus a sign fix-up in every step instead of one SMLAL.
     __asm__("" : "+r"(t));
-    return horner_step<N - 2>(w, static_cast<int32_t>(w.c[N - 1] >> 30), t);
+    return HornerStep<N - 2>::run(w, static_cast<int32_t>(rom_get(w.c[N - 1]) >> 30), t);
 }
 
-constexpr Wide<sizeof(kAtan) / 4> kAtanW{kAtan};
-constexpr Wide<sizeof(kAsin) / 4> kAsinW{kAsin};
-constexpr Wide<sizeof(kSin) / 4> kSinW{kSin};
-constexpr Wide<sizeof(kCos) / 4> kCosW{kCos};
-constexpr Wide<sizeof(kUOverSinU) / 4> kUOverSinUW{kUOverSinU};
-constexpr Wide<sizeof(kSinc) / 4> kSincW{kSinc};
+constexpr auto kAtanW MIURA_ROM = widen(kAtan);
+constexpr auto kAsinW MIURA_ROM = widen(kAsin);
+constexpr auto kSinW MIURA_ROM = widen(kSin);
+constexpr auto kCosW MIURA_ROM = widen(kCos);
+constexpr auto kUOverSinUW MIURA_ROM = widen(kUOverSinU);
+constexpr auto kSincW MIURA_ROM = widen(kSinc);
 
 }  // namespace poly
 }  // namespace miura

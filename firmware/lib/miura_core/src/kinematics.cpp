@@ -1,25 +1,26 @@
 #include "kinematics.h"
 
 #include "fixmath.h"
+#include "miura_rom.h"
 
 namespace miura {
 
-const char* ik_status_text(IkStatus s) {
+RomStr ik_status_text(IkStatus s) {
     switch (s) {
-        case IkStatus::ok: return "ok";
-        case IkStatus::origin: return "target is the base origin";
-        case IkStatus::behind_base: return "target is straight behind the base";
-        case IkStatus::theta_max: return "bending angle beyond Theta_max";
-        case IkStatus::s1_below_0: return "side 1 would need a negative length";
-        case IkStatus::s1_above_1: return "side 1 longer than fully unfolded";
-        case IkStatus::s2_below_0: return "side 2 would need a negative length";
-        case IkStatus::s2_above_1: return "side 2 longer than fully unfolded";
-        case IkStatus::beta1_below_min: return "beta1 below beta_min";
-        case IkStatus::beta1_above_max: return "beta1 above beta_max";
-        case IkStatus::beta2_below_min: return "beta2 below beta_min";
-        case IkStatus::beta2_above_max: return "beta2 above beta_max";
+        case IkStatus::ok: return MIURA_STR("ok");
+        case IkStatus::origin: return MIURA_STR("target is the base origin");
+        case IkStatus::behind_base: return MIURA_STR("target is straight behind the base");
+        case IkStatus::theta_max: return MIURA_STR("bending angle beyond Theta_max");
+        case IkStatus::s1_below_0: return MIURA_STR("side 1 would need a negative length");
+        case IkStatus::s1_above_1: return MIURA_STR("side 1 longer than fully unfolded");
+        case IkStatus::s2_below_0: return MIURA_STR("side 2 would need a negative length");
+        case IkStatus::s2_above_1: return MIURA_STR("side 2 longer than fully unfolded");
+        case IkStatus::beta1_below_min: return MIURA_STR("beta1 below beta_min");
+        case IkStatus::beta1_above_max: return MIURA_STR("beta1 above beta_max");
+        case IkStatus::beta2_below_min: return MIURA_STR("beta2 below beta_min");
+        case IkStatus::beta2_above_max: return MIURA_STR("beta2 above beta_max");
     }
-    return "unknown ik status";
+    return MIURA_STR("unknown ik status");
 }
 
 namespace {
@@ -56,12 +57,12 @@ IkStatus kin_ik(const Design& d, q16_t x, q16_t y, qang_t* beta1, qang_t* beta2)
     if (!fx_hypot_shifted(x, y, d.len_shift, &c)) return IkStatus::s1_above_1;
     // s = c u / sin(u): Q16.(16+k) times Q3.29.
     const uint64_t cf = static_cast<uint64_t>(c) * static_cast<uint32_t>(fx_u_over_sin_u(u));
-    const int64_t s = static_cast<int64_t>((cf + (1u << 28)) >> 29);
+    const int64_t s = static_cast<int64_t>((cf + (static_cast<uint64_t>(1) << 28)) >> 29);
     if (s > INT32_MAX) return IkStatus::s1_above_1;
 
     // S_i = s / 2mh -+ r_d Theta / 2mh in Q1.30, kept in 64 bits until range-checked. The
     // difference term comes straight from Theta so that x > 0 gives S2 > S1 however small x is.
-    const int64_t s_mid = (s * d.inv_two_mh_n + (1 << 29)) >> 30;  // s >= 0: plain rounding
+    const int64_t s_mid = (s * d.inv_two_mh_n + (static_cast<int64_t>(1) << 29)) >> 30;  // s >= 0: plain rounding
     const int64_t s_dif = fx_scale64(theta, d.rd_over_two_mh);
     int64_t s1 = s_mid - s_dif;
     int64_t s2 = s_mid + s_dif;

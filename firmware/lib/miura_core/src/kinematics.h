@@ -23,6 +23,7 @@
 
 #include "design.h"
 #include "fixed.h"
+#include "miura_rom.h"
 #include "model_constants_gen.h"
 
 namespace miura {
@@ -49,8 +50,9 @@ constexpr int IK_STATUS_COUNT = 0 MIURA_IK_STATUSES(MIURA_IK_STATUS_ONE);
 #undef MIURA_IK_STATUS_ONE
 static_assert(static_cast<int>(IkStatus::beta2_above_max) == IK_STATUS_COUNT - 1, "IkStatus codes are 0 .. count - 1");
 
-// Short English text for an IkStatus ("ok", "beta1 below beta_min", ...); never null.
-const char* ik_status_text(IkStatus s);
+// Short English text for an IkStatus ("ok", "beta1 below beta_min", ...); never null. A RomStr
+// (miura_rom.h): in flash on AVR, read with rom_char/rom_copy; plain memory elsewhere.
+RomStr ik_status_text(IkStatus s);
 
 // Folding angles (Q3.28) of the tip target (x, y) (Q16.16). Outs untouched unless ok.
 IkStatus kin_ik(const Design& d, q16_t x, q16_t y, qang_t* beta1, qang_t* beta2);

@@ -24,6 +24,9 @@ void grasp_params_default(GraspParams* p) {
     p->open_theta = 0;
     p->close_theta = GRASP_CLOSE_AT_LIMIT;
     p->fingers = 0;
+    p->speed = -1;
+    p->contact_err = -1;
+    p->contact_load = -1;
 }
 
 Controller::Controller() : ft_(feetech_format_sts()) {}
@@ -219,13 +222,16 @@ void Controller::on_read(uint8_t i, uint32_t now_ms) {
         s.cond = false;
         return;
     }
-    const bool cond = protocol()->has_load() ? (f.load > cfg_.contact_load || f.load < -cfg_.contact_load)
-                                             : (qabs(s.set_q - f.q) > cfg_.contact_err);
+    // Outside a grasp, a servo pushing against something for longer than stall_ms is a fault;
+    // within one, the grasp cycle relieves it first (grasp.h). The cycle may bring its own
+    // contact threshold (GraspParams), in force while it owns the fingers.
+    const bool grasp_owned = grasp_.busy() || grasp_.phase() == GraspPhase::hold;
+    const int16_t thr_load = grasp_owned && grasp_contact_load_ >= 0 ? grasp_contact_load_ : cfg_.contact_load;
+    const qang_t thr_err = grasp_owned && grasp_contact_err_ >= 0 ? grasp_contact_err_ : cfg_.contact_err;
+    const bool cond = protocol()->has_load() ? (f.load > thr_load || f.load < -thr_load)
+                                             : (qabs(s.set_q - f.q) > thr_err);
     if (cond && !s.cond) s.cond_since_ms = now_ms;
     s.cond = cond;
-    // Outside a grasp, a servo pushing against something for longer than stall_ms is a fault;
-    // within one, the grasp cycle relieves it first (grasp.h).
-    const bool grasp_owned = grasp_.busy() || grasp_.phase() == GraspPhase::hold;
     if (cond && !grasp_owned && now_ms - s.cond_since_ms > cfg_.stall_ms) servo_fault(i, ServoFault::stalled);
 }
 
@@ -349,7 +355,7 @@ void Controller::grasp_step(uint32_t now_ms) {
         qang_t b1 = 0, b2 = 0;
         if (segmap_finger_betas(cfg_, design_, rig_, cmd[j].theta, &b1, &b2) == TendonStatus::ok &&
             check_targets(j, b1, b2) == Err::ok)
-            plan_internal(j, b1, b2, cmd[j].ms);
+            plan_internal(j, b1, b2, cmd[j].ms, cmd[j].vel);
         else
             traj_[j].traj_hold();
     }
@@ -474,9 +480,9 @@ Err Controller::check_targets(uint8_t seg, qang_t b1, qang_t b2) const {
     return Err::ok;
 }
 
-void Controller::plan_internal(uint8_t seg, qang_t b1, qang_t b2, int32_t ms) {
+void Controller::plan_internal(uint8_t seg, qang_t b1, qang_t b2, int32_t ms, qang_t vel) {
     const qang_t t[2] = {b1, b2};
-    traj_[seg].traj_plan(t, ms, TrajLimits{cfg_.vel_max, cfg_.acc_max});
+    traj_[seg].traj_plan(t, ms, TrajLimits{vel > 0 && vel < cfg_.vel_max ? vel : cfg_.vel_max, cfg_.acc_max});
 }
 
 Err Controller::start_move(uint8_t seg, qang_t b1, qang_t b2, int32_t ms, int32_t* planned_ms) {
@@ -530,6 +536,13 @@ Err Controller::grasp(GraspAction action, const GraspParams& p) {
     if (cfg_.kind != RigKind::gripper) return Err::bad_arg;
     if (action != GraspAction::close && action != GraspAction::open && action != GraspAction::release)
         return Err::bad_arg;
+    // The per-cycle overrides belong to close; each within its limit and for this bus's sensing.
+    const bool close = action == GraspAction::close;
+    if (!close && (p.speed != -1 || p.contact_err != -1 || p.contact_load != -1)) return Err::bad_arg;
+    if (p.speed != -1 && (p.speed <= 0 || p.speed > cfg_.vel_max)) return Err::bad_arg;
+    const bool by_load = protocol()->has_load();
+    if (p.contact_err != -1 && (by_load || p.contact_err <= 0 || p.contact_err > QANG_PI)) return Err::bad_arg;
+    if (p.contact_load != -1 && (!by_load || p.contact_load <= 0 || p.contact_load > 1000)) return Err::bad_arg;
     Err e = safety_.safety_motion_allowed();
     if (e != Err::ok) return e;
     if (grasp_.busy() || sched_.sched_scanning()) return Err::busy;
@@ -549,7 +562,12 @@ Err Controller::grasp(GraspAction action, const GraspParams& p) {
             check_targets(j, b1, b2) != Err::ok)
             return Err::unreachable;
     }
-    return grasp_.grasp_start(action, q, cfg_.nseg, lim, now_ms_);
+    e = grasp_.grasp_start(action, q, cfg_.nseg, lim, now_ms_);
+    if (e == Err::ok && close) {
+        grasp_contact_err_ = p.contact_err;
+        grasp_contact_load_ = p.contact_load;
+    }
+    return e;
 }
 
 // ---------------------------------------------------------------- calibration and scan

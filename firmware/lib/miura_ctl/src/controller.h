@@ -81,7 +81,8 @@ private:
     Err motion_gate(uint8_t seg) const;
     Err check_targets(uint8_t seg, qang_t b1, qang_t b2) const;
     Err start_move(uint8_t seg, qang_t b1, qang_t b2, int32_t ms, int32_t* planned_ms);
-    void plan_internal(uint8_t seg, qang_t b1, qang_t b2, int32_t ms);
+    // vel: velocity limit of this move, rad/s; 0 = cfg_.vel_max.
+    void plan_internal(uint8_t seg, qang_t b1, qang_t b2, int32_t ms, qang_t vel);
     void on_read(uint8_t i, uint32_t now_ms);
     void servo_fault(uint8_t i, ServoFault f);
     void trip(FaultReason r, uint8_t servo_id);
@@ -116,6 +117,10 @@ private:
     uint32_t start_ms_ = 0;
     uint32_t now_ms_ = 0;
     uint32_t last_telemetry_ms_ = 0;
+    // The contact thresholds of the grasp cycle in progress (GraspParams overrides; -1 = config),
+    // in force while the cycle owns the fingers.
+    qang_t grasp_contact_err_ = -1;
+    int16_t grasp_contact_load_ = -1;
 };
 
 }  // namespace miura

@@ -33,12 +33,22 @@ enum class GraspAction : uint8_t { close, open, release };
 // Per-servo fault, in ServoStatus.fault.
 enum class ServoFault : uint8_t { none, no_reply, garbled, stalled, out_of_range };
 
+// One grasp request's parameters; -1 = the configuration's value. The overrides hold for this
+// cycle only (the configuration never changes).
 struct GraspParams {
-    int32_t cycle_ms;   // -1 = config().grasp_ms
+    int32_t cycle_ms;   // -1 = config().grasp_ms. Nominal duration of the whole cycle: pregrasp,
+                        // closing sweep, secure, release/open take Grasp::k*Pct of it
     qang_t preload;     // -1 = config().preload; finger bend Theta past contact, rad
     qang_t open_theta;  // bend of the open (pre-grasp) pose, rad
     qang_t close_theta; // bend at which a finger that met nothing stops ("reached its limit")
     uint8_t fingers;    // bit mask of fingers taking part; 0 = all
+    // close only. -1 = the closing sweep takes its share of cycle_ms, at most at config().vel_max.
+    // Else the folding-angle speed of the closing sweep, rad/s, in (0, config().vel_max]: the
+    // sweep then takes as long as this speed (and acc_max) needs, whatever cycle_ms says.
+    qang_t speed;
+    // close only: the contact threshold of this cycle, for the bus's kind of sensing.
+    qang_t contact_err;    // -1 = config().contact_err; ZP only: position error, rad, > 0
+    int16_t contact_load;  // -1 = config().contact_load; STS/SCS only: |load|, 1..1000
 };
 
 // close_theta meaning "the finger's limit".

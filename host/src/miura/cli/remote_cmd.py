@@ -3,6 +3,7 @@
     miura --port /dev/pts/5 status
     miura --port socket://127.0.0.1:5000 --json move 0 20 150 --ms 800 --wait
     miura --can slcan:/dev/pts/7 grasp close --wait
+    miura --port socket://127.0.0.1:5000 grasp close --speed 20 --threshold 3
     miura --port sim bend 1 30
 
 Exit codes: 0 done; 2 the controller refused the request as invalid (bad_arg, unreachable,
@@ -135,12 +136,12 @@ def _bend(args: argparse.Namespace) -> int:
 
 def _grasp(args: argparse.Namespace) -> int:
     def body(c: Client) -> tuple[dict[str, Any], str]:
-        params: dict[str, Any] = {k: getattr(args, k) for k in ("ms", "preload", "fingers") if getattr(args, k) is not None}
-        for k in ("open", "close"):
-            v = getattr(args, f"{k}_deg")
-            if v is not None:
-                params[k] = v
-        r = c.request("grasp", action=args.action, **params)
+        try:
+            r = c.grasp(args.action, ms=args.ms, speed=args.speed, threshold=args.threshold,
+                        contact_err=args.contact_err, contact_load=args.contact_load, preload=args.preload,
+                        open_theta=args.open_deg, close_theta=args.close_deg, fingers=args.fingers)
+        except ValueError as exc:
+            raise UsageError(str(exc)) from None
         text = f"grasp {args.action}: accepted"
         if args.wait:
             st = c.wait_idle(timeout=60.0)
@@ -215,7 +216,16 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
 
     p = add("grasp", "grasp cycle: close, release, open", _grasp)
     p.add_argument("action", choices=("close", "open", "release"))
-    p.add_argument("--ms", type=int, help="duration of the closing sweep")
+    p.add_argument("--ms", type=int, help="nominal duration of the whole cycle, ms (as config grasp_ms)")
+    p.add_argument("--speed", type=angle_deg,
+                   help="close: folding-angle speed of the closing sweep, deg/s (at most config vel_max)")
+    p.add_argument("--threshold", type=angle_deg,
+                   help="close: contact threshold of this grasp in the bus's unit: deg of position error (ZP), "
+                        "load 1..1000 (STS/SCS)")
+    p.add_argument("--contact-err", dest="contact_err", type=angle_deg,
+                   help="close, ZP: position error meaning contact (deg)")
+    p.add_argument("--contact-load", dest="contact_load", type=int,
+                   help="close, STS/SCS: |load| meaning contact (1..1000)")
     p.add_argument("--preload", type=angle_deg, help="extra bend past contact (deg)")
     p.add_argument("--open", dest="open_deg", type=angle_deg, help="bend of the open pose (deg)")
     p.add_argument("--close", dest="close_deg", type=angle_deg, help="bend where a finger that met nothing stops")

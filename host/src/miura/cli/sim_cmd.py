@@ -9,6 +9,8 @@ then it serves until SIGINT or SIGTERM.
 --time real (default): the native miura_sil program on the wall clock.
 --time lockstep: the controller library in this process; time only passes for the client (see
 miura.sim.link_server: each request runs until its reply, {"sim":"advance","ms":N} lets N ms pass).
+--target qemu: processor in the loop, the qemu_m3 firmware image on an emulated Cortex-M3
+(qemu-system-arm, mps2-an385) in place of miura_sil; its link is QEMU's TCP port (miura.sim.emulated).
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from miura.sim.contact import ObjectTooBig
 from miura.sim.native import NativeBuildError
 from miura.sim.objects import KINDS as OBJECT_KINDS
 from miura.sim.plant import Imperfections
+from miura.sim.realtime import SimStartError
 from miura.sim.world import RIGS, SERVO_KINDS, WorldConfig
 
 
@@ -58,10 +61,22 @@ def _serve(args: argparse.Namespace) -> int:
         stop.set()
 
     try:
-        if args.time == "real":
+        if args.target == "qemu":
+            from miura.sim.emulated import QemuSim
+
+            if args.time != "real" or args.can or args.storage:
+                raise UsageError("--target qemu runs in real time, without --can or --storage (its settings live in RAM)")
+            link = args.link or "tcp"
+            if link != "tcp" and not link.startswith("tcp:"):
+                raise UsageError("--target qemu serves its link on TCP (--link tcp[:PORT])")
+            qs = QemuSim(cfg, link_port=int(link.partition(":")[2] or 0))
+            url = qs.start()
+            can_url = ""
+            server_stop, serve, close = qs.stop, qs.serve, qs.stop
+        elif args.time == "real":
             from miura.sim.realtime import RealtimeSim
 
-            rt = RealtimeSim(cfg, link=args.link, can=args.can, storage=Path(args.storage) if args.storage else None)
+            rt = RealtimeSim(cfg, link=args.link or "pty", can=args.can, storage=Path(args.storage) if args.storage else None)
             url = rt.start()
             can_url = rt.can_url
             server_stop, serve, close = rt.stop, rt.serve, rt.stop
@@ -70,20 +85,20 @@ def _serve(args: argparse.Namespace) -> int:
 
             if args.can or args.storage:
                 raise UsageError("--can and --storage need --time real")
-            ls = LinkServer(cfg, link=args.link)
+            ls = LinkServer(cfg, link=args.link or "pty")
             url = ls.url
             can_url = ""
             server_stop, serve, close = ls.stop, ls.serve, ls.close
     except ObjectTooBig as exc:
         raise UsageError(str(exc)) from exc
-    except NativeBuildError as exc:
+    except (NativeBuildError, SimStartError) as exc:
         sys.stderr.write(f"miura sim: {exc}\n")
         return 1
     sys.stdout.write(f"port: {url}\n")
     if can_url:
         sys.stdout.write(f"can: slcan:{can_url}\n")  # as --can takes it
     sys.stdout.flush()
-    desc = f"{cfg.rig} rig, {cfg.servo} servos, time {args.time}"
+    desc = f"{cfg.rig} rig, {cfg.servo} servos, time {args.time}, target {args.target}"
     if cfg.obj:
         desc += f", object {cfg.obj}"
     sys.stderr.write(f"miura sim: {desc}; serving on {url} until interrupted\n")
@@ -107,7 +122,11 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p.add_argument("--servo", choices=SERVO_KINDS, default="zp", help="servo family on the bus (default zp)")
     p.add_argument("--time", choices=("real", "lockstep"), default="real", help="wall clock, or the client's clock")
     p.add_argument("--object", type=_object, help="sphere|prism|irregular[:SIZE_MM] (gripper; default sphere)")
-    p.add_argument("--link", default="pty", help="pty (default) or tcp[:PORT] for socket://127.0.0.1:PORT")
+    p.add_argument("--target", choices=("native", "qemu"), default="native",
+                   help="native: the firmware built for this host (miura_sil, default); qemu: the Cortex-M3 "
+                        "image in qemu-system-arm (processor in the loop)")
+    p.add_argument("--link", default=None,
+                   help="pty (default; qemu: tcp) or tcp[:PORT] for socket://127.0.0.1:PORT")
     p.add_argument("--can", nargs="?", const="pty", choices=("pty", "tcp"),
                    help="also serve the controller's CAN port (node 1) through an slcan adapter; "
                         "prints 'can: slcan:URL' as the second line")

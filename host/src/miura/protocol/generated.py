@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 PROTO_MAJOR: int = 1
-PROTO_MINOR: int = 0
+PROTO_MINOR: int = 1
 PROTO_MAX_LINE: int = 256
 PROTO_MAX_REPLY: int = 1280
 PROTO_MAX_TOKENS: int = 130
@@ -346,6 +346,31 @@ COMMANDS: dict[str, dict[str, Any]] = {
     "max": 7,
     "optional": True,
     "can": "u8"
+   },
+   {
+    "name": "speed",
+    "type": "deg",
+    "unit": "deg/s",
+    "min": "1",
+    "max": "450",
+    "optional": True,
+    "can": "none"
+   },
+   {
+    "name": "contact_err",
+    "type": "deg",
+    "min": "0.1",
+    "max": "180",
+    "optional": True,
+    "can": "none"
+   },
+   {
+    "name": "contact_load",
+    "type": "int",
+    "min": 1,
+    "max": 1000,
+    "optional": True,
+    "can": "none"
    }
   ],
   "reply": []

@@ -1,8 +1,10 @@
-"""Find (and if needed build) the simulated controller: the miura_sil program and libmiura_sil.so.
+"""Find (and if needed build) the simulated controller: the miura_sil program and libmiura_sil.so,
+and the emulated one: the qemu_m3 image (Cortex-M3 ELF for qemu-system-arm).
 
-Both come from firmware/src/native/ through PlatformIO (`pio run -e sil` and `pio run -e sil_so`).
-MIURA_SIL_PROGRAM and MIURA_SIL_LIB override where they are looked for; with MIURA_SIL_NO_BUILD
-set a missing or stale artefact is an error instead of a build.
+The first two come from firmware/src/native/ through PlatformIO (`pio run -e sil` and
+`pio run -e sil_so`), the image from firmware/src/qemu/ (`pio run -e qemu_m3`).
+MIURA_SIL_PROGRAM, MIURA_SIL_LIB and MIURA_QEMU_ELF override where they are looked for; with
+MIURA_SIL_NO_BUILD set a missing or stale artefact is an error instead of a build.
 """
 
 from __future__ import annotations
@@ -14,7 +16,10 @@ import subprocess
 import sys
 from pathlib import Path
 
-ENVS = {"program": ("sil", "program"), "library": ("sil_so", "libmiura_sil.so")}
+# kind: (PlatformIO environment, artefact name, its composition root under firmware/src)
+ENVS = {"program": ("sil", "program", "native"), "library": ("sil_so", "libmiura_sil.so", "native"),
+        "qemu": ("qemu_m3", "program.elf", "qemu")}
+OVERRIDES = {"program": "MIURA_SIL_PROGRAM", "library": "MIURA_SIL_LIB", "qemu": "MIURA_QEMU_ELF"}
 
 
 class NativeBuildError(RuntimeError):
@@ -30,13 +35,13 @@ def repo_root() -> Path:
 
 
 def _artefact(kind: str) -> Path:
-    env, name = ENVS[kind]
+    env, name, _ = ENVS[kind]
     return repo_root() / "firmware" / ".pio" / "build" / env / name
 
 
-def _newest_source(root: Path) -> float:
+def _newest_source(root: Path, src: str) -> float:
     newest = 0.0
-    for sub in ("src/native", "lib"):
+    for sub in (f"src/{src}", "lib"):
         for p in (root / "firmware" / sub).rglob("*"):
             if p.suffix in (".cpp", ".h", ".c") and "test" not in p.parts:
                 newest = max(newest, p.stat().st_mtime)
@@ -56,7 +61,7 @@ def _pio() -> list[str]:
 
 def build(kind: str) -> Path:
     """Build one artefact through PlatformIO and return its path."""
-    env, _ = ENVS[kind]
+    env = ENVS[kind][0]
     root = repo_root()
     environ = dict(os.environ)
     environ.setdefault("PLATFORMIO_CORE_DIR", str(root / ".pio-core"))
@@ -75,8 +80,9 @@ def build(kind: str) -> Path:
 
 
 def locate(kind: str, rebuild: bool = True) -> Path:
-    """Path of the program ("program") or the shared library ("library"), built when stale."""
-    override = os.environ.get("MIURA_SIL_PROGRAM" if kind == "program" else "MIURA_SIL_LIB")
+    """Path of the program ("program"), the shared library ("library") or the emulated board's
+    image ("qemu"), built when stale."""
+    override = os.environ.get(OVERRIDES[kind])
     if override:
         p = Path(override)
         if not p.is_file():
@@ -85,7 +91,7 @@ def locate(kind: str, rebuild: bool = True) -> Path:
     path = _artefact(kind)
 
     def stale() -> bool:
-        return not path.is_file() or path.stat().st_mtime < _newest_source(repo_root())
+        return not path.is_file() or path.stat().st_mtime < _newest_source(repo_root(), ENVS[kind][2])
 
     if stale():
         if not rebuild or os.environ.get("MIURA_SIL_NO_BUILD"):

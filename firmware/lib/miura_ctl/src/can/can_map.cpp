@@ -1,5 +1,7 @@
 #include "can_map.h"
 
+#include <string.h>
+
 #include "proto/proto_dispatch.h"
 #include "proto/proto_status.h"
 
@@ -11,11 +13,7 @@ constexpr uint8_t kLast = 0x80;
 constexpr uint8_t kNoDetail = 0xFF;
 constexpr uint8_t kMaxRequestType = PROTO_CAN_EVENT_BASE - PROTO_CAN_REPLY_BASE;  // exclusive
 
-bool name_eq(const char* a, const char* b) {
-    size_t i = 0;
-    while (a[i] != '\0' && a[i] == b[i]) ++i;
-    return a[i] == b[i];
-}
+bool name_eq(RomStr a, const char* b) { return rom_eq(a, b, strlen(b)); }
 
 int64_t clamp_width(int64_t v, uint8_t bytes, bool sign) {
     const int bits = 8 * bytes;
@@ -28,7 +26,8 @@ int64_t clamp_width(int64_t v, uint8_t bytes, bool sign) {
 int64_t coarse(int32_t raw) { return (static_cast<int64_t>(raw) + 128) >> 8; }
 
 // Results laid out by a generated field table: the order and widths are the table's, the
-// handler only names the fields it writes (unknown names and strings are not carried).
+// handler only names the fields it writes (unknown names and strings are not carried). The
+// tables are MIURA_ROM: fields are looked up into RAM copies.
 class CanOut final : public ProtoOut {
 public:
     CanOut(const ProtoFieldSpec* fields, uint8_t n) : top_(fields), ntop_(n), cur_(fields), ncur_(n) {}
@@ -52,20 +51,20 @@ public:
     void put_mm(const char* k, int32_t q16) override { value(k, coarse(q16)); }
     void put_deg(const char* k, int32_t qang) override { value(k, coarse(qang)); }
     void put_deg2(const char* k, int32_t a, int32_t b) override {
-        const ProtoFieldSpec* f = find(k);
-        if (f == nullptr) return;
-        put_le(clamp_width(coarse(a), f->can_bytes, f->can_signed), f->can_bytes);
-        put_le(clamp_width(coarse(b), f->can_bytes, f->can_signed), f->can_bytes);
+        ProtoFieldSpec f;
+        if (!find(k, &f)) return;
+        put_le(clamp_width(coarse(a), f.can_bytes, f.can_signed), f.can_bytes);
+        put_le(clamp_width(coarse(b), f.can_bytes, f.can_signed), f.can_bytes);
     }
     void put_bool(const char* k, bool v) override { value(k, v ? 1 : 0); }
-    void put_enum(const char* k, const char* const*, uint8_t, uint8_t v) override { value(k, v); }
+    void put_enum(const char* k, const RomStr*, uint8_t, uint8_t v) override { value(k, v); }
     void put_str(const char*, const char*) override {}
     void list_begin(const char* k, uint8_t count) override {
-        const ProtoFieldSpec* f = find(k);
-        if (f == nullptr || f->type != ProtoType::list_) return;
+        ProtoFieldSpec f;
+        if (!find(k, &f) || f.type != ProtoType::list_) return;
         byte(count);
-        cur_ = f->item;
-        ncur_ = f->nitem;
+        cur_ = f.item;
+        ncur_ = f.nitem;
     }
     void item_begin() override {}
     void item_end() override {}
@@ -75,15 +74,20 @@ public:
     }
 
 private:
-    const ProtoFieldSpec* find(const char* k) const {
-        for (uint8_t i = 0; i < ncur_; ++i)
-            if (name_eq(cur_[i].name, k)) return cur_[i].can_bytes != 0 || cur_[i].type == ProtoType::list_ ? &cur_[i] : nullptr;
-        return nullptr;
+    bool find(const char* k, ProtoFieldSpec* out) const {
+        for (uint8_t i = 0; i < ncur_; ++i) {
+            const ProtoFieldSpec f = rom_get(cur_[i]);
+            if (!name_eq(f.name, k)) continue;
+            if (f.can_bytes == 0 && f.type != ProtoType::list_) return false;
+            *out = f;
+            return true;
+        }
+        return false;
     }
     void value(const char* k, int64_t v) {
-        const ProtoFieldSpec* f = find(k);
-        if (f == nullptr || f->type == ProtoType::list_) return;
-        put_le(clamp_width(v, f->can_bytes, f->can_signed), f->can_bytes);
+        ProtoFieldSpec f;
+        if (!find(k, &f) || f.type == ProtoType::list_) return;
+        put_le(clamp_width(v, f.can_bytes, f.can_signed), f.can_bytes);
     }
 
     const ProtoFieldSpec* top_;
@@ -127,14 +131,16 @@ int64_t sentinel(uint8_t bytes, bool sign) {
 // (kNoDetail when the payload length is wrong).
 ProtoErr decode_args(const ProtoCmdSpec& spec, const CanFrame& f, ProtoArgs* args, uint8_t* bad, ProtoOut& out) {
     size_t want = 0;
-    for (uint8_t a = 0; a < spec.nargs; ++a)
-        want += static_cast<size_t>(spec.args[a].can_bytes) * (spec.args[a].type == ProtoType::deg2 ? 2 : 1);
+    for (uint8_t a = 0; a < spec.nargs; ++a) {
+        const ProtoArgSpec s = rom_get(spec.args[a]);
+        want += static_cast<size_t>(s.can_bytes) * (s.type == ProtoType::deg2 ? 2 : 1);
+    }
     *bad = kNoDetail;
-    if (f.len != want) return out.fail(ProtoErr::bad_arg, "payload length differs from the layout");
+    if (f.len != want) return out.fail(ProtoErr::bad_arg, MIURA_STR("payload length differs from the layout"));
     args->n = spec.nargs;
     size_t pos = 0;
     for (uint8_t a = 0; a < spec.nargs; ++a) {
-        const ProtoArgSpec& s = spec.args[a];
+        const ProtoArgSpec s = rom_get(spec.args[a]);
         ProtoVal& v = args->val[a];
         v.present = false;
         if (s.can_bytes == 0) continue;  // not carried on CAN: absent
@@ -144,7 +150,7 @@ ProtoErr decode_args(const ProtoCmdSpec& spec, const CanFrame& f, ProtoArgs* arg
         if (w[0] == sentinel(s.can_bytes, s.can_signed)) {
             if (s.optional) continue;
             *bad = a;
-            return out.fail(ProtoErr::bad_arg, "missing field ", s.name);
+            return out.fail(ProtoErr::bad_arg, MIURA_STR("missing field "), s.name);
         }
         for (int k = 0; k < n; ++k) {
             int64_t raw = w[k];
@@ -158,28 +164,34 @@ ProtoErr decode_args(const ProtoCmdSpec& spec, const CanFrame& f, ProtoArgs* arg
             return ProtoErr::bad_arg;
         }
     }
-    for (uint8_t a = 0; a < spec.nargs; ++a)
-        if (!spec.args[a].optional && !args->val[a].present) {
+    for (uint8_t a = 0; a < spec.nargs; ++a) {
+        const ProtoArgSpec s = rom_get(spec.args[a]);
+        if (!s.optional && !args->val[a].present) {
             *bad = a;
-            return out.fail(ProtoErr::bad_arg, "missing field ", spec.args[a].name);
+            return out.fail(ProtoErr::bad_arg, MIURA_STR("missing field "), s.name);
         }
+    }
     return ProtoErr::ok;
 }
 
-const ProtoConfigField* config_by_key(uint8_t key, uint8_t* index) {
-    for (uint8_t i = 0; i < PROTO_CONFIG_COUNT; ++i)
-        if (proto_config_fields[i].key == key) {
+bool config_by_key(uint8_t key, uint8_t* index, ProtoConfigField* out) {
+    for (uint8_t i = 0; i < PROTO_CONFIG_COUNT; ++i) {
+        const ProtoConfigField f = rom_get(proto_config_fields[i]);
+        if (f.key == key) {
             *index = i;
-            return &proto_config_fields[i];
+            *out = f;
+            return true;
         }
-    return nullptr;
+    }
+    return false;
 }
 
 // config_get / config_set: [key][servo] and [key][servo][raw i32]; one field per frame.
 size_t keyvalue(Proto& p, ProtoCmd cmd, uint8_t rtype, uint8_t node, const CanFrame& req, CanFrame* out, size_t max) {
     const bool set = cmd == ProtoCmd::config_set;
     uint8_t fi = 0;
-    const ProtoConfigField* cf = req.len >= 2 ? config_by_key(req.data[0], &fi) : nullptr;
+    ProtoConfigField field;
+    const ProtoConfigField* cf = req.len >= 2 && config_by_key(req.data[0], &fi, &field) ? &field : nullptr;
     if (req.len != (set ? 6 : 2) || cf == nullptr) return error_frames(rtype, node, ProtoErr::bad_arg, kNoDetail, out, max);
     const uint8_t srv = req.data[1];
     const Config& c = p.ctx.ctl->config();
@@ -190,13 +202,13 @@ size_t keyvalue(Proto& p, ProtoCmd cmd, uint8_t rtype, uint8_t node, const CanFr
         for (int i = 0; i < 4; ++i) body[3 + i] = static_cast<uint8_t>(static_cast<uint32_t>(raw) >> (8 * i));
         return frames_of(rtype, node, body, sizeof body, out, max);
     }
-    const ProtoCmdSpec& spec = proto_cmd_specs[static_cast<uint8_t>(ProtoCmd::config_set)];
+    const ProtoCmdSpec spec = rom_get(proto_cmd_specs[static_cast<uint8_t>(ProtoCmd::config_set)]);
     ProtoArgs args;
     args.n = spec.nargs;
     for (uint8_t a = 0; a < spec.nargs; ++a) args.val[a].present = false;
     const int32_t raw = static_cast<int32_t>(read_le(req.data + 2, 4, true));
     CanOut o(nullptr, 0);
-    const ProtoArgSpec& as = spec.args[cf->arg];
+    const ProtoArgSpec as = rom_get(spec.args[cf->arg]);
     // The raw value is already fixed point: check it against the limits' fixed-point form.
     if (proto_check_raw(as, &raw, o) != ProtoErr::ok) return error_frames(rtype, node, ProtoErr::bad_arg, cf->arg, out, max);
     args.val[cf->arg] = ProtoVal{true, {raw, 0}};
@@ -217,11 +229,11 @@ size_t can_handle_frame(Proto& p, uint8_t node, const CanFrame& req, CanFrame* o
     if ((to != node && to != 0) || type == 0 || type >= kMaxRequestType) return 0;
     const uint8_t rtype = static_cast<uint8_t>(type + PROTO_CAN_REPLY_BASE);
     uint8_t c = 0;
-    while (c < PROTO_CMD_COUNT && proto_cmd_specs[c].can_type != type) ++c;
+    while (c < PROTO_CMD_COUNT && rom_get(proto_cmd_specs[c].can_type) != type) ++c;
     if (c == PROTO_CMD_COUNT) return error_frames(rtype, node, ProtoErr::unknown_cmd, kNoDetail, out, max);
     p.ctx.now_ms = now_ms;
     const ProtoCmd cmd = static_cast<ProtoCmd>(c);
-    const ProtoCmdSpec& spec = proto_cmd_specs[c];
+    const ProtoCmdSpec spec = rom_get(proto_cmd_specs[c]);
     if (spec.can_keyvalue) return keyvalue(p, cmd, rtype, node, req, out, max);
     CanOut o(spec.reply, spec.nreply);
     ProtoArgs args;
@@ -251,7 +263,7 @@ size_t can_encode_event(uint8_t node, const Event& e, CanFrame* out, size_t max)
     case EventKind::calibrated: k = ProtoEvt::calibrated; break;
     default: return 0;
     }
-    const ProtoEvtSpec& spec = proto_evt_specs[static_cast<uint8_t>(k)];
+    const ProtoEvtSpec spec = rom_get(proto_evt_specs[static_cast<uint8_t>(k)]);
     CanOut o(spec.fields, spec.nfields);
     switch (e.kind) {
     case EventKind::grasp_phase: o.put_int("phase", static_cast<uint8_t>(e.phase)); break;

@@ -21,6 +21,7 @@ Err Grasp::grasp_start(GraspAction action, const GraspParams& p, uint8_t nfinger
     const uint8_t mask = p.fingers == 0 ? all : p.fingers;
     if ((mask & ~all) != 0) return Err::bad_arg;
     if (p.cycle_ms < -1 || p.cycle_ms > 600000) return Err::bad_arg;
+    if (p.speed != -1 && p.speed <= 0) return Err::bad_arg;
     if (p.preload < -1 || (p.preload >= 0 && p.preload > lim.theta_hi - lim.theta_lo)) return Err::bad_arg;
     if (p.open_theta < lim.theta_lo || p.open_theta > lim.theta_hi) return Err::unreachable;
     if (p.close_theta < lim.theta_lo || p.close_theta > lim.theta_hi) return Err::unreachable;
@@ -37,6 +38,7 @@ Err Grasp::grasp_start(GraspAction action, const GraspParams& p, uint8_t nfinger
     lim_ = lim;
     cycle_ms_ = p.cycle_ms >= 0 ? static_cast<uint32_t>(p.cycle_ms) : 0;
     preload_ = p.preload;
+    if (action == GraspAction::close) speed_ = p.speed;
     open_ = p.open_theta;
     close_ = p.close_theta;
     if (action == GraspAction::close) {
@@ -69,24 +71,26 @@ void Grasp::enter(GraspPhase ph, GraspCmd* cmd) {
         GraspCmd& c = cmd[j];
         switch (ph) {
         case GraspPhase::pregrasp:
-            c = GraspCmd{true, open_, share(cycle_ms_, kPregraspPct)};
+            c = GraspCmd{true, open_, share(cycle_ms_, kPregraspPct), 0};
             break;
         case GraspPhase::acquire:
             finger_[j] = Finger::closing;
-            c = GraspCmd{true, close_, share(cycle_ms_, kAcquirePct)};
+            // A given speed sets the sweep's pace; otherwise the sweep takes its share of the cycle.
+            c = speed_ > 0 ? GraspCmd{true, close_, -1, speed_}
+                           : GraspCmd{true, close_, share(cycle_ms_, kAcquirePct), 0};
             break;
         case GraspPhase::secure:
             if (finger_[j] == Finger::met)
                 c = GraspCmd{true, clampq(contact_theta_[j] + preload_, lim_.theta_lo, lim_.theta_hi),
-                             share(cycle_ms_, kSecurePct)};
+                             share(cycle_ms_, kSecurePct), 0};
             break;
         case GraspPhase::release:
             if (action_ == GraspAction::open) {
-                c = GraspCmd{true, open_, share(cycle_ms_, kReleasePct)};
+                c = GraspCmd{true, open_, share(cycle_ms_, kReleasePct), 0};
             } else if (contact_[j]) {
                 c = GraspCmd{true,
                              clampq(contact_theta_[j] - kReleaseMargin, lim_.theta_lo, lim_.theta_hi),
-                             share(cycle_ms_, kReleasePct)};
+                             share(cycle_ms_, kReleasePct), 0};
             }
             break;
         default:
@@ -98,7 +102,7 @@ void Grasp::enter(GraspPhase ph, GraspCmd* cmd) {
 GraspResult Grasp::grasp_step(uint32_t now_ms, const GraspFinger* io, GraspCmd* cmd, bool* phase_changed,
                               uint8_t* stalled_finger) {
     *phase_changed = false;
-    for (uint8_t j = 0; j < n_; ++j) cmd[j] = GraspCmd{false, 0, -1};
+    for (uint8_t j = 0; j < n_; ++j) cmd[j] = GraspCmd{false, 0, -1, 0};
     if (phase_ == GraspPhase::none || phase_ == GraspPhase::open) return GraspResult::finished;
 
     if (!entered_) {
@@ -127,7 +131,7 @@ GraspResult Grasp::grasp_step(uint32_t now_ms, const GraspFinger* io, GraspCmd* 
                     finger_[j] = Finger::met;
                     contact_[j] = true;
                     contact_theta_[j] = clampq(io[j].theta_est, lim_.theta_lo, lim_.theta_hi);
-                    cmd[j] = GraspCmd{true, contact_theta_[j], -1};
+                    cmd[j] = GraspCmd{true, contact_theta_[j], -1, 0};
                 } else if (io[j].done) {
                     finger_[j] = Finger::limit;
                 }
@@ -164,7 +168,7 @@ GraspResult Grasp::grasp_step(uint32_t now_ms, const GraspFinger* io, GraspCmd* 
                 // Pushing at stall: give up the preload rather than crush the tube or cook the servo.
                 relieved_[j] = true;
                 stall_since_[j] = now_ms;
-                cmd[j] = GraspCmd{true, contact_theta_[j], -1};
+                cmd[j] = GraspCmd{true, contact_theta_[j], -1, 0};
             } else {
                 *stalled_finger = j;
                 phase_ = GraspPhase::none;

@@ -28,6 +28,7 @@ struct GraspCmd {
     bool move;         // plan a move of this finger to theta
     qang_t theta;
     int32_t ms;        // -1: as fast as the limits allow
+    qang_t vel;        // velocity limit of this move, rad/s; 0 = the configuration's vel_max
 };
 
 struct GraspLimits {
@@ -40,7 +41,8 @@ enum class GraspResult : uint8_t { running, finished, stalled };
 class Grasp {
 public:
     // Starts an action for nfinger fingers; bad_arg when the params are out of the fingers'
-    // range (nothing changes then).
+    // range (nothing changes then). p.speed (> 0) drives the closing sweep at that speed;
+    // the caller has checked it against the velocity limit.
     Err grasp_start(GraspAction action, const GraspParams& p, uint8_t nfinger, const GraspLimits& lim,
                     uint32_t now_ms);
 
@@ -59,7 +61,8 @@ public:
     bool contact(uint8_t j) const { return j < MIURA_MAX_SEG && contact_[j]; }
     bool takes_part(uint8_t j) const { return (mask_ >> j) & 1u; }
 
-    // Share of the cycle time of each phase, percent (the closing sweep takes the most).
+    // Share of the cycle time (GraspParams.cycle_ms) of each phase, percent (the closing sweep
+    // takes the most; a given speed replaces its share).
     static constexpr int kPregraspPct = 20;
     static constexpr int kAcquirePct = 50;
     static constexpr int kSecurePct = 10;
@@ -82,6 +85,7 @@ private:
     bool entered_ = false;
     uint32_t cycle_ms_ = 0;
     qang_t preload_ = 0;
+    qang_t speed_ = -1;
     qang_t open_ = 0;
     qang_t close_ = 0;
     GraspLimits lim_{};

@@ -7,6 +7,7 @@
 #include <stdint.h>
 
 #include "controller.h"
+#include "proto_board.h"
 #include "proto_gen.h"
 #include "proto_line.h"
 
@@ -41,7 +42,7 @@ public:
 
 private:
     ProtoSink* sink_;
-    char buf_[PROTO_MAX_REPLY];
+    char buf_[MIURA_PROTO_REPLY_CAP];
 };
 
 struct Proto {
@@ -52,7 +53,8 @@ void proto_init(Proto& p, Controller& ctl, const char* fw);
 
 // Handles one line (without its newline; a trailing '\r' is ignored) and writes the reply line,
 // newline included, into reply[0..cap). Returns the reply length; 0 for an empty or whitespace
-// line, which gets no reply. cap must be at least PROTO_MAX_REPLY.
+// line, which gets no reply. cap must be at least MIURA_PROTO_REPLY_CAP (proto_board.h); a reply
+// that does not fit is answered as internal "reply too long".
 size_t proto_handle_line(Proto& p, const char* line, size_t len, char* reply, size_t cap, uint32_t now_ms);
 
 // A serial link: bytes in, one reply per non-empty line out through sink.
@@ -60,7 +62,7 @@ struct ProtoStream {
     Proto* proto;
     ProtoSink* sink;
     ProtoLine line;
-    char reply[PROTO_MAX_REPLY];
+    char reply[MIURA_PROTO_REPLY_CAP];
 };
 
 void proto_stream_init(ProtoStream& s, Proto& p, ProtoSink& sink);

@@ -9,11 +9,14 @@ namespace miura {
 
 namespace {
 
-const ProtoCmdSpec& set_spec() { return proto_cmd_specs[static_cast<uint8_t>(ProtoCmd::config_set)]; }
+// config_set's argument spec of configuration field cf (a RAM copy of the MIURA_ROM entry).
+ProtoArgSpec set_arg(const ProtoConfigField& cf) {
+    return rom_get(rom_get(proto_cmd_specs[static_cast<uint8_t>(ProtoCmd::config_set)].args)[cf.arg]);
+}
 
 ProtoErr apply(ProtoCtx& ctx, const Config& c, ProtoOut& out) {
     const char* bad = nullptr;
-    if (!config_validate(c, &bad)) return out.fail(ProtoErr::bad_arg, "invalid configuration: ", bad != nullptr ? bad : "?");
+    if (!config_validate(c, &bad)) return out.fail(ProtoErr::bad_arg, MIURA_STR("invalid configuration: "), bad != nullptr ? bad : "?");
     return proto_from_err(ctx.ctl->config_set(c), out);
 }
 
@@ -21,18 +24,17 @@ ProtoErr apply(ProtoCtx& ctx, const Config& c, ProtoOut& out) {
 
 static ProtoErr cmd_config_get(ProtoCtx& ctx, const ProtoArgs&, ProtoOut& out) {
     const Config& c = ctx.ctl->config();
-    const ProtoCmdSpec& spec = set_spec();
     for (uint8_t f = 0; f < PROTO_CONFIG_COUNT; ++f) {
-        const ProtoConfigField& cf = proto_config_fields[f];
-        if (!cf.servo) proto_put_typed(out, cf.name, spec.args[cf.arg], proto_config_read(c, f, 0));
+        const ProtoConfigField cf = rom_get(proto_config_fields[f]);
+        if (!cf.servo) proto_put_typed(out, cf.name, set_arg(cf), proto_config_read(c, f, 0));
     }
     const uint8_t n = c.nservo <= MIURA_MAX_SERVO ? c.nservo : MIURA_MAX_SERVO;
     out.list_begin("servos", n);
     for (uint8_t s = 0; s < n; ++s) {
         out.item_begin();
         for (uint8_t f = 0; f < PROTO_CONFIG_COUNT; ++f) {
-            const ProtoConfigField& cf = proto_config_fields[f];
-            if (cf.servo) proto_put_typed(out, cf.name, spec.args[cf.arg], proto_config_read(c, f, s));
+            const ProtoConfigField cf = rom_get(proto_config_fields[f]);
+            if (cf.servo) proto_put_typed(out, cf.name, set_arg(cf), proto_config_read(c, f, s));
         }
         out.item_end();
     }
@@ -47,13 +49,13 @@ ProtoErr proto_config_apply(ProtoCtx& ctx, const ProtoArgs& a, ProtoOut& out) {
     Config c = ctx.ctl->config();
     int changed = 0;
     for (uint8_t f = 0; f < PROTO_CONFIG_COUNT; ++f) {
-        const ProtoConfigField& cf = proto_config_fields[f];
+        const ProtoConfigField cf = rom_get(proto_config_fields[f]);
         if (!a.has(cf.arg)) continue;
-        if (cf.servo && !a.has(A::servo)) return out.fail(ProtoErr::bad_arg, "servo (its index) is needed to set ", cf.name);
+        if (cf.servo && !a.has(A::servo)) return out.fail(ProtoErr::bad_arg, MIURA_STR("servo (its index) is needed to set "), cf.name);
         proto_config_write(c, f, cf.servo ? static_cast<uint8_t>(a.get(A::servo)) : 0, a.get(cf.arg));
         ++changed;
     }
-    if (changed == 0) return out.fail(ProtoErr::bad_arg, "nothing to set");
+    if (changed == 0) return out.fail(ProtoErr::bad_arg, MIURA_STR("nothing to set"));
     return apply(ctx, c, out);
 }
 

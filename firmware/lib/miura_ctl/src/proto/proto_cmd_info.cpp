@@ -16,18 +16,18 @@ bool proto_seg_ok(ProtoCtx& ctx, int32_t seg, ProtoOut& out) {
     const uint8_t n = ctx.ctl->config().nseg;
     if (seg >= 0 && seg < n) return true;
     out.msg.clear();
-    out.msg.add("seg: no such segment (segments = ").add_int(n).add(")");
+    out.msg.add(MIURA_STR("seg: no such segment (segments = ")).add_int(n).add(")");
     return false;
 }
 
 static_assert(PROTO_LIMIT_COUNT == static_cast<int>(IkStatus::beta2_above_max), "IkStatus = limit index + 1");
 
-ProtoErr proto_unreachable(ProtoOut& out, IkStatus st, const char* what) {
+ProtoErr proto_unreachable(ProtoOut& out, IkStatus st, RomStr what) {
     const uint8_t i = static_cast<uint8_t>(static_cast<uint8_t>(st) - 1);
     out.limit = i < PROTO_LIMIT_COUNT ? i : PROTO_NO_LIMIT;
     out.msg.clear();
     out.msg.add(what);
-    if (out.limit != PROTO_NO_LIMIT) out.msg.add(" (").add(proto_limit_names[out.limit]).add(")");
+    if (out.limit != PROTO_NO_LIMIT) out.msg.add(" (").add(rom_get(proto_limit_names[out.limit])).add(")");
     out.msg.add(": ").add(ik_status_text(st));
     return ProtoErr::unreachable;
 }
@@ -49,7 +49,7 @@ static ProtoErr cmd_ik(ProtoCtx& ctx, const ProtoArgs& a, ProtoOut& out) {
     if (!proto_seg_ok(ctx, a.get(A::seg), out)) return ProtoErr::bad_arg;
     qang_t b1 = 0, b2 = 0;
     const IkStatus st = kin_ik(ctx.ctl->design(), a.get(A::x), a.get(A::y), &b1, &b2);
-    if (st != IkStatus::ok) return proto_unreachable(out, st, "unreachable");
+    if (st != IkStatus::ok) return proto_unreachable(out, st, MIURA_STR("unreachable"));
     out.put_deg2("beta", b1, b2);
     return ProtoErr::ok;
 }
@@ -61,7 +61,7 @@ static ProtoErr cmd_fk(ProtoCtx& ctx, const ProtoArgs& a, ProtoOut& out) {
     const Design& d = ctx.ctl->design();
     const qang_t b1 = a.get(A::beta), b2 = a.get2(A::beta);
     const IkStatus st = kin_check_beta(d, b1, b2);
-    if (st != IkStatus::ok) return proto_unreachable(out, st, "outside the folding range");
+    if (st != IkStatus::ok) return proto_unreachable(out, st, MIURA_STR("outside the folding range"));
     q16_t x = 0, y = 0, s = 0;
     qang_t theta = 0;
     kin_fk(d, b1, b2, &x, &y, &theta, &s);
@@ -126,7 +126,9 @@ void proto_put_status(ProtoOut& out, const Status& s) {
     out.list_end();
 }
 
-void proto_put_typed(ProtoOut& out, const char* key, const ProtoArgSpec& spec, int32_t raw) {
+void proto_put_typed(ProtoOut& out, RomStr name, const ProtoArgSpec& spec, int32_t raw) {
+    char key[ROM_NAME_MAX];  // the ProtoOut writers take keys in RAM
+    rom_copy(key, sizeof key, name);
     switch (spec.type) {
     case ProtoType::int_: out.put_int(key, raw); break;
     case ProtoType::mm: out.put_mm(key, raw); break;

@@ -4,6 +4,7 @@
 #include "controller.h"
 #include "kinematics.h"
 #include "proto_dispatch.h"
+#include "proto_num.h"
 #include "proto_status.h"
 
 namespace miura {
@@ -11,7 +12,7 @@ namespace miura {
 static_assert(PROTO_ENUM_GRASP_ACTION_COUNT == static_cast<int>(GraspAction::release) + 1, "GraspAction names");
 
 // The kinematics accepted the target; the servo configuration refused it.
-static const char* const kServoRange = "target needs a servo angle outside its range";
+static const char kServoRange[] MIURA_ROM = "target needs a servo angle outside its range";
 
 static ProtoErr cmd_enable(ProtoCtx& ctx, const ProtoArgs&, ProtoOut& out) {
     return proto_from_err(ctx.ctl->enable(), out);
@@ -40,8 +41,8 @@ static ProtoErr cmd_move(ProtoCtx& ctx, const ProtoArgs& a, ProtoOut& out) {
     IkStatus why = IkStatus::ok;
     const Err e = ctx.ctl->move_xy(static_cast<uint8_t>(a.get(A::seg)), a.get(A::x), a.get(A::y),
                                    a.get(A::ms, -1), &planned, &why);
-    if (e == Err::unreachable && why != IkStatus::ok) return proto_unreachable(out, why, "unreachable");
-    if (e == Err::unreachable) return out.fail(ProtoErr::unreachable, kServoRange);
+    if (e == Err::unreachable && why != IkStatus::ok) return proto_unreachable(out, why, MIURA_STR("unreachable"));
+    if (e == Err::unreachable) return out.fail(ProtoErr::unreachable, RomStr{kServoRange});
     if (e != Err::ok) return proto_from_err(e, out);
     out.put_int("ms", planned);
     return ProtoErr::ok;
@@ -53,10 +54,10 @@ static ProtoErr cmd_beta(ProtoCtx& ctx, const ProtoArgs& a, ProtoOut& out) {
     if (!proto_seg_ok(ctx, a.get(A::seg), out)) return ProtoErr::bad_arg;
     const qang_t b1 = a.get(A::beta), b2 = a.get2(A::beta);
     const IkStatus st = kin_check_beta(ctx.ctl->design(), b1, b2);
-    if (st != IkStatus::ok) return proto_unreachable(out, st, "outside the folding range");
+    if (st != IkStatus::ok) return proto_unreachable(out, st, MIURA_STR("outside the folding range"));
     int32_t planned = 0;
     const Err e = ctx.ctl->move_beta(static_cast<uint8_t>(a.get(A::seg)), b1, b2, a.get(A::ms, -1), &planned);
-    if (e == Err::unreachable) return out.fail(ProtoErr::unreachable, kServoRange);
+    if (e == Err::unreachable) return out.fail(ProtoErr::unreachable, RomStr{kServoRange});
     if (e != Err::ok) return proto_from_err(e, out);
     out.put_int("ms", planned);
     return ProtoErr::ok;
@@ -68,16 +69,49 @@ static ProtoErr cmd_bend(ProtoCtx& ctx, const ProtoArgs& a, ProtoOut& out) {
     if (!proto_seg_ok(ctx, a.get(A::seg), out)) return ProtoErr::bad_arg;
     int32_t planned = 0;
     const Err e = ctx.ctl->bend(static_cast<uint8_t>(a.get(A::seg)), a.get(A::theta), a.get(A::ms, -1), &planned);
-    if (e == Err::unreachable) return out.fail(ProtoErr::unreachable, "theta outside the finger's bending range or its servo's range");
-    if (e == Err::bad_arg && out.msg.len == 0) return out.fail(ProtoErr::bad_arg, "bend needs a one-servo finger");
+    if (e == Err::unreachable) return out.fail(ProtoErr::unreachable, MIURA_STR("theta outside the finger's bending range or its servo's range"));
+    if (e == Err::bad_arg && out.msg.len == 0) return out.fail(ProtoErr::bad_arg, MIURA_STR("bend needs a one-servo finger"));
     if (e != Err::ok) return proto_from_err(e, out);
     out.put_int("ms", planned);
     return ProtoErr::ok;
 }
 PROTO_DECL_COMMAND(bend, cmd_bend)
 
+// The per-cycle overrides of grasp close (speed, contact threshold): each for close only,
+// the speed within the configured velocity limit, the threshold of this bus's kind of sensing.
+static bool grasp_overrides_ok(ProtoCtx& ctx, const ProtoArgs& a, ProtoOut& out) {
+    namespace A = proto_arg::grasp;
+    const Config& c = ctx.ctl->config();
+    const bool close = static_cast<GraspAction>(a.get(A::action)) == GraspAction::close;
+    const char* const which = a.has(A::speed) ? "speed" : a.has(A::contact_err) ? "contact_err"
+                            : a.has(A::contact_load) ? "contact_load" : nullptr;
+    if (which != nullptr && !close) {
+        out.fail(ProtoErr::bad_arg, which, ": for grasp close only");
+        return false;
+    }
+    if (a.has(A::speed) && a.get(A::speed) > c.vel_max) {
+        char num[32];
+        const size_t n = proto_fmt_micro(num, sizeof num, proto_fixed_to_micro(c.vel_max, ProtoUnit::deg));
+        num[n] = '\0';
+        out.fail(ProtoErr::bad_arg, MIURA_STR("speed: above the velocity limit vel_max = "));
+        out.msg.add(num).add(MIURA_STR(" deg/s"));
+        return false;
+    }
+    const bool by_load = c.bus != BusKind::zp;
+    if (a.has(A::contact_err) && by_load) {
+        out.fail(ProtoErr::bad_arg, MIURA_STR("contact_err: for ZP servos; this bus senses load (give contact_load)"));
+        return false;
+    }
+    if (a.has(A::contact_load) && !by_load) {
+        out.fail(ProtoErr::bad_arg, MIURA_STR("contact_load: for STS/SCS servos; this bus senses position error (give contact_err)"));
+        return false;
+    }
+    return true;
+}
+
 static ProtoErr cmd_grasp(ProtoCtx& ctx, const ProtoArgs& a, ProtoOut& out) {
     namespace A = proto_arg::grasp;
+    if (!grasp_overrides_ok(ctx, a, out)) return ProtoErr::bad_arg;
     GraspParams p;
     grasp_params_default(&p);
     if (a.has(A::ms)) p.cycle_ms = a.get(A::ms);
@@ -85,8 +119,11 @@ static ProtoErr cmd_grasp(ProtoCtx& ctx, const ProtoArgs& a, ProtoOut& out) {
     if (a.has(A::open)) p.open_theta = a.get(A::open);
     if (a.has(A::close)) p.close_theta = a.get(A::close);
     if (a.has(A::fingers)) p.fingers = static_cast<uint8_t>(a.get(A::fingers));
+    if (a.has(A::speed)) p.speed = a.get(A::speed);
+    if (a.has(A::contact_err)) p.contact_err = a.get(A::contact_err);
+    if (a.has(A::contact_load)) p.contact_load = static_cast<int16_t>(a.get(A::contact_load));
     const Err e = ctx.ctl->grasp(static_cast<GraspAction>(a.get(A::action)), p);
-    if (e == Err::bad_arg && out.msg.len == 0) return out.fail(ProtoErr::bad_arg, "grasp needs a gripper rig");
+    if (e == Err::bad_arg && out.msg.len == 0) return out.fail(ProtoErr::bad_arg, MIURA_STR("grasp needs a gripper rig"));
     return proto_from_err(e, out);
 }
 PROTO_DECL_COMMAND(grasp, cmd_grasp)

@@ -30,12 +30,12 @@ void add_token(ProtoMsg& m, const ProtoJson& j, int k) {
 
 ProtoErr range_error(const ProtoArgSpec& a, ProtoOut& out) {
     out.msg.clear();
-    out.msg.add(a.name).add(": outside [").add_dec(a.min).add(", ").add_dec(a.max).add("]");
+    out.msg.add(a.name).add(MIURA_STR(": outside [")).add_dec(a.min).add(", ").add_dec(a.max).add("]");
     out.msg.add(kUnit[static_cast<int>(a.type)]);
     return ProtoErr::bad_arg;
 }
 
-ProtoErr type_error(const ProtoArgSpec& a, const char* what, ProtoOut& out) {
+ProtoErr type_error(const ProtoArgSpec& a, RomStr what, ProtoOut& out) {
     out.msg.clear();
     out.msg.add(a.name).add(": ").add(what);
     return ProtoErr::bad_arg;
@@ -43,10 +43,10 @@ ProtoErr type_error(const ProtoArgSpec& a, const char* what, ProtoOut& out) {
 
 // A real value: JSON number -> exact range check -> fixed point.
 ProtoErr parse_real(const ProtoJson& j, int v, const ProtoArgSpec& a, int32_t* raw, ProtoOut& out) {
-    if (!proto_json_is_number(j, v)) return type_error(a, "expected a number", out);
+    if (!proto_json_is_number(j, v)) return type_error(a, MIURA_STR("expected a number"), out);
     ProtoNum num;
     if (!proto_num_scan(j.src + j.tok[v].start, static_cast<size_t>(j.tok[v].end - j.tok[v].start), &num))
-        return type_error(a, "expected a number", out);
+        return type_error(a, MIURA_STR("expected a number"), out);
     if (proto_num_cmp(num, a.min) < 0 || proto_num_cmp(num, a.max) > 0) return range_error(a, out);
     *raw = proto_num_to_fixed(num, a.type == ProtoType::mm ? ProtoUnit::mm : ProtoUnit::deg);
     return ProtoErr::ok;
@@ -56,11 +56,11 @@ ProtoErr parse_value(const ProtoJson& j, int v, const ProtoArgSpec& a, ProtoVal*
     const ProtoTok& t = j.tok[v];
     switch (a.type) {
     case ProtoType::int_: {
-        if (!proto_json_is_number(j, v)) return type_error(a, "expected an integer", out);
+        if (!proto_json_is_number(j, v)) return type_error(a, MIURA_STR("expected an integer"), out);
         ProtoNum num;
         int64_t i = 0;
         if (!proto_num_scan(j.src + t.start, static_cast<size_t>(t.end - t.start), &num) || !num.integer)
-            return type_error(a, "must be an integer literal", out);
+            return type_error(a, MIURA_STR("must be an integer literal"), out);
         if (!proto_num_to_int(num, &i) || i < a.min.mant || i > a.max.mant) return range_error(a, out);
         val->v[0] = static_cast<int32_t>(i);
         return ProtoErr::ok;
@@ -69,10 +69,10 @@ ProtoErr parse_value(const ProtoJson& j, int v, const ProtoArgSpec& a, ProtoVal*
     case ProtoType::deg:
         return parse_real(j, v, a, &val->v[0], out);
     case ProtoType::deg2: {
-        if (t.type != ProtoJsonType::array || t.size != 2) return type_error(a, "expected [beta1, beta2]", out);
+        if (t.type != ProtoJsonType::array || t.size != 2) return type_error(a, MIURA_STR("expected [beta1, beta2]"), out);
         int e = v + 1;
         for (int k = 0; k < 2; ++k) {
-            if (j.tok[e].type != ProtoJsonType::primitive) return type_error(a, "expected [beta1, beta2]", out);
+            if (j.tok[e].type != ProtoJsonType::primitive) return type_error(a, MIURA_STR("expected [beta1, beta2]"), out);
             const ProtoErr r = parse_real(j, e, a, &val->v[k], out);
             if (r != ProtoErr::ok) return r;
             e = proto_json_skip(j, e);
@@ -85,21 +85,21 @@ ProtoErr parse_value(const ProtoJson& j, int v, const ProtoArgSpec& a, ProtoVal*
         } else if (proto_json_is_false(j, v)) {
             val->v[0] = 0;
         } else {
-            return type_error(a, "expected true or false", out);
+            return type_error(a, MIURA_STR("expected true or false"), out);
         }
         return ProtoErr::ok;
     case ProtoType::enum_:
         if (t.type == ProtoJsonType::string) {
             for (uint8_t k = 0; k < a.nvalues; ++k) {
-                if (proto_json_eq(j, v, a.values[k])) {
+                if (proto_json_eq(j, v, rom_get(a.values[k]))) {
                     val->v[0] = k;
                     return ProtoErr::ok;
                 }
             }
         }
         out.msg.clear();
-        out.msg.add(a.name).add(": expected one of ");
-        for (uint8_t k = 0; k < a.nvalues; ++k) out.msg.add(k ? ", " : "").add(a.values[k]);
+        out.msg.add(a.name).add(MIURA_STR(": expected one of "));
+        for (uint8_t k = 0; k < a.nvalues; ++k) out.msg.add(k ? ", " : "").add(rom_get(a.values[k]));
         return ProtoErr::bad_arg;
     case ProtoType::str_:
     case ProtoType::list_:
@@ -112,10 +112,7 @@ ProtoErr parse_value(const ProtoJson& j, int v, const ProtoArgSpec& a, ProtoVal*
 
 bool proto_find_cmd(const char* s, size_t n, ProtoCmd* out) {
     for (uint8_t c = 0; c < PROTO_CMD_COUNT; ++c) {
-        const char* name = proto_cmd_specs[c].name;
-        size_t i = 0;
-        while (i < n && name[i] != '\0' && name[i] == s[i]) ++i;
-        if (i == n && name[i] == '\0') {
+        if (rom_eq(rom_get(proto_cmd_specs[c].name), s, n)) {
             *out = static_cast<ProtoCmd>(c);
             return true;
         }
@@ -135,23 +132,25 @@ ProtoErr proto_args_from_json(const ProtoJson& j, const ProtoCmdSpec& spec, Prot
             continue;
         }
         uint8_t a = 0;
-        while (a < spec.nargs && !proto_json_eq(j, k, spec.args[a].name)) ++a;
+        while (a < spec.nargs && !proto_json_eq(j, k, rom_get(spec.args[a].name))) ++a;
         if (a == spec.nargs) {
             out.msg.clear();
-            out.msg.add("unknown field");
+            out.msg.add(MIURA_STR("unknown field"));
             if (name_is_safe(j, k)) add_token(out.msg.add(" '"), j, k), out.msg.add("'");
             return ProtoErr::bad_arg;
         }
-        if (args->val[a].present) return out.fail(ProtoErr::bad_arg, "duplicated field ", spec.args[a].name);
+        const ProtoArgSpec as = rom_get(spec.args[a]);
+        if (args->val[a].present) return out.fail(ProtoErr::bad_arg, MIURA_STR("duplicated field "), as.name);
         ProtoVal val = {true, {0, 0}};
-        const ProtoErr r = parse_value(j, v, spec.args[a], &val, out);
+        const ProtoErr r = parse_value(j, v, as, &val, out);
         if (r != ProtoErr::ok) return r;
         args->val[a] = val;
         k = next;
     }
-    for (uint8_t a = 0; a < spec.nargs; ++a)
-        if (!spec.args[a].optional && !args->val[a].present)
-            return out.fail(ProtoErr::bad_arg, "missing field ", spec.args[a].name);
+    for (uint8_t a = 0; a < spec.nargs; ++a) {
+        const ProtoArgSpec as = rom_get(spec.args[a]);
+        if (!as.optional && !args->val[a].present) return out.fail(ProtoErr::bad_arg, MIURA_STR("missing field "), as.name);
+    }
     return ProtoErr::ok;
 }
 
@@ -164,21 +163,21 @@ ProtoErr proto_check_raw(const ProtoArgSpec& a, const int32_t* v, ProtoOut& out)
 
 ProtoErr proto_dispatch(ProtoCtx& ctx, ProtoCmd cmd, const ProtoArgs& args, ProtoOut& out) {
     if (ctx.ctl != nullptr) ctx.ctl->feed_watchdog(ctx.now_ms);
-    return proto_handlers[static_cast<uint8_t>(cmd)](ctx, args, out);
+    return rom_get(proto_handlers[static_cast<uint8_t>(cmd)])(ctx, args, out);
 }
 
 ProtoErr proto_from_err(Err e, ProtoOut& out) {
     const bool keep = out.msg.len != 0;
     switch (e) {
     case Err::ok: return ProtoErr::ok;
-    case Err::bad_arg: return keep ? ProtoErr::bad_arg : out.fail(ProtoErr::bad_arg, "refused by the controller");
-    case Err::unreachable: return keep ? ProtoErr::unreachable : out.fail(ProtoErr::unreachable, "target not reachable");
-    case Err::disabled: return keep ? ProtoErr::disabled : out.fail(ProtoErr::disabled, "controller disabled: send enable");
-    case Err::busy: return keep ? ProtoErr::busy : out.fail(ProtoErr::busy, "busy");
-    case Err::fault: return keep ? ProtoErr::fault : out.fail(ProtoErr::fault, "in fault state: send clear");
-    case Err::storage: return keep ? ProtoErr::storage : out.fail(ProtoErr::storage, "storage failed");
+    case Err::bad_arg: return keep ? ProtoErr::bad_arg : out.fail(ProtoErr::bad_arg, MIURA_STR("refused by the controller"));
+    case Err::unreachable: return keep ? ProtoErr::unreachable : out.fail(ProtoErr::unreachable, MIURA_STR("target not reachable"));
+    case Err::disabled: return keep ? ProtoErr::disabled : out.fail(ProtoErr::disabled, MIURA_STR("controller disabled: send enable"));
+    case Err::busy: return keep ? ProtoErr::busy : out.fail(ProtoErr::busy, MIURA_STR("busy"));
+    case Err::fault: return keep ? ProtoErr::fault : out.fail(ProtoErr::fault, MIURA_STR("in fault state: send clear"));
+    case Err::storage: return keep ? ProtoErr::storage : out.fail(ProtoErr::storage, MIURA_STR("storage failed"));
     }
-    return out.fail(ProtoErr::internal, "unknown controller result");
+    return out.fail(ProtoErr::internal, MIURA_STR("unknown controller result"));
 }
 
 // ------------------------------------------------------------------ one line, one reply
@@ -230,25 +229,25 @@ size_t proto_handle_line(Proto& p, const char* line, size_t len, char* reply, si
     if (len > 0 && line[len - 1] == '\r') --len;
     if (blank(line, len)) return 0;
     ProtoJsonOut out(reply, cap);
-    if (len >= PROTO_MAX_LINE) return out.error_line(-1, ProtoErr::line_too_long, "line longer than max_line");
+    if (len >= PROTO_MAX_LINE) return out.error_line(-1, ProtoErr::line_too_long, MIURA_STR("line longer than max_line"));
     ProtoJson j;
     const ProtoJsonStatus st = proto_json_parse(&j, line, len);
     if (st == ProtoJsonStatus::too_many_tokens)
-        return out.error_line(-1, ProtoErr::bad_arg, "too many JSON values in one request");
-    if (st != ProtoJsonStatus::ok) return out.error_line(-1, ProtoErr::parse_error, "not one well-formed JSON object");
+        return out.error_line(-1, ProtoErr::bad_arg, MIURA_STR("too many JSON values in one request"));
+    if (st != ProtoJsonStatus::ok) return out.error_line(-1, ProtoErr::parse_error, MIURA_STR("not one well-formed JSON object"));
     int cmd_tok = -1;
     bool dup_cmd = false;
     const int64_t id = find_id(j, &cmd_tok, &dup_cmd);
-    if (id == -2) return out.error_line(-1, ProtoErr::bad_arg, "id must be an integer 0..2147483647");
-    if (cmd_tok < 0) return out.error_line(id, ProtoErr::bad_arg, "missing field cmd");
-    if (dup_cmd) return out.error_line(id, ProtoErr::bad_arg, "duplicated field cmd");
-    if (j.tok[cmd_tok].type != ProtoJsonType::string) return out.error_line(id, ProtoErr::bad_arg, "cmd must be a string");
+    if (id == -2) return out.error_line(-1, ProtoErr::bad_arg, MIURA_STR("id must be an integer 0..2147483647"));
+    if (cmd_tok < 0) return out.error_line(id, ProtoErr::bad_arg, MIURA_STR("missing field cmd"));
+    if (dup_cmd) return out.error_line(id, ProtoErr::bad_arg, MIURA_STR("duplicated field cmd"));
+    if (j.tok[cmd_tok].type != ProtoJsonType::string) return out.error_line(id, ProtoErr::bad_arg, MIURA_STR("cmd must be a string"));
     ProtoCmd cmd;
     const ProtoTok& ct = j.tok[cmd_tok];
     if (!proto_find_cmd(j.src + ct.start, static_cast<size_t>(ct.end - ct.start), &cmd))
-        return out.error_line(id, ProtoErr::unknown_cmd, "no such command");
+        return out.error_line(id, ProtoErr::unknown_cmd, MIURA_STR("no such command"));
     p.ctx.now_ms = now_ms;
-    const ProtoCmdSpec& spec = proto_cmd_specs[static_cast<uint8_t>(cmd)];
+    const ProtoCmdSpec spec = rom_get(proto_cmd_specs[static_cast<uint8_t>(cmd)]);
     ProtoArgs args;
     ProtoErr r = proto_args_from_json(j, spec, &args, out);
     if (r != ProtoErr::ok) {
@@ -259,11 +258,12 @@ size_t proto_handle_line(Proto& p, const char* line, size_t len, char* reply, si
     out.begin_reply(id);
     r = proto_dispatch(p.ctx, cmd, args, out);
     if (r != ProtoErr::ok) {
-        ProtoMsg m = out.msg;
-        return out.error_line(id, r, m.len != 0 ? m.text : proto_err_names[static_cast<uint8_t>(r)], out.limit);
+        // out.msg is not the reply buffer that error_line rewrites: no copy needed.
+        if (out.msg.len == 0) out.msg.add(rom_get(proto_err_names[static_cast<uint8_t>(r)]));
+        return out.error_line(id, r, out.msg.text, out.limit);
     }
     const size_t n = out.finish();
-    if (n == 0) return out.error_line(id, ProtoErr::internal, "reply too long");
+    if (n == 0) return out.error_line(id, ProtoErr::internal, MIURA_STR("reply too long"));
     return n;
 }
 

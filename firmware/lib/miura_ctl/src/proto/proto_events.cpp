@@ -5,7 +5,7 @@
 
 namespace miura {
 
-static const char* evt_name(ProtoEvt e) { return proto_evt_names[static_cast<uint8_t>(e)]; }
+static RomStr evt_name(ProtoEvt e) { return rom_get(proto_evt_names[static_cast<uint8_t>(e)]); }
 
 size_t ProtoEventWriter::format(const Event& e, char* buf, size_t cap) const {
     ProtoJsonOut out(buf, cap);

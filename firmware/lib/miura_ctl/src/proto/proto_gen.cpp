@@ -5,312 +5,458 @@
 
 namespace miura {
 
-static const char* const proto_values_grasp_action[] = {"close", "open", "release"};
-static const char* const proto_values_config_set_kind[] = {"continuum", "gripper"};
-static const char* const proto_values_config_set_routing[] = {"antagonistic", "single"};
-static const char* const proto_values_config_set_bus[] = {"zp", "sts", "scs"};
+static const char proto_str_a0[] MIURA_ROM = "a0";
+static const char proto_str_a1[] MIURA_ROM = "a1";
+static const char proto_str_acc_max[] MIURA_ROM = "acc_max";
+static const char proto_str_acquire[] MIURA_ROM = "acquire";
+static const char proto_str_action[] MIURA_ROM = "action";
+static const char proto_str_antagonistic[] MIURA_ROM = "antagonistic";
+static const char proto_str_b0[] MIURA_ROM = "b0";
+static const char proto_str_b1[] MIURA_ROM = "b1";
+static const char proto_str_bad_arg[] MIURA_ROM = "bad_arg";
+static const char proto_str_base_radius[] MIURA_ROM = "base_radius";
+static const char proto_str_behind_base[] MIURA_ROM = "behind_base";
+static const char proto_str_bend[] MIURA_ROM = "bend";
+static const char proto_str_beta[] MIURA_ROM = "beta";
+static const char proto_str_beta1_above_max[] MIURA_ROM = "beta1_above_max";
+static const char proto_str_beta1_below_min[] MIURA_ROM = "beta1_below_min";
+static const char proto_str_beta2_above_max[] MIURA_ROM = "beta2_above_max";
+static const char proto_str_beta2_below_min[] MIURA_ROM = "beta2_below_min";
+static const char proto_str_beta_max[] MIURA_ROM = "beta_max";
+static const char proto_str_beta_min[] MIURA_ROM = "beta_min";
+static const char proto_str_beta_rest[] MIURA_ROM = "beta_rest";
+static const char proto_str_bus[] MIURA_ROM = "bus";
+static const char proto_str_bus_baud[] MIURA_ROM = "bus_baud";
+static const char proto_str_bus_echo[] MIURA_ROM = "bus_echo";
+static const char proto_str_busy[] MIURA_ROM = "busy";
+static const char proto_str_calibrate[] MIURA_ROM = "calibrate";
+static const char proto_str_calibrated[] MIURA_ROM = "calibrated";
+static const char proto_str_clear[] MIURA_ROM = "clear";
+static const char proto_str_close[] MIURA_ROM = "close";
+static const char proto_str_config[] MIURA_ROM = "config";
+static const char proto_str_config_defaulted[] MIURA_ROM = "config_defaulted";
+static const char proto_str_config_get[] MIURA_ROM = "config_get";
+static const char proto_str_config_load[] MIURA_ROM = "config_load";
+static const char proto_str_config_save[] MIURA_ROM = "config_save";
+static const char proto_str_config_set[] MIURA_ROM = "config_set";
+static const char proto_str_contact[] MIURA_ROM = "contact";
+static const char proto_str_contact_err[] MIURA_ROM = "contact_err";
+static const char proto_str_contact_load[] MIURA_ROM = "contact_load";
+static const char proto_str_continuum[] MIURA_ROM = "continuum";
+static const char proto_str_count[] MIURA_ROM = "count";
+static const char proto_str_disable[] MIURA_ROM = "disable";
+static const char proto_str_disabled[] MIURA_ROM = "disabled";
+static const char proto_str_done[] MIURA_ROM = "done";
+static const char proto_str_enable[] MIURA_ROM = "enable";
+static const char proto_str_enabled[] MIURA_ROM = "enabled";
+static const char proto_str_fault[] MIURA_ROM = "fault";
+static const char proto_str_fingers[] MIURA_ROM = "fingers";
+static const char proto_str_fk[] MIURA_ROM = "fk";
+static const char proto_str_fw[] MIURA_ROM = "fw";
+static const char proto_str_garbled[] MIURA_ROM = "garbled";
+static const char proto_str_grasp[] MIURA_ROM = "grasp";
+static const char proto_str_grasp_ms[] MIURA_ROM = "grasp_ms";
+static const char proto_str_grasping[] MIURA_ROM = "grasping";
+static const char proto_str_gripper[] MIURA_ROM = "gripper";
+static const char proto_str_heartbeat[] MIURA_ROM = "heartbeat";
+static const char proto_str_hello[] MIURA_ROM = "hello";
+static const char proto_str_hold[] MIURA_ROM = "hold";
+static const char proto_str_id[] MIURA_ROM = "id";
+static const char proto_str_idle[] MIURA_ROM = "idle";
+static const char proto_str_ik[] MIURA_ROM = "ik";
+static const char proto_str_internal[] MIURA_ROM = "internal";
+static const char proto_str_kind[] MIURA_ROM = "kind";
+static const char proto_str_line_too_long[] MIURA_ROM = "line_too_long";
+static const char proto_str_load[] MIURA_ROM = "load";
+static const char proto_str_loop_hz[] MIURA_ROM = "loop_hz";
+static const char proto_str_m[] MIURA_ROM = "m";
+static const char proto_str_max_line[] MIURA_ROM = "max_line";
+static const char proto_str_minor[] MIURA_ROM = "minor";
+static const char proto_str_move[] MIURA_ROM = "move";
+static const char proto_str_moving[] MIURA_ROM = "moving";
+static const char proto_str_ms[] MIURA_ROM = "ms";
+static const char proto_str_n[] MIURA_ROM = "n";
+static const char proto_str_no_reply[] MIURA_ROM = "no_reply";
+static const char proto_str_none[] MIURA_ROM = "none";
+static const char proto_str_nseg[] MIURA_ROM = "nseg";
+static const char proto_str_nservo[] MIURA_ROM = "nservo";
+static const char proto_str_ok[] MIURA_ROM = "ok";
+static const char proto_str_online[] MIURA_ROM = "online";
+static const char proto_str_open[] MIURA_ROM = "open";
+static const char proto_str_origin[] MIURA_ROM = "origin";
+static const char proto_str_out_of_range[] MIURA_ROM = "out_of_range";
+static const char proto_str_overruns[] MIURA_ROM = "overruns";
+static const char proto_str_parse_error[] MIURA_ROM = "parse_error";
+static const char proto_str_phase[] MIURA_ROM = "phase";
+static const char proto_str_pos[] MIURA_ROM = "pos";
+static const char proto_str_pregrasp[] MIURA_ROM = "pregrasp";
+static const char proto_str_preload[] MIURA_ROM = "preload";
+static const char proto_str_proto[] MIURA_ROM = "proto";
+static const char proto_str_pulley_r[] MIURA_ROM = "pulley_r";
+static const char proto_str_q0[] MIURA_ROM = "q0";
+static const char proto_str_q_max[] MIURA_ROM = "q_max";
+static const char proto_str_q_min[] MIURA_ROM = "q_min";
+static const char proto_str_reason[] MIURA_ROM = "reason";
+static const char proto_str_release[] MIURA_ROM = "release";
+static const char proto_str_reply_timeout_us[] MIURA_ROM = "reply_timeout_us";
+static const char proto_str_retries[] MIURA_ROM = "retries";
+static const char proto_str_routing[] MIURA_ROM = "routing";
+static const char proto_str_s[] MIURA_ROM = "s";
+static const char proto_str_s1_above_1[] MIURA_ROM = "s1_above_1";
+static const char proto_str_s1_below_0[] MIURA_ROM = "s1_below_0";
+static const char proto_str_s2_above_1[] MIURA_ROM = "s2_above_1";
+static const char proto_str_s2_below_0[] MIURA_ROM = "s2_below_0";
+static const char proto_str_scan[] MIURA_ROM = "scan";
+static const char proto_str_scan_done[] MIURA_ROM = "scan_done";
+static const char proto_str_scan_result[] MIURA_ROM = "scan_result";
+static const char proto_str_scs[] MIURA_ROM = "scs";
+static const char proto_str_secure[] MIURA_ROM = "secure";
+static const char proto_str_seg[] MIURA_ROM = "seg";
+static const char proto_str_segments[] MIURA_ROM = "segments";
+static const char proto_str_segs[] MIURA_ROM = "segs";
+static const char proto_str_servo[] MIURA_ROM = "servo";
+static const char proto_str_servo_garbled[] MIURA_ROM = "servo_garbled";
+static const char proto_str_servo_id[] MIURA_ROM = "servo_id";
+static const char proto_str_servo_no_reply[] MIURA_ROM = "servo_no_reply";
+static const char proto_str_servo_out_of_range[] MIURA_ROM = "servo_out_of_range";
+static const char proto_str_servo_stalled[] MIURA_ROM = "servo_stalled";
+static const char proto_str_servos[] MIURA_ROM = "servos";
+static const char proto_str_side[] MIURA_ROM = "side";
+static const char proto_str_sign[] MIURA_ROM = "sign";
+static const char proto_str_single[] MIURA_ROM = "single";
+static const char proto_str_speed[] MIURA_ROM = "speed";
+static const char proto_str_stall_ms[] MIURA_ROM = "stall_ms";
+static const char proto_str_stalled[] MIURA_ROM = "stalled";
+static const char proto_str_state[] MIURA_ROM = "state";
+static const char proto_str_status[] MIURA_ROM = "status";
+static const char proto_str_stop[] MIURA_ROM = "stop";
+static const char proto_str_storage[] MIURA_ROM = "storage";
+static const char proto_str_sts[] MIURA_ROM = "sts";
+static const char proto_str_success[] MIURA_ROM = "success";
+static const char proto_str_target[] MIURA_ROM = "target";
+static const char proto_str_telemetry[] MIURA_ROM = "telemetry";
+static const char proto_str_telemetry_ms[] MIURA_ROM = "telemetry_ms";
+static const char proto_str_theta[] MIURA_ROM = "theta";
+static const char proto_str_theta_max[] MIURA_ROM = "theta_max";
+static const char proto_str_unknown_cmd[] MIURA_ROM = "unknown_cmd";
+static const char proto_str_unreachable[] MIURA_ROM = "unreachable";
+static const char proto_str_uptime_ms[] MIURA_ROM = "uptime_ms";
+static const char proto_str_vel_max[] MIURA_ROM = "vel_max";
+static const char proto_str_watchdog[] MIURA_ROM = "watchdog";
+static const char proto_str_watchdog_ms[] MIURA_ROM = "watchdog_ms";
+static const char proto_str_x[] MIURA_ROM = "x";
+static const char proto_str_y[] MIURA_ROM = "y";
+static const char proto_str_zp[] MIURA_ROM = "zp";
 
-static const ProtoArgSpec proto_args_ik[] = {
-    {"seg", ProtoType::int_, false, 1, false, 1, {0LL, 0}, {7LL, 0}, 0, 7, nullptr, 0},
-    {"x", ProtoType::mm, false, 3, true, 1, {-1LL, 4}, {1LL, 4}, -655360000, 655360000, nullptr, 0},
-    {"y", ProtoType::mm, false, 3, true, 1, {-1LL, 4}, {1LL, 4}, -655360000, 655360000, nullptr, 0},
+static const RomStr proto_values_grasp_action[] MIURA_ROM = {{proto_str_close}, {proto_str_open}, {proto_str_release}};
+static const RomStr proto_values_config_set_kind[] MIURA_ROM = {{proto_str_continuum}, {proto_str_gripper}};
+static const RomStr proto_values_config_set_routing[] MIURA_ROM = {{proto_str_antagonistic}, {proto_str_single}};
+static const RomStr proto_values_config_set_bus[] MIURA_ROM = {{proto_str_zp}, {proto_str_sts}, {proto_str_scs}};
+
+static const ProtoArgSpec proto_args_ik[] MIURA_ROM = {
+    {{proto_str_seg}, ProtoType::int_, false, 1, false, 1, {0LL, 0}, {7LL, 0}, 0, 7, nullptr, 0},
+    {{proto_str_x}, ProtoType::mm, false, 3, true, 1, {-1LL, 4}, {1LL, 4}, -655360000, 655360000, nullptr, 0},
+    {{proto_str_y}, ProtoType::mm, false, 3, true, 1, {-1LL, 4}, {1LL, 4}, -655360000, 655360000, nullptr, 0},
 };
-static const ProtoArgSpec proto_args_fk[] = {
-    {"seg", ProtoType::int_, false, 1, false, 1, {0LL, 0}, {7LL, 0}, 0, 7, nullptr, 0},
-    {"beta", ProtoType::deg2, false, 3, true, 1, {0, 0}, {18LL, 1}, 0, 843314857, nullptr, 0},
+static const ProtoArgSpec proto_args_fk[] MIURA_ROM = {
+    {{proto_str_seg}, ProtoType::int_, false, 1, false, 1, {0LL, 0}, {7LL, 0}, 0, 7, nullptr, 0},
+    {{proto_str_beta}, ProtoType::deg2, false, 3, true, 1, {0, 0}, {18LL, 1}, 0, 843314857, nullptr, 0},
 };
-static const ProtoArgSpec proto_args_move[] = {
-    {"seg", ProtoType::int_, false, 1, false, 1, {0LL, 0}, {7LL, 0}, 0, 7, nullptr, 0},
-    {"x", ProtoType::mm, false, 3, true, 1, {-1LL, 4}, {1LL, 4}, -655360000, 655360000, nullptr, 0},
-    {"y", ProtoType::mm, false, 3, true, 1, {-1LL, 4}, {1LL, 4}, -655360000, 655360000, nullptr, 0},
-    {"ms", ProtoType::int_, true, 1, false, 100, {0LL, 0}, {600000LL, 0}, 0, 600000, nullptr, 0},
+static const ProtoArgSpec proto_args_move[] MIURA_ROM = {
+    {{proto_str_seg}, ProtoType::int_, false, 1, false, 1, {0LL, 0}, {7LL, 0}, 0, 7, nullptr, 0},
+    {{proto_str_x}, ProtoType::mm, false, 3, true, 1, {-1LL, 4}, {1LL, 4}, -655360000, 655360000, nullptr, 0},
+    {{proto_str_y}, ProtoType::mm, false, 3, true, 1, {-1LL, 4}, {1LL, 4}, -655360000, 655360000, nullptr, 0},
+    {{proto_str_ms}, ProtoType::int_, true, 1, false, 100, {0LL, 0}, {600000LL, 0}, 0, 600000, nullptr, 0},
 };
-static const ProtoArgSpec proto_args_beta[] = {
-    {"seg", ProtoType::int_, false, 1, false, 1, {0LL, 0}, {7LL, 0}, 0, 7, nullptr, 0},
-    {"beta", ProtoType::deg2, false, 3, true, 1, {0, 0}, {18LL, 1}, 0, 843314857, nullptr, 0},
-    {"ms", ProtoType::int_, true, 1, false, 100, {0LL, 0}, {600000LL, 0}, 0, 600000, nullptr, 0},
+static const ProtoArgSpec proto_args_beta[] MIURA_ROM = {
+    {{proto_str_seg}, ProtoType::int_, false, 1, false, 1, {0LL, 0}, {7LL, 0}, 0, 7, nullptr, 0},
+    {{proto_str_beta}, ProtoType::deg2, false, 3, true, 1, {0, 0}, {18LL, 1}, 0, 843314857, nullptr, 0},
+    {{proto_str_ms}, ProtoType::int_, true, 1, false, 100, {0LL, 0}, {600000LL, 0}, 0, 600000, nullptr, 0},
 };
-static const ProtoArgSpec proto_args_bend[] = {
-    {"seg", ProtoType::int_, false, 1, false, 1, {0LL, 0}, {7LL, 0}, 0, 7, nullptr, 0},
-    {"theta", ProtoType::deg, false, 3, true, 1, {-18LL, 1}, {18LL, 1}, -843314857, 843314857, nullptr, 0},
-    {"ms", ProtoType::int_, true, 3, false, 1, {0LL, 0}, {600000LL, 0}, 0, 600000, nullptr, 0},
+static const ProtoArgSpec proto_args_bend[] MIURA_ROM = {
+    {{proto_str_seg}, ProtoType::int_, false, 1, false, 1, {0LL, 0}, {7LL, 0}, 0, 7, nullptr, 0},
+    {{proto_str_theta}, ProtoType::deg, false, 3, true, 1, {-18LL, 1}, {18LL, 1}, -843314857, 843314857, nullptr, 0},
+    {{proto_str_ms}, ProtoType::int_, true, 3, false, 1, {0LL, 0}, {600000LL, 0}, 0, 600000, nullptr, 0},
 };
-static const ProtoArgSpec proto_args_grasp[] = {
-    {"action", ProtoType::enum_, false, 1, false, 1, {0, 0}, {2, 0}, 0, 2, proto_values_grasp_action, 3},
-    {"ms", ProtoType::int_, true, 2, false, 1, {0LL, 0}, {60000LL, 0}, 0, 60000, nullptr, 0},
-    {"preload", ProtoType::deg, true, 3, true, 1, {0, 0}, {9LL, 1}, 0, 421657428, nullptr, 0},
-    {"open", ProtoType::deg, true, 0, false, 1, {-18LL, 1}, {18LL, 1}, -843314857, 843314857, nullptr, 0},
-    {"close", ProtoType::deg, true, 0, false, 1, {-18LL, 1}, {18LL, 1}, -843314857, 843314857, nullptr, 0},
-    {"fingers", ProtoType::int_, true, 1, false, 1, {0LL, 0}, {7LL, 0}, 0, 7, nullptr, 0},
+static const ProtoArgSpec proto_args_grasp[] MIURA_ROM = {
+    {{proto_str_action}, ProtoType::enum_, false, 1, false, 1, {0, 0}, {2, 0}, 0, 2, proto_values_grasp_action, 3},
+    {{proto_str_ms}, ProtoType::int_, true, 2, false, 1, {0LL, 0}, {60000LL, 0}, 0, 60000, nullptr, 0},
+    {{proto_str_preload}, ProtoType::deg, true, 3, true, 1, {0, 0}, {9LL, 1}, 0, 421657428, nullptr, 0},
+    {{proto_str_open}, ProtoType::deg, true, 0, false, 1, {-18LL, 1}, {18LL, 1}, -843314857, 843314857, nullptr, 0},
+    {{proto_str_close}, ProtoType::deg, true, 0, false, 1, {-18LL, 1}, {18LL, 1}, -843314857, 843314857, nullptr, 0},
+    {{proto_str_fingers}, ProtoType::int_, true, 1, false, 1, {0LL, 0}, {7LL, 0}, 0, 7, nullptr, 0},
+    {{proto_str_speed}, ProtoType::deg, true, 0, false, 1, {1LL, 0}, {45LL, 1}, 4685083, 2108287141, nullptr, 0},
+    {{proto_str_contact_err}, ProtoType::deg, true, 0, false, 1, {1LL, -1}, {18LL, 1}, 468508, 843314857, nullptr, 0},
+    {{proto_str_contact_load}, ProtoType::int_, true, 0, false, 1, {1LL, 0}, {1000LL, 0}, 1, 1000, nullptr, 0},
 };
-static const ProtoArgSpec proto_args_watchdog[] = {
-    {"ms", ProtoType::int_, true, 2, false, 1, {0LL, 0}, {60000LL, 0}, 0, 60000, nullptr, 0},
+static const ProtoArgSpec proto_args_watchdog[] MIURA_ROM = {
+    {{proto_str_ms}, ProtoType::int_, true, 2, false, 1, {0LL, 0}, {60000LL, 0}, 0, 60000, nullptr, 0},
 };
-static const ProtoArgSpec proto_args_telemetry[] = {
-    {"ms", ProtoType::int_, true, 2, false, 1, {0LL, 0}, {60000LL, 0}, 0, 60000, nullptr, 0},
+static const ProtoArgSpec proto_args_telemetry[] MIURA_ROM = {
+    {{proto_str_ms}, ProtoType::int_, true, 2, false, 1, {0LL, 0}, {60000LL, 0}, 0, 60000, nullptr, 0},
 };
-static const ProtoArgSpec proto_args_calibrate[] = {
-    {"seg", ProtoType::int_, true, 1, false, 1, {0LL, 0}, {7LL, 0}, 0, 7, nullptr, 0},
+static const ProtoArgSpec proto_args_calibrate[] MIURA_ROM = {
+    {{proto_str_seg}, ProtoType::int_, true, 1, false, 1, {0LL, 0}, {7LL, 0}, 0, 7, nullptr, 0},
 };
-static const ProtoArgSpec proto_args_config_set[] = {
-    {"servo", ProtoType::int_, true, 1, false, 1, {0LL, 0}, {5LL, 0}, 0, 5, nullptr, 0},
-    {"n", ProtoType::int_, true, 1, false, 1, {3LL, 0}, {64LL, 0}, 3, 64, nullptr, 0},
-    {"m", ProtoType::int_, true, 2, false, 1, {1LL, 0}, {1000LL, 0}, 1, 1000, nullptr, 0},
-    {"a0", ProtoType::mm, true, 3, true, 1, {0, 0}, {2048LL, 0}, 0, 134217728, nullptr, 0},
-    {"b0", ProtoType::mm, true, 3, true, 1, {0, 0}, {2048LL, 0}, 0, 134217728, nullptr, 0},
-    {"a1", ProtoType::mm, true, 3, true, 1, {0, 0}, {2048LL, 0}, 0, 134217728, nullptr, 0},
-    {"b1", ProtoType::mm, true, 3, true, 1, {0, 0}, {2048LL, 0}, 0, 134217728, nullptr, 0},
-    {"beta_min", ProtoType::deg, true, 3, true, 1, {0, 0}, {18LL, 1}, 0, 843314857, nullptr, 0},
-    {"beta_max", ProtoType::deg, true, 3, true, 1, {0, 0}, {18LL, 1}, 0, 843314857, nullptr, 0},
-    {"kind", ProtoType::enum_, true, 1, false, 1, {0, 0}, {1, 0}, 0, 1, proto_values_config_set_kind, 2},
-    {"nseg", ProtoType::int_, true, 2, false, 1, {1LL, 0}, {3LL, 0}, 1, 3, nullptr, 0},
-    {"nservo", ProtoType::int_, true, 2, false, 1, {1LL, 0}, {6LL, 0}, 1, 6, nullptr, 0},
-    {"pulley_r", ProtoType::mm, true, 3, true, 1, {0, 0}, {1LL, 3}, 0, 65536000, nullptr, 0},
-    {"base_radius", ProtoType::mm, true, 3, true, 1, {0, 0}, {1LL, 3}, 0, 65536000, nullptr, 0},
-    {"routing", ProtoType::enum_, true, 1, false, 1, {0, 0}, {1, 0}, 0, 1, proto_values_config_set_routing, 2},
-    {"beta_rest", ProtoType::deg, true, 3, true, 1, {0, 0}, {18LL, 1}, 0, 843314857, nullptr, 0},
-    {"bus", ProtoType::enum_, true, 1, false, 1, {0, 0}, {2, 0}, 0, 2, proto_values_config_set_bus, 3},
-    {"bus_baud", ProtoType::int_, true, 4, false, 1, {1200LL, 0}, {4000000LL, 0}, 1200, 4000000, nullptr, 0},
-    {"bus_echo", ProtoType::bool_, true, 1, false, 1, {0, 0}, {1, 0}, 0, 1, nullptr, 0},
-    {"reply_timeout_us", ProtoType::int_, true, 2, false, 1, {0LL, 0}, {65535LL, 0}, 0, 65535, nullptr, 0},
-    {"retries", ProtoType::int_, true, 2, false, 1, {0LL, 0}, {255LL, 0}, 0, 255, nullptr, 0},
-    {"loop_hz", ProtoType::int_, true, 2, false, 1, {0LL, 0}, {65535LL, 0}, 0, 65535, nullptr, 0},
-    {"vel_max", ProtoType::deg, true, 3, true, 1, {0, 0}, {45LL, 1}, 0, 2108287141, nullptr, 0},
-    {"acc_max", ProtoType::deg, true, 3, true, 1, {0, 0}, {45LL, 1}, 0, 2108287141, nullptr, 0},
-    {"contact_err", ProtoType::deg, true, 3, true, 1, {0, 0}, {18LL, 1}, 0, 843314857, nullptr, 0},
-    {"contact_load", ProtoType::int_, true, 2, false, 1, {0LL, 0}, {1000LL, 0}, 0, 1000, nullptr, 0},
-    {"preload", ProtoType::deg, true, 3, true, 1, {0, 0}, {9LL, 1}, 0, 421657428, nullptr, 0},
-    {"stall_ms", ProtoType::int_, true, 2, false, 1, {0LL, 0}, {65535LL, 0}, 0, 65535, nullptr, 0},
-    {"grasp_ms", ProtoType::int_, true, 2, false, 1, {0LL, 0}, {65535LL, 0}, 0, 65535, nullptr, 0},
-    {"watchdog_ms", ProtoType::int_, true, 2, false, 1, {0LL, 0}, {60000LL, 0}, 0, 60000, nullptr, 0},
-    {"telemetry_ms", ProtoType::int_, true, 2, false, 1, {0LL, 0}, {60000LL, 0}, 0, 60000, nullptr, 0},
-    {"servo_id", ProtoType::int_, true, 2, false, 1, {0LL, 0}, {254LL, 0}, 0, 254, nullptr, 0},
-    {"seg", ProtoType::int_, true, 2, false, 1, {0LL, 0}, {2LL, 0}, 0, 2, nullptr, 0},
-    {"side", ProtoType::int_, true, 2, false, 1, {0LL, 0}, {2LL, 0}, 0, 2, nullptr, 0},
-    {"sign", ProtoType::int_, true, 1, true, 1, {-1LL, 0}, {1LL, 0}, -1, 1, nullptr, 0},
-    {"q0", ProtoType::deg, true, 3, true, 1, {-36LL, 1}, {36LL, 1}, -1686629713, 1686629713, nullptr, 0},
-    {"q_min", ProtoType::deg, true, 3, true, 1, {-36LL, 1}, {36LL, 1}, -1686629713, 1686629713, nullptr, 0},
-    {"q_max", ProtoType::deg, true, 3, true, 1, {-36LL, 1}, {36LL, 1}, -1686629713, 1686629713, nullptr, 0},
+static const ProtoArgSpec proto_args_config_set[] MIURA_ROM = {
+    {{proto_str_servo}, ProtoType::int_, true, 1, false, 1, {0LL, 0}, {5LL, 0}, 0, 5, nullptr, 0},
+    {{proto_str_n}, ProtoType::int_, true, 1, false, 1, {3LL, 0}, {64LL, 0}, 3, 64, nullptr, 0},
+    {{proto_str_m}, ProtoType::int_, true, 2, false, 1, {1LL, 0}, {1000LL, 0}, 1, 1000, nullptr, 0},
+    {{proto_str_a0}, ProtoType::mm, true, 3, true, 1, {0, 0}, {2048LL, 0}, 0, 134217728, nullptr, 0},
+    {{proto_str_b0}, ProtoType::mm, true, 3, true, 1, {0, 0}, {2048LL, 0}, 0, 134217728, nullptr, 0},
+    {{proto_str_a1}, ProtoType::mm, true, 3, true, 1, {0, 0}, {2048LL, 0}, 0, 134217728, nullptr, 0},
+    {{proto_str_b1}, ProtoType::mm, true, 3, true, 1, {0, 0}, {2048LL, 0}, 0, 134217728, nullptr, 0},
+    {{proto_str_beta_min}, ProtoType::deg, true, 3, true, 1, {0, 0}, {18LL, 1}, 0, 843314857, nullptr, 0},
+    {{proto_str_beta_max}, ProtoType::deg, true, 3, true, 1, {0, 0}, {18LL, 1}, 0, 843314857, nullptr, 0},
+    {{proto_str_kind}, ProtoType::enum_, true, 1, false, 1, {0, 0}, {1, 0}, 0, 1, proto_values_config_set_kind, 2},
+    {{proto_str_nseg}, ProtoType::int_, true, 2, false, 1, {1LL, 0}, {3LL, 0}, 1, 3, nullptr, 0},
+    {{proto_str_nservo}, ProtoType::int_, true, 2, false, 1, {1LL, 0}, {6LL, 0}, 1, 6, nullptr, 0},
+    {{proto_str_pulley_r}, ProtoType::mm, true, 3, true, 1, {0, 0}, {1LL, 3}, 0, 65536000, nullptr, 0},
+    {{proto_str_base_radius}, ProtoType::mm, true, 3, true, 1, {0, 0}, {1LL, 3}, 0, 65536000, nullptr, 0},
+    {{proto_str_routing}, ProtoType::enum_, true, 1, false, 1, {0, 0}, {1, 0}, 0, 1, proto_values_config_set_routing, 2},
+    {{proto_str_beta_rest}, ProtoType::deg, true, 3, true, 1, {0, 0}, {18LL, 1}, 0, 843314857, nullptr, 0},
+    {{proto_str_bus}, ProtoType::enum_, true, 1, false, 1, {0, 0}, {2, 0}, 0, 2, proto_values_config_set_bus, 3},
+    {{proto_str_bus_baud}, ProtoType::int_, true, 4, false, 1, {1200LL, 0}, {4000000LL, 0}, 1200, 4000000, nullptr, 0},
+    {{proto_str_bus_echo}, ProtoType::bool_, true, 1, false, 1, {0, 0}, {1, 0}, 0, 1, nullptr, 0},
+    {{proto_str_reply_timeout_us}, ProtoType::int_, true, 2, false, 1, {0LL, 0}, {65535LL, 0}, 0, 65535, nullptr, 0},
+    {{proto_str_retries}, ProtoType::int_, true, 2, false, 1, {0LL, 0}, {255LL, 0}, 0, 255, nullptr, 0},
+    {{proto_str_loop_hz}, ProtoType::int_, true, 2, false, 1, {0LL, 0}, {65535LL, 0}, 0, 65535, nullptr, 0},
+    {{proto_str_vel_max}, ProtoType::deg, true, 3, true, 1, {0, 0}, {45LL, 1}, 0, 2108287141, nullptr, 0},
+    {{proto_str_acc_max}, ProtoType::deg, true, 3, true, 1, {0, 0}, {45LL, 1}, 0, 2108287141, nullptr, 0},
+    {{proto_str_contact_err}, ProtoType::deg, true, 3, true, 1, {0, 0}, {18LL, 1}, 0, 843314857, nullptr, 0},
+    {{proto_str_contact_load}, ProtoType::int_, true, 2, false, 1, {0LL, 0}, {1000LL, 0}, 0, 1000, nullptr, 0},
+    {{proto_str_preload}, ProtoType::deg, true, 3, true, 1, {0, 0}, {9LL, 1}, 0, 421657428, nullptr, 0},
+    {{proto_str_stall_ms}, ProtoType::int_, true, 2, false, 1, {0LL, 0}, {65535LL, 0}, 0, 65535, nullptr, 0},
+    {{proto_str_grasp_ms}, ProtoType::int_, true, 2, false, 1, {0LL, 0}, {65535LL, 0}, 0, 65535, nullptr, 0},
+    {{proto_str_watchdog_ms}, ProtoType::int_, true, 2, false, 1, {0LL, 0}, {60000LL, 0}, 0, 60000, nullptr, 0},
+    {{proto_str_telemetry_ms}, ProtoType::int_, true, 2, false, 1, {0LL, 0}, {60000LL, 0}, 0, 60000, nullptr, 0},
+    {{proto_str_servo_id}, ProtoType::int_, true, 2, false, 1, {0LL, 0}, {254LL, 0}, 0, 254, nullptr, 0},
+    {{proto_str_seg}, ProtoType::int_, true, 2, false, 1, {0LL, 0}, {2LL, 0}, 0, 2, nullptr, 0},
+    {{proto_str_side}, ProtoType::int_, true, 2, false, 1, {0LL, 0}, {2LL, 0}, 0, 2, nullptr, 0},
+    {{proto_str_sign}, ProtoType::int_, true, 1, true, 1, {-1LL, 0}, {1LL, 0}, -1, 1, nullptr, 0},
+    {{proto_str_q0}, ProtoType::deg, true, 3, true, 1, {-36LL, 1}, {36LL, 1}, -1686629713, 1686629713, nullptr, 0},
+    {{proto_str_q_min}, ProtoType::deg, true, 3, true, 1, {-36LL, 1}, {36LL, 1}, -1686629713, 1686629713, nullptr, 0},
+    {{proto_str_q_max}, ProtoType::deg, true, 3, true, 1, {-36LL, 1}, {36LL, 1}, -1686629713, 1686629713, nullptr, 0},
 };
-static const ProtoFieldSpec proto_reply_hello[] = {
-    {"proto", ProtoType::int_, 1, false, nullptr, 0},
-    {"minor", ProtoType::int_, 1, false, nullptr, 0},
-    {"segments", ProtoType::int_, 1, false, nullptr, 0},
-    {"max_line", ProtoType::int_, 2, false, nullptr, 0},
-    {"kind", ProtoType::enum_, 1, false, nullptr, 0},
-    {"fw", ProtoType::str_, 0, false, nullptr, 0},
+static const ProtoFieldSpec proto_reply_hello[] MIURA_ROM = {
+    {{proto_str_proto}, ProtoType::int_, 1, false, nullptr, 0},
+    {{proto_str_minor}, ProtoType::int_, 1, false, nullptr, 0},
+    {{proto_str_segments}, ProtoType::int_, 1, false, nullptr, 0},
+    {{proto_str_max_line}, ProtoType::int_, 2, false, nullptr, 0},
+    {{proto_str_kind}, ProtoType::enum_, 1, false, nullptr, 0},
+    {{proto_str_fw}, ProtoType::str_, 0, false, nullptr, 0},
 };
-static const ProtoFieldSpec proto_reply_ik[] = {
-    {"beta", ProtoType::deg2, 3, true, nullptr, 0},
+static const ProtoFieldSpec proto_reply_ik[] MIURA_ROM = {
+    {{proto_str_beta}, ProtoType::deg2, 3, true, nullptr, 0},
 };
-static const ProtoFieldSpec proto_reply_fk[] = {
-    {"x", ProtoType::mm, 3, true, nullptr, 0},
-    {"y", ProtoType::mm, 3, true, nullptr, 0},
-    {"theta", ProtoType::deg, 3, true, nullptr, 0},
-    {"s", ProtoType::mm, 3, true, nullptr, 0},
+static const ProtoFieldSpec proto_reply_fk[] MIURA_ROM = {
+    {{proto_str_x}, ProtoType::mm, 3, true, nullptr, 0},
+    {{proto_str_y}, ProtoType::mm, 3, true, nullptr, 0},
+    {{proto_str_theta}, ProtoType::deg, 3, true, nullptr, 0},
+    {{proto_str_s}, ProtoType::mm, 3, true, nullptr, 0},
 };
-static const ProtoFieldSpec proto_reply_move[] = {
-    {"ms", ProtoType::int_, 3, false, nullptr, 0},
+static const ProtoFieldSpec proto_reply_move[] MIURA_ROM = {
+    {{proto_str_ms}, ProtoType::int_, 3, false, nullptr, 0},
 };
-static const ProtoFieldSpec proto_reply_beta[] = {
-    {"ms", ProtoType::int_, 3, false, nullptr, 0},
+static const ProtoFieldSpec proto_reply_beta[] MIURA_ROM = {
+    {{proto_str_ms}, ProtoType::int_, 3, false, nullptr, 0},
 };
-static const ProtoFieldSpec proto_reply_bend[] = {
-    {"ms", ProtoType::int_, 3, false, nullptr, 0},
+static const ProtoFieldSpec proto_reply_bend[] MIURA_ROM = {
+    {{proto_str_ms}, ProtoType::int_, 3, false, nullptr, 0},
 };
-static const ProtoFieldSpec proto_reply_status_segs[] = {
-    {"beta", ProtoType::deg2, 3, true, nullptr, 0},
-    {"target", ProtoType::deg2, 3, true, nullptr, 0},
-    {"x", ProtoType::mm, 3, true, nullptr, 0},
-    {"y", ProtoType::mm, 3, true, nullptr, 0},
-    {"contact", ProtoType::bool_, 1, false, nullptr, 0},
-    {"moving", ProtoType::bool_, 1, false, nullptr, 0},
+static const ProtoFieldSpec proto_reply_status_segs[] MIURA_ROM = {
+    {{proto_str_beta}, ProtoType::deg2, 3, true, nullptr, 0},
+    {{proto_str_target}, ProtoType::deg2, 3, true, nullptr, 0},
+    {{proto_str_x}, ProtoType::mm, 3, true, nullptr, 0},
+    {{proto_str_y}, ProtoType::mm, 3, true, nullptr, 0},
+    {{proto_str_contact}, ProtoType::bool_, 1, false, nullptr, 0},
+    {{proto_str_moving}, ProtoType::bool_, 1, false, nullptr, 0},
 };
-static const ProtoFieldSpec proto_reply_status_servos[] = {
-    {"id", ProtoType::int_, 1, false, nullptr, 0},
-    {"pos", ProtoType::deg, 3, true, nullptr, 0},
-    {"load", ProtoType::int_, 2, true, nullptr, 0},
-    {"fault", ProtoType::enum_, 1, false, nullptr, 0},
-    {"online", ProtoType::bool_, 1, false, nullptr, 0},
+static const ProtoFieldSpec proto_reply_status_servos[] MIURA_ROM = {
+    {{proto_str_id}, ProtoType::int_, 1, false, nullptr, 0},
+    {{proto_str_pos}, ProtoType::deg, 3, true, nullptr, 0},
+    {{proto_str_load}, ProtoType::int_, 2, true, nullptr, 0},
+    {{proto_str_fault}, ProtoType::enum_, 1, false, nullptr, 0},
+    {{proto_str_online}, ProtoType::bool_, 1, false, nullptr, 0},
 };
-static const ProtoFieldSpec proto_reply_status[] = {
-    {"state", ProtoType::enum_, 1, false, nullptr, 0},
-    {"fault", ProtoType::enum_, 1, false, nullptr, 0},
-    {"phase", ProtoType::enum_, 1, false, nullptr, 0},
-    {"enabled", ProtoType::bool_, 1, false, nullptr, 0},
-    {"config_defaulted", ProtoType::bool_, 1, false, nullptr, 0},
-    {"uptime_ms", ProtoType::int_, 4, false, nullptr, 0},
-    {"overruns", ProtoType::int_, 4, false, nullptr, 0},
-    {"segs", ProtoType::list_, 1, false, proto_reply_status_segs, 6},
-    {"servos", ProtoType::list_, 1, false, proto_reply_status_servos, 5},
+static const ProtoFieldSpec proto_reply_status[] MIURA_ROM = {
+    {{proto_str_state}, ProtoType::enum_, 1, false, nullptr, 0},
+    {{proto_str_fault}, ProtoType::enum_, 1, false, nullptr, 0},
+    {{proto_str_phase}, ProtoType::enum_, 1, false, nullptr, 0},
+    {{proto_str_enabled}, ProtoType::bool_, 1, false, nullptr, 0},
+    {{proto_str_config_defaulted}, ProtoType::bool_, 1, false, nullptr, 0},
+    {{proto_str_uptime_ms}, ProtoType::int_, 4, false, nullptr, 0},
+    {{proto_str_overruns}, ProtoType::int_, 4, false, nullptr, 0},
+    {{proto_str_segs}, ProtoType::list_, 1, false, proto_reply_status_segs, 6},
+    {{proto_str_servos}, ProtoType::list_, 1, false, proto_reply_status_servos, 5},
 };
-static const ProtoFieldSpec proto_reply_heartbeat[] = {
-    {"uptime_ms", ProtoType::int_, 4, false, nullptr, 0},
+static const ProtoFieldSpec proto_reply_heartbeat[] MIURA_ROM = {
+    {{proto_str_uptime_ms}, ProtoType::int_, 4, false, nullptr, 0},
 };
-static const ProtoFieldSpec proto_reply_watchdog[] = {
-    {"ms", ProtoType::int_, 2, false, nullptr, 0},
+static const ProtoFieldSpec proto_reply_watchdog[] MIURA_ROM = {
+    {{proto_str_ms}, ProtoType::int_, 2, false, nullptr, 0},
 };
-static const ProtoFieldSpec proto_reply_telemetry[] = {
-    {"ms", ProtoType::int_, 2, false, nullptr, 0},
+static const ProtoFieldSpec proto_reply_telemetry[] MIURA_ROM = {
+    {{proto_str_ms}, ProtoType::int_, 2, false, nullptr, 0},
 };
-static const ProtoFieldSpec proto_reply_config_get_servos[] = {
-    {"servo_id", ProtoType::int_, 2, false, nullptr, 0},
-    {"seg", ProtoType::int_, 2, false, nullptr, 0},
-    {"side", ProtoType::int_, 2, false, nullptr, 0},
-    {"sign", ProtoType::int_, 1, true, nullptr, 0},
-    {"q0", ProtoType::deg, 3, true, nullptr, 0},
-    {"q_min", ProtoType::deg, 3, true, nullptr, 0},
-    {"q_max", ProtoType::deg, 3, true, nullptr, 0},
+static const ProtoFieldSpec proto_reply_config_get_servos[] MIURA_ROM = {
+    {{proto_str_servo_id}, ProtoType::int_, 2, false, nullptr, 0},
+    {{proto_str_seg}, ProtoType::int_, 2, false, nullptr, 0},
+    {{proto_str_side}, ProtoType::int_, 2, false, nullptr, 0},
+    {{proto_str_sign}, ProtoType::int_, 1, true, nullptr, 0},
+    {{proto_str_q0}, ProtoType::deg, 3, true, nullptr, 0},
+    {{proto_str_q_min}, ProtoType::deg, 3, true, nullptr, 0},
+    {{proto_str_q_max}, ProtoType::deg, 3, true, nullptr, 0},
 };
-static const ProtoFieldSpec proto_reply_config_get[] = {
-    {"n", ProtoType::int_, 1, false, nullptr, 0},
-    {"m", ProtoType::int_, 2, false, nullptr, 0},
-    {"a0", ProtoType::mm, 3, true, nullptr, 0},
-    {"b0", ProtoType::mm, 3, true, nullptr, 0},
-    {"a1", ProtoType::mm, 3, true, nullptr, 0},
-    {"b1", ProtoType::mm, 3, true, nullptr, 0},
-    {"beta_min", ProtoType::deg, 3, true, nullptr, 0},
-    {"beta_max", ProtoType::deg, 3, true, nullptr, 0},
-    {"kind", ProtoType::enum_, 1, false, nullptr, 0},
-    {"nseg", ProtoType::int_, 2, false, nullptr, 0},
-    {"nservo", ProtoType::int_, 2, false, nullptr, 0},
-    {"pulley_r", ProtoType::mm, 3, true, nullptr, 0},
-    {"base_radius", ProtoType::mm, 3, true, nullptr, 0},
-    {"routing", ProtoType::enum_, 1, false, nullptr, 0},
-    {"beta_rest", ProtoType::deg, 3, true, nullptr, 0},
-    {"bus", ProtoType::enum_, 1, false, nullptr, 0},
-    {"bus_baud", ProtoType::int_, 4, false, nullptr, 0},
-    {"bus_echo", ProtoType::bool_, 1, false, nullptr, 0},
-    {"reply_timeout_us", ProtoType::int_, 2, false, nullptr, 0},
-    {"retries", ProtoType::int_, 2, false, nullptr, 0},
-    {"loop_hz", ProtoType::int_, 2, false, nullptr, 0},
-    {"vel_max", ProtoType::deg, 3, true, nullptr, 0},
-    {"acc_max", ProtoType::deg, 3, true, nullptr, 0},
-    {"contact_err", ProtoType::deg, 3, true, nullptr, 0},
-    {"contact_load", ProtoType::int_, 2, false, nullptr, 0},
-    {"preload", ProtoType::deg, 3, true, nullptr, 0},
-    {"stall_ms", ProtoType::int_, 2, false, nullptr, 0},
-    {"grasp_ms", ProtoType::int_, 2, false, nullptr, 0},
-    {"watchdog_ms", ProtoType::int_, 2, false, nullptr, 0},
-    {"telemetry_ms", ProtoType::int_, 2, false, nullptr, 0},
-    {"servos", ProtoType::list_, 1, false, proto_reply_config_get_servos, 7},
+static const ProtoFieldSpec proto_reply_config_get[] MIURA_ROM = {
+    {{proto_str_n}, ProtoType::int_, 1, false, nullptr, 0},
+    {{proto_str_m}, ProtoType::int_, 2, false, nullptr, 0},
+    {{proto_str_a0}, ProtoType::mm, 3, true, nullptr, 0},
+    {{proto_str_b0}, ProtoType::mm, 3, true, nullptr, 0},
+    {{proto_str_a1}, ProtoType::mm, 3, true, nullptr, 0},
+    {{proto_str_b1}, ProtoType::mm, 3, true, nullptr, 0},
+    {{proto_str_beta_min}, ProtoType::deg, 3, true, nullptr, 0},
+    {{proto_str_beta_max}, ProtoType::deg, 3, true, nullptr, 0},
+    {{proto_str_kind}, ProtoType::enum_, 1, false, nullptr, 0},
+    {{proto_str_nseg}, ProtoType::int_, 2, false, nullptr, 0},
+    {{proto_str_nservo}, ProtoType::int_, 2, false, nullptr, 0},
+    {{proto_str_pulley_r}, ProtoType::mm, 3, true, nullptr, 0},
+    {{proto_str_base_radius}, ProtoType::mm, 3, true, nullptr, 0},
+    {{proto_str_routing}, ProtoType::enum_, 1, false, nullptr, 0},
+    {{proto_str_beta_rest}, ProtoType::deg, 3, true, nullptr, 0},
+    {{proto_str_bus}, ProtoType::enum_, 1, false, nullptr, 0},
+    {{proto_str_bus_baud}, ProtoType::int_, 4, false, nullptr, 0},
+    {{proto_str_bus_echo}, ProtoType::bool_, 1, false, nullptr, 0},
+    {{proto_str_reply_timeout_us}, ProtoType::int_, 2, false, nullptr, 0},
+    {{proto_str_retries}, ProtoType::int_, 2, false, nullptr, 0},
+    {{proto_str_loop_hz}, ProtoType::int_, 2, false, nullptr, 0},
+    {{proto_str_vel_max}, ProtoType::deg, 3, true, nullptr, 0},
+    {{proto_str_acc_max}, ProtoType::deg, 3, true, nullptr, 0},
+    {{proto_str_contact_err}, ProtoType::deg, 3, true, nullptr, 0},
+    {{proto_str_contact_load}, ProtoType::int_, 2, false, nullptr, 0},
+    {{proto_str_preload}, ProtoType::deg, 3, true, nullptr, 0},
+    {{proto_str_stall_ms}, ProtoType::int_, 2, false, nullptr, 0},
+    {{proto_str_grasp_ms}, ProtoType::int_, 2, false, nullptr, 0},
+    {{proto_str_watchdog_ms}, ProtoType::int_, 2, false, nullptr, 0},
+    {{proto_str_telemetry_ms}, ProtoType::int_, 2, false, nullptr, 0},
+    {{proto_str_servos}, ProtoType::list_, 1, false, proto_reply_config_get_servos, 7},
 };
-static const ProtoFieldSpec proto_evtf_grasp[] = {
-    {"phase", ProtoType::enum_, 1, false, nullptr, 0},
+static const ProtoFieldSpec proto_evtf_grasp[] MIURA_ROM = {
+    {{proto_str_phase}, ProtoType::enum_, 1, false, nullptr, 0},
 };
-static const ProtoFieldSpec proto_evtf_fault[] = {
-    {"reason", ProtoType::enum_, 1, false, nullptr, 0},
-    {"servo", ProtoType::int_, 1, false, nullptr, 0},
+static const ProtoFieldSpec proto_evtf_fault[] MIURA_ROM = {
+    {{proto_str_reason}, ProtoType::enum_, 1, false, nullptr, 0},
+    {{proto_str_servo}, ProtoType::int_, 1, false, nullptr, 0},
 };
-static const ProtoFieldSpec proto_evtf_scan_result[] = {
-    {"servo", ProtoType::int_, 1, false, nullptr, 0},
+static const ProtoFieldSpec proto_evtf_scan_result[] MIURA_ROM = {
+    {{proto_str_servo}, ProtoType::int_, 1, false, nullptr, 0},
 };
-static const ProtoFieldSpec proto_evtf_scan_done[] = {
-    {"count", ProtoType::int_, 1, false, nullptr, 0},
+static const ProtoFieldSpec proto_evtf_scan_done[] MIURA_ROM = {
+    {{proto_str_count}, ProtoType::int_, 1, false, nullptr, 0},
 };
-static const ProtoFieldSpec proto_evtf_contact[] = {
-    {"seg", ProtoType::int_, 1, false, nullptr, 0},
-    {"contact", ProtoType::bool_, 1, false, nullptr, 0},
+static const ProtoFieldSpec proto_evtf_contact[] MIURA_ROM = {
+    {{proto_str_seg}, ProtoType::int_, 1, false, nullptr, 0},
+    {{proto_str_contact}, ProtoType::bool_, 1, false, nullptr, 0},
 };
-static const ProtoFieldSpec proto_evtf_done[] = {
-    {"seg", ProtoType::int_, 1, false, nullptr, 0},
+static const ProtoFieldSpec proto_evtf_done[] MIURA_ROM = {
+    {{proto_str_seg}, ProtoType::int_, 1, false, nullptr, 0},
 };
-static const ProtoFieldSpec proto_evtf_calibrated[] = {
-    {"seg", ProtoType::int_, 1, true, nullptr, 0},
-    {"success", ProtoType::bool_, 1, false, nullptr, 0},
+static const ProtoFieldSpec proto_evtf_calibrated[] MIURA_ROM = {
+    {{proto_str_seg}, ProtoType::int_, 1, true, nullptr, 0},
+    {{proto_str_success}, ProtoType::bool_, 1, false, nullptr, 0},
 };
-static const ProtoFieldSpec proto_evtf_status_segs[] = {
-    {"beta", ProtoType::deg2, 3, true, nullptr, 0},
-    {"target", ProtoType::deg2, 3, true, nullptr, 0},
-    {"x", ProtoType::mm, 3, true, nullptr, 0},
-    {"y", ProtoType::mm, 3, true, nullptr, 0},
-    {"contact", ProtoType::bool_, 1, false, nullptr, 0},
-    {"moving", ProtoType::bool_, 1, false, nullptr, 0},
+static const ProtoFieldSpec proto_evtf_status_segs[] MIURA_ROM = {
+    {{proto_str_beta}, ProtoType::deg2, 3, true, nullptr, 0},
+    {{proto_str_target}, ProtoType::deg2, 3, true, nullptr, 0},
+    {{proto_str_x}, ProtoType::mm, 3, true, nullptr, 0},
+    {{proto_str_y}, ProtoType::mm, 3, true, nullptr, 0},
+    {{proto_str_contact}, ProtoType::bool_, 1, false, nullptr, 0},
+    {{proto_str_moving}, ProtoType::bool_, 1, false, nullptr, 0},
 };
-static const ProtoFieldSpec proto_evtf_status_servos[] = {
-    {"id", ProtoType::int_, 1, false, nullptr, 0},
-    {"pos", ProtoType::deg, 3, true, nullptr, 0},
-    {"load", ProtoType::int_, 2, true, nullptr, 0},
-    {"fault", ProtoType::enum_, 1, false, nullptr, 0},
-    {"online", ProtoType::bool_, 1, false, nullptr, 0},
+static const ProtoFieldSpec proto_evtf_status_servos[] MIURA_ROM = {
+    {{proto_str_id}, ProtoType::int_, 1, false, nullptr, 0},
+    {{proto_str_pos}, ProtoType::deg, 3, true, nullptr, 0},
+    {{proto_str_load}, ProtoType::int_, 2, true, nullptr, 0},
+    {{proto_str_fault}, ProtoType::enum_, 1, false, nullptr, 0},
+    {{proto_str_online}, ProtoType::bool_, 1, false, nullptr, 0},
 };
-static const ProtoFieldSpec proto_evtf_status[] = {
-    {"state", ProtoType::enum_, 1, false, nullptr, 0},
-    {"fault", ProtoType::enum_, 1, false, nullptr, 0},
-    {"phase", ProtoType::enum_, 1, false, nullptr, 0},
-    {"enabled", ProtoType::bool_, 1, false, nullptr, 0},
-    {"config_defaulted", ProtoType::bool_, 1, false, nullptr, 0},
-    {"uptime_ms", ProtoType::int_, 4, false, nullptr, 0},
-    {"overruns", ProtoType::int_, 4, false, nullptr, 0},
-    {"segs", ProtoType::list_, 1, false, proto_evtf_status_segs, 6},
-    {"servos", ProtoType::list_, 1, false, proto_evtf_status_servos, 5},
+static const ProtoFieldSpec proto_evtf_status[] MIURA_ROM = {
+    {{proto_str_state}, ProtoType::enum_, 1, false, nullptr, 0},
+    {{proto_str_fault}, ProtoType::enum_, 1, false, nullptr, 0},
+    {{proto_str_phase}, ProtoType::enum_, 1, false, nullptr, 0},
+    {{proto_str_enabled}, ProtoType::bool_, 1, false, nullptr, 0},
+    {{proto_str_config_defaulted}, ProtoType::bool_, 1, false, nullptr, 0},
+    {{proto_str_uptime_ms}, ProtoType::int_, 4, false, nullptr, 0},
+    {{proto_str_overruns}, ProtoType::int_, 4, false, nullptr, 0},
+    {{proto_str_segs}, ProtoType::list_, 1, false, proto_evtf_status_segs, 6},
+    {{proto_str_servos}, ProtoType::list_, 1, false, proto_evtf_status_servos, 5},
 };
 
-const ProtoCmdSpec proto_cmd_specs[PROTO_CMD_COUNT] = {
-    {"hello", 0x01, 0, nullptr, 6, proto_reply_hello, false},
-    {"ik", 0x02, 3, proto_args_ik, 1, proto_reply_ik, false},
-    {"fk", 0x03, 2, proto_args_fk, 4, proto_reply_fk, false},
-    {"enable", 0x04, 0, nullptr, 0, nullptr, false},
-    {"disable", 0x05, 0, nullptr, 0, nullptr, false},
-    {"stop", 0x06, 0, nullptr, 0, nullptr, false},
-    {"clear", 0x07, 0, nullptr, 0, nullptr, false},
-    {"move", 0x08, 4, proto_args_move, 1, proto_reply_move, false},
-    {"beta", 0x09, 3, proto_args_beta, 1, proto_reply_beta, false},
-    {"bend", 0x0A, 3, proto_args_bend, 1, proto_reply_bend, false},
-    {"grasp", 0x0B, 6, proto_args_grasp, 0, nullptr, false},
-    {"status", 0x0C, 0, nullptr, 9, proto_reply_status, false},
-    {"heartbeat", 0x0D, 0, nullptr, 1, proto_reply_heartbeat, false},
-    {"watchdog", 0x0E, 1, proto_args_watchdog, 1, proto_reply_watchdog, false},
-    {"telemetry", 0x0F, 1, proto_args_telemetry, 1, proto_reply_telemetry, false},
-    {"calibrate", 0x10, 1, proto_args_calibrate, 0, nullptr, false},
-    {"scan", 0x11, 0, nullptr, 0, nullptr, false},
-    {"config_get", 0x12, 0, nullptr, 31, proto_reply_config_get, true},
-    {"config_set", 0x13, 38, proto_args_config_set, 0, nullptr, true},
-    {"config_save", 0x14, 0, nullptr, 0, nullptr, false},
-    {"config_load", 0x15, 0, nullptr, 0, nullptr, false},
+const ProtoCmdSpec proto_cmd_specs[PROTO_CMD_COUNT] MIURA_ROM = {
+    {{proto_str_hello}, 0x01, 0, nullptr, 6, proto_reply_hello, false},
+    {{proto_str_ik}, 0x02, 3, proto_args_ik, 1, proto_reply_ik, false},
+    {{proto_str_fk}, 0x03, 2, proto_args_fk, 4, proto_reply_fk, false},
+    {{proto_str_enable}, 0x04, 0, nullptr, 0, nullptr, false},
+    {{proto_str_disable}, 0x05, 0, nullptr, 0, nullptr, false},
+    {{proto_str_stop}, 0x06, 0, nullptr, 0, nullptr, false},
+    {{proto_str_clear}, 0x07, 0, nullptr, 0, nullptr, false},
+    {{proto_str_move}, 0x08, 4, proto_args_move, 1, proto_reply_move, false},
+    {{proto_str_beta}, 0x09, 3, proto_args_beta, 1, proto_reply_beta, false},
+    {{proto_str_bend}, 0x0A, 3, proto_args_bend, 1, proto_reply_bend, false},
+    {{proto_str_grasp}, 0x0B, 9, proto_args_grasp, 0, nullptr, false},
+    {{proto_str_status}, 0x0C, 0, nullptr, 9, proto_reply_status, false},
+    {{proto_str_heartbeat}, 0x0D, 0, nullptr, 1, proto_reply_heartbeat, false},
+    {{proto_str_watchdog}, 0x0E, 1, proto_args_watchdog, 1, proto_reply_watchdog, false},
+    {{proto_str_telemetry}, 0x0F, 1, proto_args_telemetry, 1, proto_reply_telemetry, false},
+    {{proto_str_calibrate}, 0x10, 1, proto_args_calibrate, 0, nullptr, false},
+    {{proto_str_scan}, 0x11, 0, nullptr, 0, nullptr, false},
+    {{proto_str_config_get}, 0x12, 0, nullptr, 31, proto_reply_config_get, true},
+    {{proto_str_config_set}, 0x13, 38, proto_args_config_set, 0, nullptr, true},
+    {{proto_str_config_save}, 0x14, 0, nullptr, 0, nullptr, false},
+    {{proto_str_config_load}, 0x15, 0, nullptr, 0, nullptr, false},
 };
 
-const ProtoEvtSpec proto_evt_specs[PROTO_EVT_COUNT] = {
-    {"grasp", 0x70, 1, proto_evtf_grasp},
-    {"fault", 0x71, 2, proto_evtf_fault},
-    {"scan_result", 0x72, 1, proto_evtf_scan_result},
-    {"scan_done", 0x73, 1, proto_evtf_scan_done},
-    {"contact", 0x74, 2, proto_evtf_contact},
-    {"done", 0x75, 1, proto_evtf_done},
-    {"calibrated", 0x76, 2, proto_evtf_calibrated},
-    {"status", 0x77, 9, proto_evtf_status},
+const ProtoEvtSpec proto_evt_specs[PROTO_EVT_COUNT] MIURA_ROM = {
+    {{proto_str_grasp}, 0x70, 1, proto_evtf_grasp},
+    {{proto_str_fault}, 0x71, 2, proto_evtf_fault},
+    {{proto_str_scan_result}, 0x72, 1, proto_evtf_scan_result},
+    {{proto_str_scan_done}, 0x73, 1, proto_evtf_scan_done},
+    {{proto_str_contact}, 0x74, 2, proto_evtf_contact},
+    {{proto_str_done}, 0x75, 1, proto_evtf_done},
+    {{proto_str_calibrated}, 0x76, 2, proto_evtf_calibrated},
+    {{proto_str_status}, 0x77, 9, proto_evtf_status},
 };
 
-const char* const proto_err_names[PROTO_ERR_MAX + 1] = {
-    "ok",
-    "parse_error",
-    "line_too_long",
-    "unknown_cmd",
-    "bad_arg",
-    "unreachable",
-    "disabled",
-    "busy",
-    "fault",
-    "storage",
-    "internal",
+const RomStr proto_err_names[PROTO_ERR_MAX + 1] MIURA_ROM = {
+    {proto_str_ok},
+    {proto_str_parse_error},
+    {proto_str_line_too_long},
+    {proto_str_unknown_cmd},
+    {proto_str_bad_arg},
+    {proto_str_unreachable},
+    {proto_str_disabled},
+    {proto_str_busy},
+    {proto_str_fault},
+    {proto_str_storage},
+    {proto_str_internal},
 };
 
-const char* const proto_limit_names[PROTO_LIMIT_COUNT] = {"origin", "behind_base", "theta_max", "s1_below_0", "s1_above_1", "s2_below_0", "s2_above_1", "beta1_below_min", "beta1_above_max", "beta2_below_min", "beta2_above_max"};
-const char* const proto_enum_hello_kind[2] = {"continuum", "gripper"};
-const char* const proto_enum_grasp_action[3] = {"close", "open", "release"};
-const char* const proto_enum_status_state[5] = {"idle", "moving", "grasping", "fault", "disabled"};
-const char* const proto_enum_status_fault[8] = {"none", "watchdog", "servo_no_reply", "servo_garbled", "servo_stalled", "servo_out_of_range", "bus", "config"};
-const char* const proto_enum_status_phase[7] = {"none", "pregrasp", "acquire", "secure", "hold", "release", "open"};
-const char* const proto_enum_status_servos_fault[5] = {"none", "no_reply", "garbled", "stalled", "out_of_range"};
-const char* const proto_enum_config_set_kind[2] = {"continuum", "gripper"};
-const char* const proto_enum_config_set_routing[2] = {"antagonistic", "single"};
-const char* const proto_enum_config_set_bus[3] = {"zp", "sts", "scs"};
-const char* const proto_enum_evt_grasp_phase[7] = {"none", "pregrasp", "acquire", "secure", "hold", "release", "open"};
-const char* const proto_enum_evt_fault_reason[8] = {"none", "watchdog", "servo_no_reply", "servo_garbled", "servo_stalled", "servo_out_of_range", "bus", "config"};
-const char* const proto_evt_names[PROTO_EVT_COUNT] = {"grasp", "fault", "scan_result", "scan_done", "contact", "done", "calibrated", "status"};
-const uint8_t proto_evt_can[PROTO_EVT_COUNT] = {0x70, 0x71, 0x72, 0x73, 0x74, 0x75, 0x76, 0x77};
+const RomStr proto_limit_names[PROTO_LIMIT_COUNT] MIURA_ROM = {{proto_str_origin}, {proto_str_behind_base}, {proto_str_theta_max}, {proto_str_s1_below_0}, {proto_str_s1_above_1}, {proto_str_s2_below_0}, {proto_str_s2_above_1}, {proto_str_beta1_below_min}, {proto_str_beta1_above_max}, {proto_str_beta2_below_min}, {proto_str_beta2_above_max}};
+const RomStr proto_enum_hello_kind[2] MIURA_ROM = {{proto_str_continuum}, {proto_str_gripper}};
+const RomStr proto_enum_grasp_action[3] MIURA_ROM = {{proto_str_close}, {proto_str_open}, {proto_str_release}};
+const RomStr proto_enum_status_state[5] MIURA_ROM = {{proto_str_idle}, {proto_str_moving}, {proto_str_grasping}, {proto_str_fault}, {proto_str_disabled}};
+const RomStr proto_enum_status_fault[8] MIURA_ROM = {{proto_str_none}, {proto_str_watchdog}, {proto_str_servo_no_reply}, {proto_str_servo_garbled}, {proto_str_servo_stalled}, {proto_str_servo_out_of_range}, {proto_str_bus}, {proto_str_config}};
+const RomStr proto_enum_status_phase[7] MIURA_ROM = {{proto_str_none}, {proto_str_pregrasp}, {proto_str_acquire}, {proto_str_secure}, {proto_str_hold}, {proto_str_release}, {proto_str_open}};
+const RomStr proto_enum_status_servos_fault[5] MIURA_ROM = {{proto_str_none}, {proto_str_no_reply}, {proto_str_garbled}, {proto_str_stalled}, {proto_str_out_of_range}};
+const RomStr proto_enum_config_set_kind[2] MIURA_ROM = {{proto_str_continuum}, {proto_str_gripper}};
+const RomStr proto_enum_config_set_routing[2] MIURA_ROM = {{proto_str_antagonistic}, {proto_str_single}};
+const RomStr proto_enum_config_set_bus[3] MIURA_ROM = {{proto_str_zp}, {proto_str_sts}, {proto_str_scs}};
+const RomStr proto_enum_evt_grasp_phase[7] MIURA_ROM = {{proto_str_none}, {proto_str_pregrasp}, {proto_str_acquire}, {proto_str_secure}, {proto_str_hold}, {proto_str_release}, {proto_str_open}};
+const RomStr proto_enum_evt_fault_reason[8] MIURA_ROM = {{proto_str_none}, {proto_str_watchdog}, {proto_str_servo_no_reply}, {proto_str_servo_garbled}, {proto_str_servo_stalled}, {proto_str_servo_out_of_range}, {proto_str_bus}, {proto_str_config}};
+const RomStr proto_evt_names[PROTO_EVT_COUNT] MIURA_ROM = {{proto_str_grasp}, {proto_str_fault}, {proto_str_scan_result}, {proto_str_scan_done}, {proto_str_contact}, {proto_str_done}, {proto_str_calibrated}, {proto_str_status}};
+const uint8_t proto_evt_can[PROTO_EVT_COUNT] MIURA_ROM = {0x70, 0x71, 0x72, 0x73, 0x74, 0x75, 0x76, 0x77};
 
-const ProtoHandler proto_handlers[PROTO_CMD_COUNT] = {
+const ProtoHandler proto_handlers[PROTO_CMD_COUNT] MIURA_ROM = {
     proto_handle_hello,
     proto_handle_ik,
     proto_handle_fk,
@@ -334,44 +480,44 @@ const ProtoHandler proto_handlers[PROTO_CMD_COUNT] = {
     proto_handle_config_load,
 };
 
-const ProtoConfigField proto_config_fields[PROTO_CONFIG_COUNT] = {
-    {"n", 1, false, 1},
-    {"m", 2, false, 2},
-    {"a0", 3, false, 3},
-    {"b0", 4, false, 4},
-    {"a1", 5, false, 5},
-    {"b1", 6, false, 6},
-    {"beta_min", 7, false, 7},
-    {"beta_max", 8, false, 8},
-    {"kind", 9, false, 9},
-    {"nseg", 10, false, 10},
-    {"nservo", 11, false, 11},
-    {"pulley_r", 12, false, 12},
-    {"base_radius", 13, false, 13},
-    {"routing", 14, false, 14},
-    {"beta_rest", 15, false, 15},
-    {"bus", 16, false, 16},
-    {"bus_baud", 17, false, 17},
-    {"bus_echo", 18, false, 18},
-    {"reply_timeout_us", 19, false, 19},
-    {"retries", 20, false, 20},
-    {"loop_hz", 21, false, 21},
-    {"vel_max", 22, false, 22},
-    {"acc_max", 23, false, 23},
-    {"contact_err", 24, false, 24},
-    {"contact_load", 25, false, 25},
-    {"preload", 26, false, 26},
-    {"stall_ms", 27, false, 27},
-    {"grasp_ms", 28, false, 28},
-    {"watchdog_ms", 29, false, 29},
-    {"telemetry_ms", 30, false, 30},
-    {"servo_id", 64, true, 31},
-    {"seg", 65, true, 32},
-    {"side", 66, true, 33},
-    {"sign", 67, true, 34},
-    {"q0", 68, true, 35},
-    {"q_min", 69, true, 36},
-    {"q_max", 70, true, 37},
+const ProtoConfigField proto_config_fields[PROTO_CONFIG_COUNT] MIURA_ROM = {
+    {{proto_str_n}, 1, false, 1},
+    {{proto_str_m}, 2, false, 2},
+    {{proto_str_a0}, 3, false, 3},
+    {{proto_str_b0}, 4, false, 4},
+    {{proto_str_a1}, 5, false, 5},
+    {{proto_str_b1}, 6, false, 6},
+    {{proto_str_beta_min}, 7, false, 7},
+    {{proto_str_beta_max}, 8, false, 8},
+    {{proto_str_kind}, 9, false, 9},
+    {{proto_str_nseg}, 10, false, 10},
+    {{proto_str_nservo}, 11, false, 11},
+    {{proto_str_pulley_r}, 12, false, 12},
+    {{proto_str_base_radius}, 13, false, 13},
+    {{proto_str_routing}, 14, false, 14},
+    {{proto_str_beta_rest}, 15, false, 15},
+    {{proto_str_bus}, 16, false, 16},
+    {{proto_str_bus_baud}, 17, false, 17},
+    {{proto_str_bus_echo}, 18, false, 18},
+    {{proto_str_reply_timeout_us}, 19, false, 19},
+    {{proto_str_retries}, 20, false, 20},
+    {{proto_str_loop_hz}, 21, false, 21},
+    {{proto_str_vel_max}, 22, false, 22},
+    {{proto_str_acc_max}, 23, false, 23},
+    {{proto_str_contact_err}, 24, false, 24},
+    {{proto_str_contact_load}, 25, false, 25},
+    {{proto_str_preload}, 26, false, 26},
+    {{proto_str_stall_ms}, 27, false, 27},
+    {{proto_str_grasp_ms}, 28, false, 28},
+    {{proto_str_watchdog_ms}, 29, false, 29},
+    {{proto_str_telemetry_ms}, 30, false, 30},
+    {{proto_str_servo_id}, 64, true, 31},
+    {{proto_str_seg}, 65, true, 32},
+    {{proto_str_side}, 66, true, 33},
+    {{proto_str_sign}, 67, true, 34},
+    {{proto_str_q0}, 68, true, 35},
+    {{proto_str_q_min}, 69, true, 36},
+    {{proto_str_q_max}, 70, true, 37},
 };
 
 int32_t proto_config_read(const Config& c, uint8_t field, uint8_t srv) {

@@ -5,8 +5,12 @@
 #include <stddef.h>
 #include <stdint.h>
 
+// Every table below lives in MIURA_ROM memory (flash on AVR): read entries with rom_get(),
+// names (RomStr) with rom_char/rom_copy/rom_eq.
+#include "miura_rom.h"
+
 #define PROTO_MAJOR 1
-#define PROTO_MINOR 0
+#define PROTO_MINOR 1
 #define PROTO_MAX_LINE 256
 #define PROTO_MAX_REPLY 1280
 #define PROTO_MAX_TOKENS 130
@@ -72,7 +76,7 @@ enum class ProtoEvt : uint8_t {
     status,
 };
 #define PROTO_EVT_COUNT 8
-extern const char* const proto_evt_names[PROTO_EVT_COUNT];
+extern const RomStr proto_evt_names[PROTO_EVT_COUNT];
 extern const uint8_t proto_evt_can[PROTO_EVT_COUNT];
 
 // str_ and list_ only occur in replies and events.
@@ -85,7 +89,7 @@ struct ProtoDec {
 };
 
 struct ProtoArgSpec {
-    const char* name;
+    RomStr name;
     ProtoType type;
     bool optional;
     uint8_t can_bytes;   // CAN payload width per value; 0 = not carried on CAN
@@ -93,13 +97,13 @@ struct ProtoArgSpec {
     uint16_t can_scale;  // int_: wire value = value / can_scale
     ProtoDec min, max;   // int_: integers; mm/deg/deg2: decimal mm or degrees
     int32_t raw_min, raw_max;  // the same limits as raw fixed point (int_: the integers)
-    const char* const* values;  // enum_
+    const RomStr* values;  // enum_ (a MIURA_ROM table)
     uint8_t nvalues;
 };
 
 // A reply or event field: what the CAN encoder needs to lay it out.
 struct ProtoFieldSpec {
-    const char* name;
+    RomStr name;
     ProtoType type;
     uint8_t can_bytes;
     bool can_signed;
@@ -108,7 +112,7 @@ struct ProtoFieldSpec {
 };
 
 struct ProtoCmdSpec {
-    const char* name;
+    RomStr name;
     uint8_t can_type;
     uint8_t nargs;
     const ProtoArgSpec* args;
@@ -118,7 +122,7 @@ struct ProtoCmdSpec {
 };
 
 struct ProtoEvtSpec {
-    const char* name;
+    RomStr name;
     uint8_t can_type;
     uint8_t nfields;
     const ProtoFieldSpec* fields;
@@ -126,9 +130,9 @@ struct ProtoEvtSpec {
 
 extern const ProtoEvtSpec proto_evt_specs[PROTO_EVT_COUNT];
 extern const ProtoCmdSpec proto_cmd_specs[PROTO_CMD_COUNT];
-extern const char* const proto_err_names[PROTO_ERR_MAX + 1];
+extern const RomStr proto_err_names[PROTO_ERR_MAX + 1];
 // Names of the limits an unreachable error reports; index = IkStatus - 1.
-extern const char* const proto_limit_names[PROTO_LIMIT_COUNT];
+extern const RomStr proto_limit_names[PROTO_LIMIT_COUNT];
 
 // Argument indices, in declaration (and CAN payload) order.
 namespace proto_arg {
@@ -137,7 +141,7 @@ namespace fk { enum : uint8_t { seg, beta }; }
 namespace move { enum : uint8_t { seg, x, y, ms }; }
 namespace beta { enum : uint8_t { seg, beta, ms }; }
 namespace bend { enum : uint8_t { seg, theta, ms }; }
-namespace grasp { enum : uint8_t { action, ms, preload, open, close, fingers }; }
+namespace grasp { enum : uint8_t { action, ms, preload, open, close, fingers, speed, contact_err, contact_load }; }
 namespace watchdog { enum : uint8_t { ms }; }
 namespace telemetry { enum : uint8_t { ms }; }
 namespace calibrate { enum : uint8_t { seg }; }
@@ -145,27 +149,27 @@ namespace config_set { enum : uint8_t { servo, n, m, a0, b0, a1, b1, beta_min, b
 }  // namespace proto_arg
 
 // Name tables of the enums that replies and events carry (index = C enum value).
-extern const char* const proto_enum_hello_kind[2];
+extern const RomStr proto_enum_hello_kind[2];
 #define PROTO_ENUM_HELLO_KIND_COUNT 2
-extern const char* const proto_enum_grasp_action[3];
+extern const RomStr proto_enum_grasp_action[3];
 #define PROTO_ENUM_GRASP_ACTION_COUNT 3
-extern const char* const proto_enum_status_state[5];
+extern const RomStr proto_enum_status_state[5];
 #define PROTO_ENUM_STATUS_STATE_COUNT 5
-extern const char* const proto_enum_status_fault[8];
+extern const RomStr proto_enum_status_fault[8];
 #define PROTO_ENUM_STATUS_FAULT_COUNT 8
-extern const char* const proto_enum_status_phase[7];
+extern const RomStr proto_enum_status_phase[7];
 #define PROTO_ENUM_STATUS_PHASE_COUNT 7
-extern const char* const proto_enum_status_servos_fault[5];
+extern const RomStr proto_enum_status_servos_fault[5];
 #define PROTO_ENUM_STATUS_SERVOS_FAULT_COUNT 5
-extern const char* const proto_enum_config_set_kind[2];
+extern const RomStr proto_enum_config_set_kind[2];
 #define PROTO_ENUM_CONFIG_SET_KIND_COUNT 2
-extern const char* const proto_enum_config_set_routing[2];
+extern const RomStr proto_enum_config_set_routing[2];
 #define PROTO_ENUM_CONFIG_SET_ROUTING_COUNT 2
-extern const char* const proto_enum_config_set_bus[3];
+extern const RomStr proto_enum_config_set_bus[3];
 #define PROTO_ENUM_CONFIG_SET_BUS_COUNT 3
-extern const char* const proto_enum_evt_grasp_phase[7];
+extern const RomStr proto_enum_evt_grasp_phase[7];
 #define PROTO_ENUM_EVT_GRASP_PHASE_COUNT 7
-extern const char* const proto_enum_evt_fault_reason[8];
+extern const RomStr proto_enum_evt_fault_reason[8];
 #define PROTO_ENUM_EVT_FAULT_REASON_COUNT 8
 
 // Handlers: each is defined beside its PROTO_DECL_COMMAND in a proto_cmd_*.cpp file.
@@ -199,7 +203,7 @@ extern const ProtoHandler proto_handlers[PROTO_CMD_COUNT];
 // Configuration fields (config_get / config_set): index = position in this table.
 #define PROTO_CONFIG_COUNT 37
 struct ProtoConfigField {
-    const char* name;
+    RomStr name;
     uint8_t key;      // CAN key/value field number
     bool servo;       // lives in Config::servo[i]
     uint8_t arg;      // index among config_set's arguments

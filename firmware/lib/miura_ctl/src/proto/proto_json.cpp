@@ -9,8 +9,9 @@
 
 namespace miura {
 
-// Every token but the root spans at least one byte plus a separator: with this many tokens no
+// Every token but the root spans at least one byte plus a separator: with PROTO_MAX_TOKENS no
 // line within max_line runs out of them, so jsmn reports every malformed line as malformed.
+// A board may take fewer (MIURA_PROTO_TOKENS, proto_board.h: every flat request still parses).
 static_assert(PROTO_MAX_TOKENS >= PROTO_MAX_LINE / 2 + 2, "token array too small for max_line");
 
 namespace {
@@ -55,14 +56,27 @@ bool string_ok(const char* s, const ProtoTok& t) {
     return true;
 }
 
+// Working arrays of structure_ok, per token.
+struct StructScratch {
+    int16_t cursor[MIURA_PROTO_TOKENS];  // containers and keys: end of what was consumed so far
+    int16_t children[MIURA_PROTO_TOKENS];
+};
+
+// jsmn's tokens are dead once converted, so structure_ok's arrays reuse their memory: on an AVR
+// the parse is the deepest use of the stack (about 2.5 KB with the tokens), this saves 352 bytes.
+union ParseScratch {
+    jsmntok_t raw[MIURA_PROTO_TOKENS];
+    StructScratch st;
+};
+
 // Checks the grammar jsmn does not: the text between consecutive tokens, keys, sizes.
-bool structure_ok(const ProtoJson& j) {
+bool structure_ok(const ProtoJson& j, StructScratch& w) {
     const ProtoTok* t = j.tok;
     const char* s = j.src;
     if (j.ntok < 1 || t[0].type != ProtoJsonType::object || t[0].parent != -1) return false;
     if (!gap_ok(s, 0, t[0].start, 0) || !gap_ok(s, t[0].end, static_cast<int>(j.len), 0)) return false;
-    int16_t cursor[PROTO_MAX_TOKENS];  // containers and keys: end of what was consumed so far
-    int16_t children[PROTO_MAX_TOKENS];
+    int16_t* const cursor = w.cursor;
+    int16_t* const children = w.children;
     for (int i = 0; i < j.ntok; ++i) {
         cursor[i] = static_cast<int16_t>(t[i].type == ProtoJsonType::string ? raw_end(t[i]) : t[i].start + 1);
         children[i] = 0;
@@ -114,8 +128,9 @@ ProtoJsonStatus proto_json_parse(ProtoJson* j, const char* src, size_t len) {
         if (src[i] == '\0') return ProtoJsonStatus::malformed;  // jsmn would stop there silently
     jsmn_parser parser;
     jsmn_init(&parser);
-    jsmntok_t raw[PROTO_MAX_TOKENS];
-    const int n = jsmn_parse(&parser, src, len, raw, PROTO_MAX_TOKENS);
+    ParseScratch scratch;
+    jsmntok_t* const raw = scratch.raw;
+    const int n = jsmn_parse(&parser, src, len, raw, MIURA_PROTO_TOKENS);
     if (n == JSMN_ERROR_NOMEM) return ProtoJsonStatus::too_many_tokens;
     if (n <= 0) return ProtoJsonStatus::malformed;
     for (int i = 0; i < n; ++i) {
@@ -133,7 +148,8 @@ ProtoJsonStatus proto_json_parse(ProtoJson* j, const char* src, size_t len) {
         t.parent = static_cast<int16_t>(raw[i].parent);
     }
     j->ntok = n;
-    if (!structure_ok(*j)) {
+    // From here on only scratch.st is used (switching the union's active member).
+    if (!structure_ok(*j, scratch.st)) {
         j->ntok = 0;
         return ProtoJsonStatus::malformed;
     }
@@ -155,6 +171,11 @@ bool proto_json_eq(const ProtoJson& j, int i, const char* lit) {
     for (; lit[k] != '\0'; ++k)
         if (k >= n || j.src[t.start + k] != lit[k]) return false;
     return k == n;
+}
+
+bool proto_json_eq(const ProtoJson& j, int i, RomStr lit) {
+    const ProtoTok& t = j.tok[i];
+    return rom_eq(lit, j.src + t.start, static_cast<size_t>(t.end - t.start));
 }
 
 bool proto_json_is_true(const ProtoJson& j, int i) {

@@ -6,6 +6,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "proto_board.h"
 #include "proto_gen.h"
 
 namespace miura {
@@ -26,7 +27,7 @@ struct ProtoJson {
     const char* src;
     size_t len;
     int ntok;
-    ProtoTok tok[PROTO_MAX_TOKENS];
+    ProtoTok tok[MIURA_PROTO_TOKENS];
 };
 
 // Parses src[0..len) (len < 32768). ok only for exactly one JSON object with nothing but
@@ -38,6 +39,7 @@ int proto_json_skip(const ProtoJson& j, int i);
 
 // True when token i (a string or primitive) is exactly lit. Strings compare raw bytes.
 bool proto_json_eq(const ProtoJson& j, int i, const char* lit);
+bool proto_json_eq(const ProtoJson& j, int i, RomStr lit);
 
 // A primitive's kind.
 bool proto_json_is_true(const ProtoJson& j, int i);

@@ -34,6 +34,7 @@ struct ProtoMsg {
 
     void clear() { len = 0; text[0] = '\0'; }
     ProtoMsg& add(const char* s);
+    ProtoMsg& add(RomStr s);
     ProtoMsg& add_int(int64_t v);
     ProtoMsg& add_dec(const ProtoDec& d);
 };
@@ -45,7 +46,8 @@ public:
     virtual void put_deg(const char* key, int32_t qang) = 0;
     virtual void put_deg2(const char* key, int32_t a, int32_t b) = 0;
     virtual void put_bool(const char* key, bool v) = 0;
-    virtual void put_enum(const char* key, const char* const* names, uint8_t count, uint8_t v) = 0;
+    // names: a MIURA_ROM table (the generated proto_enum_* and argument value lists).
+    virtual void put_enum(const char* key, const RomStr* names, uint8_t count, uint8_t v) = 0;
     virtual void put_str(const char* key, const char* v) = 0;
     virtual void list_begin(const char* key, uint8_t count) = 0;
     virtual void item_begin() = 0;
@@ -57,6 +59,23 @@ public:
         this->msg.clear();
         this->msg.add(msg);
         if (detail != nullptr) this->msg.add(detail);
+        return e;
+    }
+    // The same with the message in MIURA_ROM (MIURA_STR("...")): the long texts stay in flash.
+    ProtoErr fail(ProtoErr e, RomStr msg) {
+        this->msg.clear();
+        this->msg.add(msg);
+        return e;
+    }
+    ProtoErr fail(ProtoErr e, RomStr msg, const char* detail) {
+        this->msg.clear();
+        this->msg.add(msg);
+        if (detail != nullptr) this->msg.add(detail);
+        return e;
+    }
+    ProtoErr fail(ProtoErr e, RomStr msg, RomStr detail) {
+        this->msg.clear();
+        this->msg.add(msg).add(detail);
         return e;
     }
 

@@ -12,11 +12,11 @@ namespace miura {
 bool proto_seg_ok(ProtoCtx& ctx, int32_t seg, ProtoOut& out);
 
 // Fails with unreachable, naming the limit st crosses (st != ok) in "limit" and in the text.
-ProtoErr proto_unreachable(ProtoOut& out, IkStatus st, const char* what);
+ProtoErr proto_unreachable(ProtoOut& out, IkStatus st, RomStr what);
 
 void proto_put_status(ProtoOut& out, const Status& s);
 
 // Writes a raw value in the form of its argument spec (int, mm, deg, bool, enum).
-void proto_put_typed(ProtoOut& out, const char* key, const ProtoArgSpec& spec, int32_t raw);
+void proto_put_typed(ProtoOut& out, RomStr key, const ProtoArgSpec& spec, int32_t raw);
 
 }  // namespace miura

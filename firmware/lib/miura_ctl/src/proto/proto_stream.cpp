@@ -17,7 +17,7 @@ size_t proto_stream_feed(ProtoStream& s, const uint8_t* data, size_t len, uint32
         size_t n = 0;
         if (ev == ProtoLineEvent::too_long) {
             ProtoJsonOut out(s.reply, sizeof s.reply);
-            n = out.error_line(-1, ProtoErr::line_too_long, "line longer than max_line");
+            n = out.error_line(-1, ProtoErr::line_too_long, MIURA_STR("line longer than max_line"));
         } else if (ev == ProtoLineEvent::line) {
             n = proto_handle_line(*s.proto, s.line.buf, s.line.len, s.reply, sizeof s.reply, now_ms);
         }

@@ -10,6 +10,16 @@ ProtoMsg& ProtoMsg::add(const char* s) {
     return *this;
 }
 
+ProtoMsg& ProtoMsg::add(RomStr s) {
+    for (size_t i = 0; len + 1u < sizeof text; ++i) {
+        const char c = rom_char(s, i);
+        if (c == '\0') break;
+        text[len++] = c;
+    }
+    text[len] = '\0';
+    return *this;
+}
+
 ProtoMsg& ProtoMsg::add_int(int64_t v) {
     char tmp[24];
     const size_t n = proto_fmt_int(tmp, sizeof tmp - 1, v);
@@ -50,11 +60,15 @@ void ProtoJsonOut::raw(const char* s) {
     for (size_t i = 0; s[i] != '\0'; ++i) ch(s[i]);
 }
 
-void ProtoJsonOut::quoted(const char* s) {
+void ProtoJsonOut::quoted(const char* s) { quoted_from(s, false); }
+void ProtoJsonOut::quoted(RomStr s) { quoted_from(s.p, true); }
+
+void ProtoJsonOut::quoted_from(const char* s, bool rom) {
     static const char hex[] = "0123456789abcdef";
     ch('"');
-    for (size_t i = 0; s[i] != '\0' && i < 512; ++i) {
-        const unsigned char c = static_cast<unsigned char>(s[i]);
+    for (size_t i = 0; i < 512; ++i) {
+        const unsigned char c = static_cast<unsigned char>(rom ? rom_char(RomStr{s}, i) : s[i]);
+        if (c == '\0') break;
         if (c == '"' || c == '\\') {
             ch('\\');
             ch(static_cast<char>(c));
@@ -96,7 +110,7 @@ void ProtoJsonOut::begin_reply(int64_t id) {
     raw("true");
 }
 
-void ProtoJsonOut::begin_event(const char* name) {
+void ProtoJsonOut::begin_event(RomStr name) {
     len_ = 0;
     overflow_ = false;
     depth_ = 0;
@@ -107,6 +121,14 @@ void ProtoJsonOut::begin_event(const char* name) {
 }
 
 size_t ProtoJsonOut::error_line(int64_t id, ProtoErr e, const char* text, uint8_t limit) {
+    return error_from(id, e, text != nullptr ? text : "", false, limit);
+}
+
+size_t ProtoJsonOut::error_line(int64_t id, ProtoErr e, RomStr text, uint8_t limit) {
+    return error_from(id, e, text.p, true, limit);
+}
+
+size_t ProtoJsonOut::error_from(int64_t id, ProtoErr e, const char* text, bool rom, uint8_t limit) {
     len_ = 0;
     overflow_ = false;
     depth_ = 0;
@@ -117,13 +139,13 @@ size_t ProtoJsonOut::error_line(int64_t id, ProtoErr e, const char* text, uint8_
     raw("false");
     key("error");
     const uint8_t code = static_cast<uint8_t>(e);
-    quoted(code <= PROTO_ERR_MAX ? proto_err_names[code] : "internal");
+    quoted(rom_get(proto_err_names[code <= PROTO_ERR_MAX ? code : static_cast<uint8_t>(ProtoErr::internal)]));
     if (e == ProtoErr::unreachable && limit < PROTO_LIMIT_COUNT) {
         key("limit");
-        quoted(proto_limit_names[limit]);
+        quoted(rom_get(proto_limit_names[limit]));
     }
     key("msg");
-    quoted(text != nullptr ? text : "");
+    quoted_from(text, rom);
     return finish();
 }
 
@@ -169,9 +191,13 @@ void ProtoJsonOut::put_bool(const char* k, bool v) {
     raw(v ? "true" : "false");
 }
 
-void ProtoJsonOut::put_enum(const char* k, const char* const* names, uint8_t count, uint8_t v) {
+void ProtoJsonOut::put_enum(const char* k, const RomStr* names, uint8_t count, uint8_t v) {
     key(k);
-    quoted(v < count ? names[v] : "unknown");
+    if (v < count) {
+        quoted(rom_get(names[v]));
+    } else {
+        quoted("unknown");
+    }
 }
 
 void ProtoJsonOut::put_str(const char* k, const char* v) {

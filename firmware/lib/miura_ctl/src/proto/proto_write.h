@@ -17,10 +17,11 @@ public:
     // {"id":N,"ok":true   (id < 0: no id)
     void begin_reply(int64_t id);
     // {"evt":"name"
-    void begin_event(const char* name);
+    void begin_event(RomStr name);
     // {"id":N,"ok":false,"error":"code","msg":"text"}\n in one go, replacing what was written.
     // limit: for unreachable, the index of the limit crossed (PROTO_NO_LIMIT: none).
     size_t error_line(int64_t id, ProtoErr e, const char* text, uint8_t limit = PROTO_NO_LIMIT);
+    size_t error_line(int64_t id, ProtoErr e, RomStr text, uint8_t limit = PROTO_NO_LIMIT);
     // Closes the object and adds the newline; returns the line length, 0 on overflow.
     size_t finish();
     bool ok() const { return !overflow_; }
@@ -30,7 +31,7 @@ public:
     void put_deg(const char* key, int32_t qang) override;
     void put_deg2(const char* key, int32_t a, int32_t b) override;
     void put_bool(const char* key, bool v) override;
-    void put_enum(const char* key, const char* const* names, uint8_t count, uint8_t v) override;
+    void put_enum(const char* key, const RomStr* names, uint8_t count, uint8_t v) override;
     void put_str(const char* key, const char* v) override;
     void list_begin(const char* key, uint8_t count) override;
     void item_begin() override;
@@ -42,6 +43,9 @@ private:
     void ch(char c);
     void key(const char* k);  // separator, then "k": (k null inside a list)
     void quoted(const char* s);
+    void quoted(RomStr s);
+    void quoted_from(const char* s, bool rom);  // rom: s is a MIURA_ROM address
+    size_t error_from(int64_t id, ProtoErr e, const char* text, bool rom, uint8_t limit);
     void micro(int64_t v);
 
     char* buf_;

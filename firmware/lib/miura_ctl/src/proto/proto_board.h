@@ -1,0 +1,37 @@
+// Buffer sizes of the command layer per board. The protocol's own limits (proto_gen.h:
+// PROTO_MAX_LINE, PROTO_MAX_REPLY, PROTO_MAX_TOKENS) are the defaults; a board with little RAM
+// takes smaller reply and token buffers here, never a smaller line (max_line is what hello
+// announces and what the host relies on). Chosen by target in this one header, so that every
+// translation unit sees the same struct sizes; -D overrides are for experiments.
+#pragma once
+
+#include "proto_gen.h"
+
+#if defined(__AVR__)
+// ATmega2560: 8 KB of RAM for data, heap-free buffers and the stack. A 768-byte reply holds
+// the status of the default gripper (3 segments, 3 servos: about 700 bytes); the widest
+// possible status (6 servos, extreme values: 1154 bytes) is answered as "reply too long"
+// there, and such a telemetry event is not sent.
+#ifndef MIURA_PROTO_REPLY_CAP
+#define MIURA_PROTO_REPLY_CAP 768
+#endif
+// Every flat object of non-empty keys that fits max_line ({"k":1,...}: 6 bytes a pair) parses;
+// only a longer array or nesting (never a valid request) runs out, and is refused as bad_arg
+// ("too many JSON values") instead of parse_error.
+#ifndef MIURA_PROTO_TOKENS
+#define MIURA_PROTO_TOKENS 88
+#endif
+#endif
+
+#ifndef MIURA_PROTO_REPLY_CAP
+#define MIURA_PROTO_REPLY_CAP PROTO_MAX_REPLY
+#endif
+#ifndef MIURA_PROTO_TOKENS
+#define MIURA_PROTO_TOKENS PROTO_MAX_TOKENS
+#endif
+
+static_assert(MIURA_PROTO_REPLY_CAP >= PROTO_MAX_LINE && MIURA_PROTO_REPLY_CAP <= PROTO_MAX_REPLY,
+              "reply buffer between max_line and max_reply");
+static_assert(MIURA_PROTO_TOKENS <= PROTO_MAX_TOKENS, "more tokens than max_line can need");
+static_assert(MIURA_PROTO_TOKENS >= 1 + 2 * ((PROTO_MAX_LINE - 2) / 6),
+              "every flat request object within max_line must parse");

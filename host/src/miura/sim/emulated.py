@@ -1,0 +1,142 @@
+"""Processor in the loop: the real controller firmware on an emulated Cortex-M3, this process as
+its servo bus.
+
+QEMU (`qemu-system-arm -M mps2-an385`) runs the qemu_m3 image (firmware/src/qemu/): UART0, the
+first -serial, is the command link, served by QEMU itself on a TCP port (`socket://127.0.0.1:N`);
+UART1, the second, is the servo bus, a TCP connection from QEMU to the bus server here, which
+runs the same simulated servos and plant as `--time real` (RealtimeSim.serve) on the wall clock.
+The guest's SysTick follows the host's clock (no -icount) and the guest sleeps in wfi when idle.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from miura.client import Client
+from miura.sim.native import locate
+from miura.sim.realtime import START_TIMEOUT_S, RealtimeSim, SimStartError
+from miura.sim.world import WorldConfig
+
+QEMU = "qemu-system-arm"
+MACHINE = "mps2-an385"
+# __host_input in firmware/src/qemu/mps2_an385.ld, and the boot block firmware/src/qemu/main.cpp
+# reads there: what an erased settings image comes up as.
+HOST_INPUT = 0x20380000
+BOOT_MAGIC = 0x4252494D  # "MIRB" in little-endian memory order
+RIG_CODE = {"continuum": 0, "gripper": 1}  # miura::RigKind
+BUS_CODE = {"zp": 0, "sts": 1}  # miura::BusKind
+# As miura_sil's: the servos answer from another process through TCP, and on a loaded host that
+# process is sometimes later than a servo on a wire ever is.
+REPLY_TIMEOUT_US = 25000
+PORT_TRIES = 3
+
+
+def qemu_path() -> str | None:
+    """The qemu-system-arm executable, or None when it is not installed."""
+    return shutil.which(QEMU)
+
+
+def _die_with_parent() -> None:
+    # QEMU outlives a closed servo bus; without this a test run that dies leaves it running.
+    # Linux only (prctl PR_SET_PDEATHSIG); elsewhere stop() is the only way it ends.
+    if sys.platform.startswith("linux"):
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)
+
+
+def _free_port() -> int:
+    # QEMU binds the link port itself; a port the kernel just handed out is free unless another
+    # process takes it in the moment between, which start() survives by trying again.
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        port: int = s.getsockname()[1]
+        return port
+
+
+def qemu_command(image: Path, link_port: int, bus_port: int, rig: str, servo: str) -> list[str]:
+    exe = qemu_path() or QEMU
+    boot = RIG_CODE[rig] | BUS_CODE[servo] << 8 | REPLY_TIMEOUT_US << 16
+    return [
+        exe, "-M", MACHINE, "-nographic", "-monitor", "none",
+        "-semihosting-config", "enable=on,target=native",
+        # The first -serial is UART0 (the command link), the second UART1 (the servo bus).
+        "-chardev", f"socket,id=c0,host=127.0.0.1,port={link_port},server=on,wait=off,nodelay=on",
+        "-chardev", f"socket,id=c1,host=127.0.0.1,port={bus_port},server=off,nodelay=on",
+        "-serial", "chardev:c0", "-serial", "chardev:c1",
+        "-device", f"loader,addr={HOST_INPUT:#x},data={BOOT_MAGIC:#x},data-len=4",
+        "-device", f"loader,addr={HOST_INPUT + 4:#x},data={boot:#x},data-len=4",
+        "-kernel", str(image),
+    ]
+
+
+class QemuSim(RealtimeSim):
+    """RealtimeSim with the emulated board in place of the miura_sil program."""
+
+    def __init__(self, cfg: WorldConfig | None = None, image: Path | None = None, link_port: int = 0) -> None:
+        super().__init__(cfg, link="tcp")
+        self.image = image
+        self.link_port = link_port
+
+    def start(self) -> str:
+        if qemu_path() is None:
+            raise SimStartError(f"{QEMU} is not installed (apt: qemu-system-arm)")
+        image = self.image or locate("qemu")
+        for attempt in range(PORT_TRIES):
+            link_port = self.link_port or _free_port()
+            if self._launch(image, link_port):
+                break
+            if self.link_port or attempt == PORT_TRIES - 1:
+                err = self._stderr()
+                self.stop()
+                raise SimStartError(f"{QEMU} did not start the emulated board: {err}")
+        assert self._bus is not None
+        self._bus.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        self._bus.setblocking(False)
+        self.port_url = f"socket://127.0.0.1:{link_port}"
+        self._t0 = time.monotonic()
+        return self.port_url
+
+    def _stderr(self) -> str:
+        if self.proc is None or self.proc.stderr is None or self.proc.poll() is None:
+            return "no connection to the servo bus"
+        return self.proc.stderr.read().decode(errors="replace").strip()
+
+    def _launch(self, image: Path, link_port: int) -> bool:
+        """Starts QEMU; True once its UART1 has connected to the bus server. QEMU opens its
+        chardevs in command-line order before the machine runs, so by then the link's port
+        (c0) is listening too."""
+        if self.proc is not None:  # a failed attempt: nothing of it may linger
+            if self.proc.poll() is None:
+                self.proc.kill()
+                self.proc.wait()
+            if self.proc.stderr is not None:
+                self.proc.stderr.close()
+        with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as server:
+            server.bind(("127.0.0.1", 0))
+            server.listen(1)
+            server.settimeout(0.1)
+            cmd = qemu_command(image, link_port, server.getsockname()[1], self.cfg.rig, self.cfg.servo)
+            self.proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                                         stderr=subprocess.PIPE, preexec_fn=_die_with_parent)
+            deadline = time.monotonic() + START_TIMEOUT_S
+            while time.monotonic() < deadline:
+                try:
+                    self._bus, _ = server.accept()
+                    return True
+                except socket.timeout:
+                    if self.proc.poll() is not None:
+                        return False  # most likely the link port was taken meanwhile
+        return False
+
+
+def wait_online(client: Client, timeout_s: float = 5.0) -> dict[str, Any]:
+    """Waits until the controller has heard from every servo, as a board does after power-up:
+    until then it refuses `enable`. Returns that status; RequestTimeout when it does not come."""
+    return client.wait_state(lambda st: bool(st["servos"]) and all(sv["online"] for sv in st["servos"]), timeout_s)

@@ -1,0 +1,56 @@
+"""Processor in the loop: the qemu_m3 firmware image on an emulated Cortex-M3 (qemu-system-arm,
+mps2-an385), the servos and plant simulated in real time behind its UART1 (miura.sim.emulated).
+Builds the image through PlatformIO when it is stale."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import pytest
+
+from miura.client import Client
+from miura.sim.emulated import QemuSim, qemu_path, wait_online
+from miura.sim.world import WorldConfig
+from miura.transport import open_transport
+from miura.transport.inproc import InprocTransport
+
+pytestmark = pytest.mark.skipif(qemu_path() is None, reason="qemu-system-arm is not installed (apt: qemu-system-arm)")
+
+
+@pytest.fixture
+def board() -> Iterator[tuple[QemuSim, Client]]:
+    sim = QemuSim(WorldConfig(rig="continuum"))
+    client = Client(open_transport(sim.start_background()), timeout=1.0)
+    try:
+        yield sim, client
+    finally:
+        client.t.close()
+        sim.stop()
+
+
+@pytest.mark.timeout(60)
+def test_emulated_board_boots_solves_and_moves(board: tuple[QemuSim, Client]) -> None:
+    sim, c = board
+    h = c.connect()
+    assert h.segments == 1 and h.raw.get("kind") == "continuum"  # the boot block's rig, not the default
+    assert h.fw.endswith("-qemu")
+
+    # The Cortex-M3 build and the host build of the same fixed-point code agree to the digit.
+    native = Client(InprocTransport(cfg=WorldConfig(rig="continuum")))
+    try:
+        native.connect()
+        for x, y in ((0.0, 150.0), (20.0, 150.0), (-35.0, 140.0)):
+            assert c.ik(0, x, y) == native.ik(0, x, y)
+    finally:
+        native.t.close()
+
+    wait_online(c)
+    c.enable()
+    assert c.move(0, 25.0, 150.0, ms=400) > 0
+    st = c.wait_idle(timeout=5.0, poll=0.05)
+    assert st["state"] == "idle" and st["fault"] == "none" and st["overruns"] == 0
+    seg = st["segs"][0]
+    assert seg["x"] == pytest.approx(25.0, abs=0.5) and seg["y"] == pytest.approx(150.0, abs=0.5)
+    with sim.lock:  # the simulated tube itself got there, not only the controller's estimate
+        px, py = sim.world.plant.tip(0)
+    assert px == pytest.approx(25.0, abs=0.5) and py == pytest.approx(150.0, abs=0.5)
