@@ -7,7 +7,7 @@ export PLATFORMIO_DISABLE_UPGRADE_CHECK := true
 export PATH := $(CURDIR)/$(VENV)/bin:$(PATH)
 RESULTS := build/test-results
 
-.PHONY: setup demo test host-test fw-test fuzz-short hil-test test-summary clean bench-ik qemu-run
+.PHONY: setup demo test typecheck host-test fw-test fuzz-short hil-test test-summary clean bench-ik qemu-run
 
 setup:
 	@tools/setup.sh
@@ -19,11 +19,15 @@ demo: setup
 test: setup
 	@rm -rf $(RESULTS); mkdir -p $(RESULTS)
 	@status=0; \
-	for t in host-test fw-test fuzz-short hil-test; do \
+	for t in typecheck host-test fw-test fuzz-short hil-test; do \
 	  $(MAKE) --no-print-directory $$t || status=1; \
 	done; \
 	$(PY) tools/test_summary.py $(RESULTS) || status=1; \
 	exit $$status
+
+# The host package is typed: mypy --strict (pyproject) over it is one more test case.
+typecheck:
+	cd host && ../$(PY) -m mypy src --junit-xml ../$(RESULTS)/mypy.xml
 
 host-test:
 	$(PY) -m pytest -q host/tests --junitxml=$(RESULTS)/host.xml

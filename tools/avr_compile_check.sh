@@ -28,7 +28,7 @@ MCU="-mmcu=atmega2560"
 DEFS="-DF_CPU=16000000L -DARDUINO=10807 -DARDUINO_AVR_MEGA2560 -DARDUINO_ARCH_AVR -DDECIMAL_DIG=9 \
       -D__STDC_LIMIT_MACROS -D__STDC_CONSTANT_MACROS"
 INC="-I$CORE/cores/arduino -I$CORE/variants/mega -I$CORE/libraries/EEPROM/src -I$OUT/inc \
-     -I$CORE_SRC -I$FW/lib/miura_hal/src -I$FW/lib/miura_ctl/src -I$FW/src/arduino"
+     -I$CORE_SRC -I$FW/lib/miura_hal/src -I$FW/lib/miura_ctl/src -I$FW/lib/miura_node/src -I$FW/src/arduino"
 COMMON="$MCU $DEFS -Os -g -ffunction-sections -fdata-sections -Wall"
 CXXFLAGS="$COMMON -std=gnu++1z -fno-exceptions -fno-threadsafe-statics -fno-rtti"
 # -fstack-usage: per-function frames (*.su beside the objects), to check the stack budget below.
@@ -39,7 +39,9 @@ list="$OUT/list"; : > "$list"
 for f in "$CORE"/cores/arduino/*.c; do echo "c $f core" >> "$list"; done
 for f in "$CORE"/cores/arduino/*.cpp; do echo "cpp $f core" >> "$list"; done
 for f in "$CORE"/cores/arduino/*.S; do echo "S $f core" >> "$list"; done
-for f in $(find "$CORE_SRC" "$FW/lib/miura_ctl/src" "$FW/src/arduino" -name '*.cpp' | sort); do
+# Every library is compiled (the linker drops what the Arduino root does not use), so lib code
+# that breaks on a 16-bit-int target fails here even before a root uses it.
+for f in $(find "$CORE_SRC" "$FW/lib/miura_ctl/src" "$FW/lib/miura_node/src" "$FW/src/arduino" -name '*.cpp' | sort); do
   echo "cpp $f ours" >> "$list"
 done
 

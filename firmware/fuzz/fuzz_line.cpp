@@ -46,7 +46,7 @@ std::string snapshot(testrig::ProtoRig& rig) {
 
 bool known_error(const std::string& e) {
     for (int i = 1; i <= PROTO_ERR_MAX; ++i)
-        if (e == miura::proto_err_names[i]) return true;
+        if (e == miura::rom_get(miura::proto_err_names[i]).p) return true;  // a RomStr: plain memory on the host
     return false;
 }
 

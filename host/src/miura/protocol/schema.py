@@ -32,7 +32,7 @@ def schema_dir() -> Path:
 
 @lru_cache(maxsize=None)
 def _validator(name: str) -> Any:
-    import jsonschema  # type: ignore[import-untyped]  # dev extra, imported late: the host runs without it
+    import jsonschema  # dev extra, imported late: the host runs without it
 
     path = schema_dir() / f"{name}.json"
     if not path.exists():
