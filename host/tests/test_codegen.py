@@ -98,5 +98,7 @@ def test_design_limits_are_generated() -> None:
     src = codegen.repo_root() / "firmware/lib/miura_core/src"
     assert "MIURA_THETA_MAX_LIMIT_QANG" in (src / "design.h").read_text()
     assert "MIURA_RECT_TOL_Q16" in (src / "design.h").read_text()
-    assert "MIURA_THETA_MAX_LIMIT_TEXT" in (src / "design.cpp").read_text()
-    assert "229" not in (src / "design.cpp").read_text()
+    # The refusal text lives wherever the core keeps its design messages; no source spells the number.
+    sources = {p.name: p.read_text() for p in src.glob("*.cpp")}
+    assert any("MIURA_THETA_MAX_LIMIT_TEXT" in t for t in sources.values())
+    assert not [n for n, t in sources.items() if "229" in t]

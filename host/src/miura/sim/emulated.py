@@ -11,7 +11,6 @@ The guest's SysTick follows the host's clock (no -icount) and the guest sleeps i
 from __future__ import annotations
 
 import ctypes
-import os
 import shutil
 import signal
 import socket
@@ -67,7 +66,6 @@ def qemu_command(image: Path, link_port: int, bus_port: int, rig: str, servo: st
     return [
         exe, "-M", MACHINE, "-nographic", "-monitor", "none",
         "-semihosting-config", "enable=on,target=native",
-        *os.environ.get("MIURA_QEMU_EXTRA", "").split(),
         # The first -serial is UART0 (the command link), the second UART1 (the servo bus).
         "-chardev", f"socket,id=c0,host=127.0.0.1,port={link_port},server=on,wait=off,nodelay=on",
         "-chardev", f"socket,id=c1,host=127.0.0.1,port={bus_port},server=off,nodelay=on",
