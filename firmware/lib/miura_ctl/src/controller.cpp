@@ -414,14 +414,7 @@ Err Controller::enable() {
 
 Err Controller::disable() {
     if (!began_) return Err::fault;
-    if (grasp_.phase() != GraspPhase::none) {
-        grasp_.grasp_abort();
-        Event g{};
-        g.kind = EventKind::grasp_phase;
-        g.phase = GraspPhase::none;
-        g.seg = -1;
-        events_->emit(g);
-    }
+    if (grasp_.phase() != GraspPhase::none) abort_grasp();
     hold_all();
     safety_.safety_disable();
     sched_.sched_stop_moves();
@@ -432,16 +425,19 @@ Err Controller::disable() {
 
 Err Controller::stop() {
     if (!began_) return Err::fault;
-    if (grasp_.busy()) {
-        grasp_.grasp_abort();
-        Event g{};
-        g.kind = EventKind::grasp_phase;
-        g.phase = GraspPhase::none;
-        g.seg = -1;
-        events_->emit(g);
-    }
+    if (grasp_.busy()) abort_grasp();
     hold_all();
     return Err::ok;
+}
+
+// A client watching phase events must see the cycle end, whoever ended it.
+void Controller::abort_grasp() {
+    grasp_.grasp_abort();
+    Event g{};
+    g.kind = EventKind::grasp_phase;
+    g.phase = GraspPhase::none;
+    g.seg = -1;
+    events_->emit(g);
 }
 
 Err Controller::clear() {

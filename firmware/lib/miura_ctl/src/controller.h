@@ -87,6 +87,7 @@ private:
     void servo_fault(uint8_t i, ServoFault f);
     void trip(FaultReason r, uint8_t servo_id);
     void hold_all();
+    void abort_grasp();
     void loop_step(uint32_t now_ms);
     void grasp_step(uint32_t now_ms);
     void update_estimates();
