@@ -1,12 +1,16 @@
 // Composition root of the Arduino boards (Mega 2560 first): USB serial for commands,
 // Serial1 as the half-duplex servo bus with its transceiver's direction pin, EEPROM for the
-// configuration. The Mega has no CAN controller, so there is no CAN link here; a board with
-// one adds a CanPort and the can/ bridge in its own root.
+// configuration. Boards with a CAN controller (the ESP32's TWAI) also serve the CAN mapping
+// through the same dispatcher; the Mega has none.
 #include <Arduino.h>
 
 #include "arduino_hal.h"
 #include "controller.h"
 #include "proto/proto.h"
+#if defined(ARDUINO_ARCH_ESP32)
+#include "can/can_map.h"
+#include "esp32_twai.h"
+#endif
 
 #ifndef MIURA_FW_VERSION
 #define MIURA_FW_VERSION "0.1.0-arduino"
@@ -34,15 +38,43 @@ miura::Proto g_proto;
 miura::ProtoStream g_stream;
 bool g_ok = false;
 
+#if defined(ARDUINO_ARCH_ESP32)
+#ifndef MIURA_CAN_NODE
+#define MIURA_CAN_NODE 1  // 0 is broadcast
+#endif
+// The controller has one event sink; the serial writer and the CAN link both want events.
+class FanOut final : public miura::EventSink {
+public:
+    void emit(const miura::Event& e) override {
+        if (a != nullptr) a->emit(e);
+        if (b != nullptr) b->emit(e);
+    }
+    miura::EventSink* a = nullptr;
+    miura::EventSink* b = nullptr;
+};
+miura::Esp32TwaiPort g_can_port;
+miura::CanLink g_can_link;
+FanOut g_fan;
+#endif
+
 }  // namespace
 
 void setup() {
     Serial.begin(MIURA_CMD_BAUD);
     g_events.attach(&g_sink);
+#if defined(ARDUINO_ARCH_ESP32)
+    g_fan.a = &g_events;
+    g_fan.b = &g_can_link;
+    g_ok = g_ctl.begin(g_clock, g_bus, g_storage, g_fan);
+#else
     g_ok = g_ctl.begin(g_clock, g_bus, g_storage, g_events);
+#endif
     g_bus.begin(g_ctl.config().bus_baud);
     miura::proto_init(g_proto, g_ctl, MIURA_FW_VERSION);
     miura::proto_stream_init(g_stream, g_proto, g_sink);
+#if defined(ARDUINO_ARCH_ESP32)
+    if (g_can_port.begin()) g_can_link.begin(g_proto, g_can_port, MIURA_CAN_NODE);
+#endif
 }
 
 void loop() {
@@ -61,4 +93,7 @@ void loop() {
         g_bus.begin(g_ctl.config().bus_baud);
     }
     g_sink.pump();
+#if defined(ARDUINO_ARCH_ESP32)
+    g_can_link.poll(now);
+#endif
 }
