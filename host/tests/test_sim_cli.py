@@ -138,3 +138,184 @@ def test_grasp_load_threshold_must_be_an_integer(capsys: pytest.CaptureFixture[s
     with pytest.raises(SystemExit) as e:  # argparse refuses it before anything is sent
         run(capsys, "--port", "sim:gripper", "grasp", "close", "--contact-load", "2.5")
     assert e.value.code == 2 and "--contact-load" in capsys.readouterr().err
+
+
+# -- miura sim --design FILE: the plant built from the file, the controller configured through the protocol --
+
+CUSTOM_EDITS = {"m = 8": "m = 10", "beta_max_deg = 120.0": "beta_max_deg = 110.0", "id = 1\n": "id = 7\n",
+                "id = 2\n": "id = 9\n", "pulley_radius_mm = 48.0": "pulley_radius_mm = 55.0",
+                "beta_rest_deg = 60.0": "beta_rest_deg = 55.5", "prototype-continuum": "custom-bench"}
+
+
+def custom_design_file(tmp_path: Path, **extra: str) -> Path:
+    from miura.model.design import default_design_text
+
+    text = default_design_text("continuum")
+    for old, new in {**CUSTOM_EDITS, **extra}.items():
+        assert old in text, old
+        text = text.replace(old, new)
+    path = tmp_path / "custom.toml"
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def test_miura_sim_runs_a_custom_design_through_the_controller(tmp_path: Path) -> None:
+    """`miura --design F sim --time lockstep`: the rig is the file's kind; the controller's ik is the
+    host model's ik of that design (not of the packaged one), and the servos answer at their new ids."""
+    import math
+
+    import numpy as np
+
+    from miura.client import Client
+    from miura.config_sync import design_to_config
+    from miura.model import kinematics
+    from miura.model.design import load_design
+    from miura.transport import open_transport
+
+    path = custom_design_file(tmp_path)
+    design, packaged = load_design(path), load_design(None, kind="continuum")
+    proc = subprocess.Popen([sys.executable, "-m", "miura", "--design", str(path), "sim", "--time", "lockstep"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout is not None
+        ready, _, _ = select.select([proc.stdout], [], [], 60)
+        first = proc.stdout.readline().strip() if ready else ""
+        assert first.startswith("port: "), (first, proc.stderr.read() if proc.poll() is not None and proc.stderr else "")
+        c = Client(open_transport("lockstep:" + first[len("port: "):]))
+        try:
+            c.connect()
+            held = c.request("config_get")
+            assert (held["m"], held["beta_max"], held["pulley_r"], held["beta_rest"]) == (10, 110, 55, 55.5)
+            assert [s["servo_id"] for s in held["servos"]] == [7, 9]
+            assert held["a1"] == pytest.approx(design_to_config(design)["a1"], abs=1e-6)
+            xs, ys = np.meshgrid(np.linspace(-100.0, 100.0, 5), np.linspace(40.0, 200.0, 5))
+            b1, b2, status = kinematics.ik_array(design, xs.ravel(), ys.ravel())
+            compared = differs = 0
+            for x, y, h1, h2, st in zip(xs.ravel(), ys.ravel(), b1, b2, status):
+                if st != 0:
+                    continue
+                f1, f2 = c.ik(0, float(x), float(y))
+                assert (f1, f2) == pytest.approx((math.degrees(h1), math.degrees(h2)), abs=2e-3), (x, y)
+                compared += 1
+                try:
+                    p1, _ = kinematics.ik(packaged, float(x), float(y))
+                    differs += abs(math.degrees(p1) - f1) > 0.1
+                except kinematics.Unreachable:
+                    differs += 1
+            assert compared >= 5 and differs == compared  # m = 10 changes every pose
+            st = c.status()
+            assert sorted(s["id"] for s in st["servos"]) == [7, 9] and all(s["online"] for s in st["servos"])
+            c.enable()
+            c.move(0, 20.0, 150.0, ms=400)
+            st = c.wait_idle(timeout=10.0)
+            assert st["state"] == "idle"
+            assert (st["segs"][0]["x"], st["segs"][0]["y"]) == pytest.approx((20.0, 150.0), abs=0.5)
+        finally:
+            c.t.close()
+    finally:
+        proc.send_signal(signal.SIGINT)
+        proc.wait(timeout=10)
+    assert proc.returncode == 0
+
+
+def test_miura_sim_refuses_an_invalid_design_naming_the_parameter(tmp_path: Path,
+                                                                   capsys: pytest.CaptureFixture[str]) -> None:
+    bad = custom_design_file(tmp_path, **{"beta_min_deg = 5.0": "beta_min_deg = 115.0"})
+    code, out, err = run(capsys, "--design", str(bad), "sim", "--time", "lockstep")
+    assert code == 2 and out == "" and "'beta_max'" in err and "folding range is empty" in err
+
+
+def test_miura_sim_refuses_a_design_of_another_rig(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = custom_design_file(tmp_path)
+    code, out, err = run(capsys, "--design", str(path), "sim", "--rig", "gripper", "--time", "lockstep")
+    assert code == 2 and out == "" and "--rig gripper" in err and "continuum" in err
+    code, _, err = run(capsys, "--design", str(path), "sim", "--servo", "sts", "--time", "lockstep")
+    assert code == 2 and "zp servo bus" in err
+
+
+def test_config_push_sets_and_checks_the_design(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = custom_design_file(tmp_path)
+    code, out, err = run(capsys, "--port", "sim:continuum", "--design", str(path), "--json", "config", "push")
+    assert code == 0, err
+    held = json.loads(out)
+    assert held["m"] == 10 and held["beta_max"] == 110 and [s["servo_id"] for s in held["servos"]] == [7, 9]
+
+
+def test_config_push_names_the_field_the_controller_does_not_hold(tmp_path: Path,
+                                                                  capsys: pytest.CaptureFixture[str]) -> None:
+    """A controller that acknowledges config_set but keeps m = 8: exit 2 naming m."""
+    from miura.client import Client
+    from miura.transport import open_transport
+    from peers import TcpPeer
+
+    held = Client(open_transport("sim:continuum"))
+    held.connect()
+    stock = {k: v for k, v in held.request("config_get").items() if k not in ("id", "ok")}
+    held.t.close()
+
+    def handler(line: bytes) -> bytes:
+        req = json.loads(line)
+        body: dict[str, object] = {"id": req["id"], "ok": True}
+        if req["cmd"] == "hello":
+            body.update(proto=1, minor=1, fw="peer", segments=1, max_line=256, kind="continuum")
+        if req["cmd"] == "config_get":
+            body.update(stock)
+        return json.dumps(body).encode() + b"\n"
+
+    peer = TcpPeer(handler)
+    try:
+        code, _, err = run(capsys, "--port", peer.url, "--design", str(custom_design_file(tmp_path)), "config", "push")
+    finally:
+        peer.close()
+    assert code == 2 and "config field 'm'" in err and "holds 8" in err
+
+
+def test_config_push_swaps_servo_ids(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """ids 1 <-> 2: each config_set alone would give two servos one id; the push goes through a free id."""
+    path = custom_design_file(tmp_path, **{"id = 7\n": "id = 2\n", "id = 9\n": "id = 1\n"})
+    code, out, err = run(capsys, "--port", "sim:continuum", "--design", str(path), "--json", "config", "push")
+    assert code == 0, err
+    assert [s["servo_id"] for s in json.loads(out)["servos"]] == [2, 1]
+
+
+def test_config_push_a_custom_gripper(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """Routing, beta_rest, base radius and servo zeros of a gripper reach the controller; its finger
+    bend at rest follows the new beta_rest."""
+    from miura.model.design import default_design_text
+
+    text = default_design_text("gripper")
+    for old, new in (("base_radius_mm = 60.0", "base_radius_mm = 45.5"), ("beta_rest_deg = 60.0", "beta_rest_deg = 70.25"),
+                     ("id = 3\n", "id = 12\n"), ("zero_deg = 0.0", "zero_deg = 10.5")):
+        assert old in text
+        text = text.replace(old, new, 1)
+    path = tmp_path / "g.toml"
+    path.write_text(text, encoding="utf-8")
+    code, out, err = run(capsys, "--port", "sim:gripper", "--design", str(path), "--json", "config", "push")
+    assert code == 0, err
+    held = json.loads(out)
+    assert (held["base_radius"], held["beta_rest"], held["routing"]) == (45.5, 70.25, "antagonistic")
+    assert [s["servo_id"] for s in held["servos"]] == [1, 2, 12] and held["servos"][0]["q0"] == 10.5
+
+
+def test_miura_sim_real_time_configures_the_native_program(tmp_path: Path) -> None:
+    """--time real: the miura_sil program boots with the packaged defaults; `miura sim` configures
+    it to the design over its pty before printing the port."""
+    path = custom_design_file(tmp_path)
+    proc = subprocess.Popen([sys.executable, "-m", "miura", "--design", str(path), "sim"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout is not None
+        ready, _, _ = select.select([proc.stdout], [], [], 120)
+        first = proc.stdout.readline().strip() if ready else ""
+        assert first.startswith("port: "), first
+        cli = [sys.executable, "-m", "miura", "--port", first[len("port: "):], "--json"]
+        r = subprocess.run([*cli, "config", "get"], capture_output=True, text=True, timeout=30)
+        assert r.returncode == 0, r.stderr
+        held = json.loads(r.stdout)
+        assert (held["m"], held["beta_max"], [s["servo_id"] for s in held["servos"]]) == (10, 110, [7, 9])
+        r = subprocess.run([*cli, "status"], capture_output=True, text=True, timeout=30)
+        assert all(s["online"] for s in json.loads(r.stdout)["servos"])
+    finally:
+        proc.send_signal(signal.SIGINT)
+        proc.wait(timeout=10)
+    assert proc.returncode == 0

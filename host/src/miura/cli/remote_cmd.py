@@ -5,6 +5,7 @@
     miura --can slcan:/dev/pts/7 grasp close --wait
     miura --port socket://127.0.0.1:5000 grasp close --speed 20 --threshold 3
     miura --port sim bend 1 30
+    miura --port /dev/ttyUSB0 --design my.toml config push     # then `config save` to keep it
 
 Exit codes: 0 done; 2 the controller refused the request as invalid (bad_arg, unreachable,
 parse_error, unknown_cmd, line_too_long); 1 refused in its state (disabled, busy, fault, ...);
@@ -18,8 +19,10 @@ import json
 import sys
 from typing import Any, Callable
 
-from miura.cli.common import EXIT_INVALID, UsageError, add_json_flag, angle_deg, beta_deg, emit, length_mm
+from miura.cli.common import (EXIT_INVALID, UsageError, add_json_flag, angle_deg, beta_deg, design_from_args, emit,
+                              length_mm)
 from miura.client import Client, ClientError, ControllerError
+from miura.config_sync import ConfigSyncError, push_design
 from miura.transport import TransportError, open_transport
 
 EXIT_REFUSED = 1
@@ -160,7 +163,20 @@ def _parse_value(text: str) -> Any:
 
 
 def _config(args: argparse.Namespace) -> int:
+    design = None
+    if args.op == "push":
+        if getattr(args, "design", None) is None or args.fields:
+            raise UsageError("config push takes the design from the global --design FILE (or gripper|continuum), "
+                             "no KEY=VALUE")
+        design = design_from_args(args)
+
     def body(c: Client) -> tuple[dict[str, Any], str]:
+        if design is not None:
+            try:
+                held = push_design(c, design)
+            except ConfigSyncError as exc:
+                raise UsageError(f"the controller does not take design {design.name!r}: {exc}") from exc
+            return _reply(held), f"config push: the controller holds design {design.name!r} (not saved: config save)"
         if args.op == "get":
             r = _reply(c.request("config_get"))
             return r, "\n".join(f"{k} = {json.dumps(v)}" for k, v in r.items() if k != "ok")
@@ -232,6 +248,6 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p.add_argument("--fingers", type=int, help="bit mask of the fingers taking part")
     p.add_argument("--wait", action="store_true", help="wait until the grasp phase is over")
 
-    p = add("config", "read, change, save or reload the configuration", _config)
-    p.add_argument("op", choices=("get", "set", "save", "load"))
+    p = add("config", "read, change, save or reload the configuration; push: set it to --design FILE", _config)
+    p.add_argument("op", choices=("get", "set", "save", "load", "push"))
     p.add_argument("fields", nargs="*", metavar="KEY=VALUE", help="for set: fields to change (servo=I selects a servo)")

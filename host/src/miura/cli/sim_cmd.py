@@ -11,6 +11,12 @@ then it serves until SIGINT or SIGTERM.
 miura.sim.link_server: each request runs until its reply, {"sim":"advance","ms":N} lets N ms pass).
 --target qemu: processor in the loop, the qemu_m3 firmware image on an emulated Cortex-M3
 (qemu-system-arm, mps2-an385) in place of miura_sil; its link is QEMU's TCP port (miura.sim.emulated).
+
+    miura --design my.toml sim --time lockstep
+
+--design FILE: the plant and servos are the file's design, and the controller (which boots with
+the packaged design's defaults) is configured to it over its link before the port is printed
+(miura.config_sync.push_design: config_set, then config_get must hold the design's values).
 """
 
 from __future__ import annotations
@@ -22,7 +28,10 @@ import threading
 from pathlib import Path
 from types import FrameType
 
-from miura.cli.common import UsageError
+from miura.cli.common import UsageError, design_from_args
+from miura.client import Client, ClientError
+from miura.config_sync import ConfigSyncError, push_design
+from miura.model.design import KINDS, Design
 from miura.sim.contact import ObjectTooBig
 from miura.sim.native import NativeBuildError
 from miura.sim.objects import KINDS as OBJECT_KINDS
@@ -39,18 +48,40 @@ def _object(text: str) -> str:
 
 
 def world_config(args: argparse.Namespace) -> WorldConfig:
-    design = getattr(args, "design", None)
-    if design not in (None, "gripper", "continuum"):
-        # The simulated firmware starts from the defaults generated from the packaged designs; a
-        # plant of another design behind it would disagree with the controller about every pose.
-        raise UsageError("miura sim runs the packaged designs (--rig gripper|continuum); load another "
-                         "design into a controller with `miura --port URL config set ...`")
-    path = None
+    """The simulated world of the arguments. With --design FILE the plant and servos are built
+    from that design (its kind and servo bus must agree with --rig and --servo, which default
+    to them), and _serve configures the controller to match (miura.config_sync)."""
+    given = getattr(args, "design", None)
+    custom: Design | None = None
+    if given in KINDS:
+        kind, bus = str(given), None  # a packaged design: the firmware's own defaults
+    elif given is not None:
+        custom = design_from_args(args)
+        kind, bus = custom.kind, custom.servo_bus
+    else:
+        kind, bus = None, None
+    rig = args.rig or kind or "gripper"
+    if kind is not None and rig != kind:
+        raise UsageError(f"--rig {rig} but the design {given!r} is a {kind}")
+    servo = args.servo or bus or "zp"
+    if bus is not None and servo != bus:
+        raise UsageError(f"--servo {servo} but the design {given!r} has a {bus} servo bus")
     imp = Imperfections.realistic(args.seed) if args.imperfect else Imperfections(seed=args.seed)
-    obj = args.object if args.object else ("sphere" if args.rig == "gripper" else None)
-    if args.rig != "gripper" and args.object:
+    obj = args.object if args.object else ("sphere" if rig == "gripper" else None)
+    if rig != "gripper" and args.object:
         raise UsageError("objects are for the gripper rig only")
-    return WorldConfig(rig=args.rig, servo=args.servo, design_path=path, obj=obj, imperfections=imp, seed=args.seed)
+    return WorldConfig(rig=rig, servo=servo, custom_design=custom, obj=obj, imperfections=imp, seed=args.seed)
+
+
+def _configure(client: Client, design: Design) -> None:
+    """Configure the simulated controller as the design (UsageError, exit 2, naming the field)."""
+    try:
+        client.connect()
+        push_design(client, design)
+    except ConfigSyncError as exc:
+        raise UsageError(f"the simulated controller does not take design {design.name!r}: {exc}") from exc
+    finally:
+        client.t.close()
 
 
 def _serve(args: argparse.Namespace) -> int:
@@ -86,6 +117,18 @@ def _serve(args: argparse.Namespace) -> int:
             if args.can or args.storage:
                 raise UsageError("--can and --storage need --time real")
             ls = LinkServer(cfg, link=args.link or "pty")
+            if cfg.custom_design is not None:
+                from miura.transport.inproc import InprocTransport
+
+                try:
+                    _configure(Client(InprocTransport(ls.sim, own=False)), cfg.custom_design)
+                except ClientError as exc:
+                    ls.close()
+                    sys.stderr.write(f"miura sim: cannot configure the controller: {exc}\n")
+                    return 1
+                except BaseException:
+                    ls.close()
+                    raise
             url = ls.url
             can_url = ""
             server_stop, serve, close = ls.stop, ls.serve, ls.close
@@ -94,11 +137,32 @@ def _serve(args: argparse.Namespace) -> int:
     except (NativeBuildError, SimStartError) as exc:
         sys.stderr.write(f"miura sim: {exc}\n")
         return 1
+    worker = threading.Thread(target=serve, daemon=True)
+    worker.start()
+    if cfg.custom_design is not None and args.time == "real":
+        # The native program and the emulated board start from the packaged defaults: configure
+        # them over their own link, before anyone else is told the port.
+        from miura.transport import TransportError, open_transport
+
+        try:
+            _configure(Client(open_transport(url), timeout=2.0), cfg.custom_design)
+        except (TransportError, ClientError, OSError) as exc:
+            server_stop()
+            worker.join(timeout=2)
+            close()
+            sys.stderr.write(f"miura sim: cannot configure the controller: {exc}\n")
+            return 1
+        except BaseException:
+            server_stop()
+            worker.join(timeout=2)
+            close()
+            raise
     sys.stdout.write(f"port: {url}\n")
     if can_url:
         sys.stdout.write(f"can: slcan:{can_url}\n")  # as --can takes it
     sys.stdout.flush()
-    desc = f"{cfg.rig} rig, {cfg.servo} servos, time {args.time}, target {args.target}"
+    desc = (f"design {cfg.custom_design.name!r}, " if cfg.custom_design is not None else "")
+    desc += f"{cfg.rig} rig, {cfg.servo} servos, time {args.time}, target {args.target}"
     if cfg.obj:
         desc += f", object {cfg.obj}"
     sys.stderr.write(f"miura sim: {desc}; serving on {url} until interrupted\n")
@@ -106,8 +170,6 @@ def _serve(args: argparse.Namespace) -> int:
         sys.stderr.write(f"miura sim: simulated time passes for clients of --port lockstep:{url}\n")
     signal.signal(signal.SIGINT, on_signal)
     signal.signal(signal.SIGTERM, on_signal)
-    worker = threading.Thread(target=serve, daemon=True)
-    worker.start()
     while not stop.is_set() and worker.is_alive():
         stop.wait(0.2)
     server_stop()
@@ -118,8 +180,11 @@ def _serve(args: argparse.Namespace) -> int:
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = subparsers.add_parser("sim", help="run the simulated controller (prints 'port: URL' first)")
-    p.add_argument("--rig", choices=RIGS, default="gripper", help="continuum: one segment, two servos; gripper: three fingers")
-    p.add_argument("--servo", choices=SERVO_KINDS, default="zp", help="servo family on the bus (default zp)")
+    p.add_argument("--rig", choices=RIGS, default=None,
+                   help="continuum: one segment, two servos; gripper: three fingers (default: the kind of "
+                        "--design FILE, else gripper)")
+    p.add_argument("--servo", choices=SERVO_KINDS, default=None,
+                   help="servo family on the bus (default: the servo_bus of --design FILE, else zp)")
     p.add_argument("--time", choices=("real", "lockstep"), default="real", help="wall clock, or the client's clock")
     p.add_argument("--object", type=_object, help="sphere|prism|irregular[:SIZE_MM] (gripper; default sphere)")
     p.add_argument("--target", choices=("native", "qemu"), default="native",

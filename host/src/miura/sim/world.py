@@ -28,6 +28,9 @@ class WorldConfig:
     rig: str = "gripper"
     servo: str = "zp"
     design_path: str | None = None
+    # A design given as an object (miura sim --design FILE): the plant and servos are built from
+    # it, and the controller must be configured to match (miura.config_sync.push_design).
+    custom_design: Design | None = None
     obj: str | None = None  # "sphere", "prism:20", ... (gripper only)
     imperfections: Imperfections = field(default_factory=Imperfections)
     payload_g: float | None = None
@@ -37,7 +40,7 @@ class WorldConfig:
     def design(self) -> Design:
         if self.rig not in RIGS:
             raise ValueError(f"unknown rig {self.rig!r}; known: {', '.join(RIGS)}")
-        d = load_design(self.design_path, kind=self.rig)
+        d = self.custom_design if self.custom_design is not None else load_design(self.design_path, kind=self.rig)
         if d.kind != self.rig:
             raise ValueError(f"design {d.name!r} is a {d.kind}, not a {self.rig}")
         return d
