@@ -87,8 +87,10 @@ TEST_CASE("zp: read, torque and ping frames; reply parsing") {
     CHECK(fabs(r.q / double(1 << 28) - 13.5 * M_PI / 180) < 1e-8);
     CHECK(zp.parse_read(3, (const uint8_t*)p1600.data(), 6, &r) == ServoParse::incomplete);
 
-    const char* bad[] = {"#001P1600!",  // another servo's answer
-                         "#003P16x0!", "#003P2600!", "#003Q1600!", "#003P160!", "X003P1600!"};
+    // Another servo's well-formed answer is not ours to judge: the bus drops it as stale.
+    const std::string other = "#001P1600!";
+    CHECK(zp.parse_read(3, (const uint8_t*)other.data(), other.size(), &r) == ServoParse::other_id);
+    const char* bad[] = {"#003P16x0!", "#003P2600!", "#003Q1600!", "#003P160!", "X003P1600!"};
     for (const char* s : bad) {
         CAPTURE(s);
         CHECK(zp.parse_read(3, (const uint8_t*)s, strlen(s), &r) == ServoParse::garbled);
@@ -97,7 +99,22 @@ TEST_CASE("zp: read, torque and ping frames; reply parsing") {
     CHECK(zp.parse_read(0, noise, sizeof noise, &r) == ServoParse::garbled);
     const std::string ver = "#012PV2.31!";
     CHECK(zp.parse_ping(12, (const uint8_t*)ver.data(), ver.size()) == ServoParse::ok);
-    CHECK(zp.parse_ping(13, (const uint8_t*)ver.data(), ver.size()) == ServoParse::garbled);
+    CHECK(zp.parse_ping(13, (const uint8_t*)ver.data(), ver.size()) == ServoParse::other_id);
+    const std::string nodigits = "#0x2PV2.31!";
+    CHECK(zp.parse_ping(12, (const uint8_t*)nodigits.data(), nodigits.size()) == ServoParse::garbled);
+}
+
+TEST_CASE("zp: framing for resynchronisation") {
+    ZpProtocol zp;
+    auto sync = [&](const std::string& s) { return zp.frame_sync((const uint8_t*)s.data(), s.size()); };
+    auto flen = [&](const std::string& s) { return zp.frame_len((const uint8_t*)s.data(), s.size()); };
+    CHECK(sync("#001P1500!") == 0);
+    CHECK(sync("500!#001P1500!") == 4);    // the tail of a frame cut by a flush
+    CHECK(sync("#001P1#001P1500!") == 6);  // a cut-off frame and then a whole one
+    CHECK(sync("xyz") == 3);               // no frame start at all
+    CHECK(sync("ab#00") == 2);             // a frame start, the rest still to come
+    CHECK(flen("#001P1500!#002") == 10);
+    CHECK(flen("#001P15") == 0);
 }
 
 TEST_CASE("sts: frames as the Feetech documentation writes them") {
@@ -155,7 +172,8 @@ TEST_CASE("sts: parses present position and load, refuses bad frames") {
     CHECK(fabs(r.q / double(1 << 28) - M_PI / 2) < 1e-8);
     CHECK(r.load == -300);
     CHECK(sts.parse_read(1, f.data(), 7, &r) == ServoParse::incomplete);
-    CHECK(sts.parse_read(2, f.data(), f.size(), &r) == ServoParse::garbled);  // other id
+    // The checksum covers ID: a frame that passes it naming id 1 is really servo 1's.
+    CHECK(sts.parse_read(2, f.data(), f.size(), &r) == ServoParse::other_id);
     std::vector<uint8_t> badsum = f;
     badsum.back() ^= 1;
     CHECK(sts.parse_read(1, badsum.data(), badsum.size(), &r) == ServoParse::garbled);
@@ -164,6 +182,23 @@ TEST_CASE("sts: parses present position and load, refuses bad frames") {
     CHECK(sts.parse_read(1, longer.data(), longer.size(), &r) == ServoParse::garbled);
     const uint8_t status_only[] = {0xFF, 0xFF, 0x01, 0x02, 0x00, 0xFC};
     CHECK(sts.parse_ping(1, status_only, sizeof status_only) == ServoParse::ok);
+    // id 1's ping answer in id 1's read window: the right servo, the wrong length.
+    CHECK(sts.parse_read(1, status_only, sizeof status_only, &r) == ServoParse::garbled);
+    // ... and in id 2's read window: a stale frame of another servo, whatever its length.
+    CHECK(sts.parse_read(2, status_only, sizeof status_only, &r) == ServoParse::other_id);
+    std::vector<uint8_t> badsum2 = f;
+    badsum2.back() ^= 1;  // a corrupt frame: its id byte is no evidence of who sent it
+    CHECK(sts.parse_read(2, badsum2.data(), badsum2.size(), &r) == ServoParse::garbled);
+
+    // Framing: the last two FF of a run open a frame (no id is FF); LEN gives its length.
+    const uint8_t run[] = {0x00, 0x12, 0xFF, 0xFF, 0xFF, 0x01, 0x02, 0x00, 0xFC};
+    CHECK(sts.frame_sync(run, sizeof run) == 3);
+    CHECK(sts.frame_len(run + 3, sizeof run - 3) == 6);
+    CHECK(sts.frame_len(run + 3, 5) == 0);
+    const uint8_t lone[] = {0x12, 0xFF};
+    CHECK(sts.frame_sync(lone, 2) == 1);  // maybe half a start
+    const uint8_t none[] = {0x12, 0x34, 0xFF, 0x00};
+    CHECK(sts.frame_sync(none, 4) == 4);
 }
 
 TEST_CASE("bus: a ZP read, with the direction pin switched only after the last byte") {
@@ -296,6 +331,168 @@ TEST_CASE("bus: a stale byte before the query is dropped") {
     REQUIRE(bus.start_read(1, now));
     REQUIRE(run(bus, &now, &done, 20000));
     CHECK(done.result == BusResult::ok);
+}
+
+// An STS status frame as the Feetech documentation writes it: FF FF ID LEN ERR params CHK.
+std::vector<uint8_t> sts_status(uint8_t id, std::vector<uint8_t> params) {
+    std::vector<uint8_t> f = {0xFF, 0xFF, id, static_cast<uint8_t>(params.size() + 2), 0x00};
+    f.insert(f.end(), params.begin(), params.end());
+    unsigned sum = 0;
+    for (size_t i = 2; i < f.size(); ++i) sum += f[i];
+    f.push_back(static_cast<uint8_t>(~sum));
+    return f;
+}
+std::vector<uint8_t> sts_read_query(uint8_t id) {
+    const uint8_t chk = static_cast<uint8_t>(~(id + 0x04 + 0x02 + 0x38 + 0x06));
+    return {0xFF, 0xFF, id, 0x04, 0x02, 0x38, 0x06, chk};
+}
+std::vector<uint8_t> cat(std::vector<uint8_t> a, const std::vector<uint8_t>& b) {
+    a.insert(a.end(), b.begin(), b.end());
+    return a;
+}
+
+TEST_CASE("bus: a late reply to the previous query, then the right one (ZP)") {
+    ZpProtocol zp;
+    ScriptedBus io;
+    // Servo 1 misses its window; its answer comes late: the head before the next query
+    // (flushed), the tail inside servo 2's window, then a whole second copy (the retry's
+    // answer), then servo 2's own.
+    io.expect("#001PRAD!", "");
+    io.expect("#002PRAD!", "500!#001P1500!#002P1600!");
+    ServoBus bus;
+    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 8000, 0});
+    uint32_t now = 0;
+    ServoBusCompletion done{};
+    REQUIRE(bus.start_read(1, now));
+    REQUIRE(run(bus, &now, &done, 20000));
+    CHECK(done.result == BusResult::no_reply);
+    io.inject(fakes::bytes("#001P1"));
+    REQUIRE(bus.start_read(2, now));
+    const uint32_t t_query = now;
+    REQUIRE(run(bus, &now, &done, 20000));
+    CHECK(done.result == BusResult::ok);
+    CHECK(done.id == 2);
+    CHECK(done.reading.q == ZpProtocol::zp_q_from_pulse(1600));
+    CHECK(now - t_query < 8000);  // accepted at once, not at the deadline
+    CHECK(io.written_str() == "#001PRAD!#002PRAD!");  // no retry
+    CHECK(bus.stale_replies() == 1);
+    CHECK(bus.junk_bytes() == 6 + 4);  // "#001P1" flushed, "500!" skipped
+    CHECK(io.mismatches == 0);
+    CHECK(io.done());
+}
+
+TEST_CASE("bus: a late reply to the previous query, then the right one (STS)") {
+    FeetechProtocol sts(feetech_format_sts());
+    ScriptedBus io;
+    // Servo 1's read answer (pos 2048, speed 0, load 0), then servo 2's (pos 3072, load 5).
+    const auto late = sts_status(1, {0x00, 0x08, 0x00, 0x00, 0x00, 0x00});
+    const auto ours = sts_status(2, {0x00, 0x0C, 0x00, 0x00, 0x05, 0x00});
+    io.expect_bytes(sts_read_query(2), cat(late, ours));
+    ServoBus bus;
+    bus.servo_bus_begin(&io, &sts, ServoBusConfig{1000000, false, 2000, 0});
+    uint32_t now = 0;
+    ServoBusCompletion done{};
+    REQUIRE(bus.start_read(2, now));
+    REQUIRE(run(bus, &now, &done, 5000, 10));
+    CHECK(done.result == BusResult::ok);
+    CHECK(done.id == 2);
+    CHECK(done.reading.q == sts.q_from_step(3072));
+    CHECK(done.reading.load == 5);
+    CHECK(bus.stale_replies() == 1);
+    CHECK(io.mismatches == 0);
+    CHECK(io.done());
+}
+
+TEST_CASE("bus: leading junk in the window is skipped up to the frame start") {
+    ZpProtocol zp;
+    ScriptedBus io;
+    io.expect("#003PRAD!", std::string("\x00\xFF~P1!", 6) + "#003P1400!");
+    ServoBus bus;
+    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 8000, 0});
+    uint32_t now = 0;
+    ServoBusCompletion done{};
+    REQUIRE(bus.start_read(3, now));
+    REQUIRE(run(bus, &now, &done, 20000));
+    CHECK(done.result == BusResult::ok);
+    CHECK(done.reading.q == ZpProtocol::zp_q_from_pulse(1400));
+    CHECK(bus.junk_bytes() == 6);
+    CHECK(bus.stale_replies() == 0);
+
+    FeetechProtocol sts(feetech_format_sts());
+    ScriptedBus io2;
+    const auto ours = sts_status(1, {0x00, 0x08, 0x00, 0x00, 0x00, 0x00});
+    io2.expect_bytes(sts_read_query(1), cat({0x00, 0x12, 0xFF}, ours));  // FF FF FF 01 ..
+    bus.servo_bus_begin(&io2, &sts, ServoBusConfig{1000000, false, 2000, 0});
+    REQUIRE(bus.start_read(1, now));
+    REQUIRE(run(bus, &now, &done, 5000, 10));
+    CHECK(done.result == BusResult::ok);
+    CHECK(done.reading.q == 0);
+    CHECK(bus.junk_bytes() == 3);
+    CHECK(io2.mismatches == 0);
+}
+
+TEST_CASE("bus: only other servos answering is no reply, not garbled, at the deadline") {
+    ZpProtocol zp;
+    ScriptedBus io;
+    io.expect("#004PRAD!", "#001P1500!");
+    io.expect("#004PRAD!", "#002PV1.0!");  // a late ping answer is stale just the same
+    ServoBus bus;
+    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 8000, 1});
+    uint32_t now = 0;
+    ServoBusCompletion done{};
+    REQUIRE(bus.start_read(4, now));
+    REQUIRE(run(bus, &now, &done, 40000));
+    CHECK(done.result == BusResult::no_reply);
+    CHECK(io.written_str() == "#004PRAD!#004PRAD!");  // 1 + 1 retry, bounded
+    CHECK(now >= 2 * 8000);                          // each attempt listened to its deadline
+    CHECK(now <= 2 * (8000 + 2000));
+    CHECK(bus.stale_replies() == 2);
+    CHECK(io.done());
+
+    FeetechProtocol sts(feetech_format_sts());
+    ScriptedBus io2;
+    io2.expect_bytes(sts_read_query(4), sts_status(1, {0x00, 0x08, 0x00, 0x00, 0x00, 0x00}));
+    bus.servo_bus_begin(&io2, &sts, ServoBusConfig{1000000, false, 2000, 0});
+    REQUIRE(bus.start_read(4, now));
+    REQUIRE(run(bus, &now, &done, 5000, 10));
+    CHECK(done.result == BusResult::no_reply);
+    CHECK(bus.stale_replies() == 1);
+}
+
+TEST_CASE("bus: a corrupt reply from the servo asked is still garbled") {
+    ZpProtocol zp;
+    ScriptedBus io;
+    // A stale answer first must not hide the corrupt one that follows.
+    io.expect("#003PRAD!", "#001P1500!#003P15Z0!");
+    ServoBus bus;
+    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 8000, 0});
+    uint32_t now = 0;
+    ServoBusCompletion done{};
+    REQUIRE(bus.start_read(3, now));
+    const uint32_t t_query = now;
+    REQUIRE(run(bus, &now, &done, 20000));
+    CHECK(done.result == BusResult::garbled);
+    CHECK(now - t_query < 8000);  // decided when it came, not at the deadline
+    CHECK(bus.stale_replies() == 1);
+
+    FeetechProtocol sts(feetech_format_sts());
+    ScriptedBus io2;
+    auto bad = sts_status(3, {0x00, 0x08, 0x00, 0x00, 0x00, 0x00});
+    bad.back() ^= 0x55;  // checksum wrong
+    io2.expect_bytes(sts_read_query(3), cat(sts_status(1, {0x00, 0x08, 0x00, 0x00, 0x00, 0x00}), bad));
+    bus.servo_bus_begin(&io2, &sts, ServoBusConfig{1000000, false, 2000, 0});
+    REQUIRE(bus.start_read(3, now));
+    REQUIRE(run(bus, &now, &done, 5000, 10));
+    CHECK(done.result == BusResult::garbled);
+    CHECK(bus.stale_replies() == 1);
+
+    // A frame from the servo asked that never ends fills the buffer: garbled, not a hang.
+    ScriptedBus io3;
+    io3.expect("#003PRAD!", "#003P" + std::string(120, '5'));
+    bus.servo_bus_begin(&io3, &zp, ServoBusConfig{115200, false, 8000, 0});
+    REQUIRE(bus.start_read(3, now));
+    REQUIRE(run(bus, &now, &done, 20000));
+    CHECK(done.result == BusResult::garbled);
 }
 
 TEST_CASE("bus: a transmitter that never finishes fails the transaction") {

@@ -13,6 +13,8 @@ void ServoBus::servo_bus_begin(HalfDuplex* io, const ServoProtocol* proto,
     proto_ = proto;
     cfg_ = cfg;
     if (cfg_.baud == 0) cfg_.baud = 115200;
+    stale_ = 0;
+    junk_ = 0;
     reset();
 }
 
@@ -68,7 +70,9 @@ void ServoBus::send_attempt(uint32_t now_us) {
         if (got == 0) break;
         dropped += got;
     }
+    junk_ += static_cast<uint32_t>(dropped);
     rx_len_ = 0;
+    verdict_ = ServoParse::incomplete;
     echo_left_ = cfg_.echo ? tx_len_ : 0;
     echo_bad_ = false;
     tx_off_ = 0;
@@ -79,20 +83,66 @@ void ServoBus::send_attempt(uint32_t now_us) {
     if (tx_off_ >= tx_len_) phase_ = Phase::tx_drain;
 }
 
+void ServoBus::drop_rx(size_t n) {
+    if (n > rx_len_) n = rx_len_;
+    for (size_t i = n; i < rx_len_; ++i) rx_[i - n] = rx_[i];
+    rx_len_ -= n;
+}
+
+void ServoBus::scan_rx() {
+    // Each pass drops at least one byte or stops, so kFrameMax + 1 passes see any rx_.
+    for (size_t pass = 0; pass <= kFrameMax && rx_len_ > 0; ++pass) {
+        const size_t s = proto_->frame_sync(rx_, rx_len_);
+        if (s > 0) {
+            // Cannot belong to any reply: the tail of a frame cut by an earlier flush, noise.
+            junk_ += static_cast<uint32_t>(s);
+            drop_rx(s);
+            if (rx_len_ == 0) return;
+        }
+        const size_t n = proto_->frame_len(rx_, rx_len_);
+        const size_t m = n > 0 ? n : rx_len_;
+        const ServoParse p = (op_ == BusOp::read) ? proto_->parse_read(id_, rx_, m, &reading_)
+                                                  : proto_->parse_ping(id_, rx_, m);
+        if (p == ServoParse::other_id && n > 0) {
+            // A late answer to an earlier query: ours may still follow, within the deadline.
+            ++stale_;
+            drop_rx(n);
+            continue;
+        }
+        if (p == ServoParse::incomplete) {
+            // A frame that fills the buffer unfinished is longer than any reply.
+            if (rx_len_ >= kFrameMax) verdict_ = ServoParse::garbled;
+            return;
+        }
+        // ok, garbled, or other_id without a length (a codec bug): decided either way.
+        verdict_ = (p == ServoParse::other_id) ? ServoParse::garbled : p;
+        return;
+    }
+}
+
 void ServoBus::pump_rx() {
+    const bool query = (op_ == BusOp::read || op_ == BusOp::ping);
     uint8_t buf[16];
-    for (int guard = 0; guard < 8 && io_->available() > 0; ++guard) {
+    // Once the reply is decided, the rest stays in the UART for the next flush.
+    for (int guard = 0; guard < 8 && verdict_ == ServoParse::incomplete; ++guard) {
+        if (io_->available() == 0) break;
         const size_t got = io_->read(buf, sizeof buf);
         if (got == 0) break;
+        bool fresh = false;
         for (size_t i = 0; i < got; ++i) {
             if (echo_left_ > 0) {
                 // Our own frame coming back; a difference means a collision on the wire.
                 if (buf[i] != tx_[tx_len_ - echo_left_]) echo_bad_ = true;
                 --echo_left_;
-            } else if (rx_len_ < kFrameMax) {
-                rx_[rx_len_++] = buf[i];
+            } else if (!query) {
+                ++junk_;  // nothing answers a move or torque frame: stale
+            } else {
+                if (rx_len_ >= kFrameMax) scan_rx();  // make room by dropping junk first
+                if (rx_len_ < kFrameMax) rx_[rx_len_++] = buf[i];
+                fresh = true;
             }
         }
+        if (fresh) scan_rx();
     }
 }
 
@@ -143,15 +193,12 @@ bool ServoBus::poll(uint32_t now_us, ServoBusCompletion* done) {
     // Phase::rx
     pump_rx();
     if (echo_bad_) return finish(BusResult::garbled, now_us, done);
-    if (echo_left_ == 0 && rx_len_ > 0) {
-        const ServoParse p = (op_ == BusOp::read)
-                                 ? proto_->parse_read(id_, rx_, rx_len_, &reading_)
-                                 : proto_->parse_ping(id_, rx_, rx_len_);
-        if (p == ServoParse::ok) return finish(BusResult::ok, now_us, done);
-        if (p == ServoParse::garbled) return finish(BusResult::garbled, now_us, done);
-    }
+    if (verdict_ == ServoParse::ok) return finish(BusResult::ok, now_us, done);
+    if (verdict_ == ServoParse::garbled) return finish(BusResult::garbled, now_us, done);
     const uint32_t limit = cfg_.reply_timeout_us + (cfg_.echo ? wire_us(tx_len_) : 0);
     if (now_us - t0_us_ > limit) {
+        // What is left is the start of a frame that never completed; junk and other servos'
+        // replies were dropped as they came, so without one the servo asked did not answer.
         return finish(rx_len_ > 0 ? BusResult::garbled : BusResult::no_reply, now_us, done);
     }
     return false;

@@ -1,6 +1,10 @@
 // One bus transaction at a time on a half-duplex servo bus, as a non-blocking state machine:
 // direction to TX, write, wait for the last stop bit, direction to RX, drop our own echo,
 // collect the reply until it parses or times out, retry a bounded number of times.
+// A shared bus carries leftovers: late replies to earlier, timed-out queries. So bytes waiting
+// before a query are flushed, and inside the reply window the engine resynchronises on frame
+// starts and drops whole replies from other servos (stale, counted, not a garble), listening
+// on until the same deadline. Only a frame from the servo asked can make a read fail as garbled.
 // poll() only ever does what is possible right now, so the servo loop and the command link
 // never wait for the bus.
 #pragma once
@@ -54,6 +58,11 @@ public:
     // Abandons any transaction (used when the bus is reconfigured).
     void reset();
 
+    // Since begin: replies from other servos dropped inside a reply window, and bytes
+    // dropped outside any frame (flushed before a query, or junk before a frame start).
+    uint32_t stale_replies() const { return stale_; }
+    uint32_t junk_bytes() const { return junk_; }
+
 private:
     enum class Phase : uint8_t { idle, tx, tx_drain, rx };
 
@@ -61,6 +70,8 @@ private:
     void send_attempt(uint32_t now_us);
     bool finish(BusResult r, uint32_t now_us, ServoBusCompletion* done);
     void pump_rx();
+    void scan_rx();
+    void drop_rx(size_t n);
 
     HalfDuplex* io_ = nullptr;
     const ServoProtocol* proto_ = nullptr;
@@ -77,6 +88,9 @@ private:
     size_t rx_len_ = 0;
     size_t echo_left_ = 0;
     bool echo_bad_ = false;
+    ServoParse verdict_ = ServoParse::incomplete;  // of the reply search in rx_
+    uint32_t stale_ = 0;
+    uint32_t junk_ = 0;
     uint32_t t0_us_ = 0;       // start of the current phase
     ServoReading reading_{};
 };

@@ -30,18 +30,21 @@ int64_t div_round(int64_t num, int64_t den) {
     return (num >= 0) ? (num + den / 2) / den : (num - den / 2) / den;
 }
 
-// Checks the framing of a status reply from id with nparams parameters. Returns ok only when
-// the whole frame is there and correct.
+// Checks a status reply frame at buf (FF FF ID LEN ERR params CHK) that should come from id
+// with nparams parameters. The checksum covers ID, so a frame that passes it but names
+// another servo is a real frame from that servo: other_id, not garbled.
 ServoParse check_reply(uint8_t id, const uint8_t* buf, size_t len, size_t nparams) {
-    const size_t want = 6 + nparams;  // FF FF ID LEN ERR params CHK
     for (size_t i = 0; i < len && i < 2; ++i)
         if (buf[i] != 0xFF) return ServoParse::garbled;
-    if (len >= 3 && buf[2] != id) return ServoParse::garbled;
-    if (len >= 4 && buf[3] != nparams + 2) return ServoParse::garbled;
-    if (len < want) return ServoParse::incomplete;
-    if (len > want) return ServoParse::garbled;
-    if (checksum(buf, want) != buf[want - 1]) return ServoParse::garbled;
-    return ServoParse::ok;
+    if (len < 4) return ServoParse::incomplete;
+    if (buf[3] < 2) return ServoParse::garbled;  // ERR and CHK at least
+    const size_t flen = 4u + buf[3];
+    // Ours with the wrong length fails now rather than at the timeout.
+    if (buf[2] == id && flen != 6 + nparams) return ServoParse::garbled;
+    if (len < flen) return ServoParse::incomplete;
+    if (len > flen) return ServoParse::garbled;
+    if (checksum(buf, flen) != buf[flen - 1]) return ServoParse::garbled;
+    return buf[2] == id ? ServoParse::ok : ServoParse::other_id;
 }
 
 }  // namespace
@@ -155,6 +158,24 @@ size_t FeetechProtocol::encode_ping(uint8_t id, uint8_t* buf, size_t cap) const 
     buf[3] = 2;
     buf[4] = kInstPing;
     return finish(buf, 6);
+}
+
+size_t FeetechProtocol::frame_sync(const uint8_t* buf, size_t len) const {
+    // A frame opens with FF FF; no id is FF, so in a longer run of FF the last two open it.
+    for (size_t i = 0; i < len; ++i) {
+        if (buf[i] != 0xFF) continue;
+        if (i + 1 == len) return i;  // maybe the first half of a start
+        if (buf[i + 1] != 0xFF) continue;
+        if (i + 2 < len && buf[i + 2] == 0xFF) continue;
+        return i;
+    }
+    return len;
+}
+
+size_t FeetechProtocol::frame_len(const uint8_t* buf, size_t len) const {
+    if (len < 4) return 0;
+    const size_t flen = 4u + buf[3];
+    return len >= flen ? flen : 0;
 }
 
 ServoParse FeetechProtocol::parse_read(uint8_t id, const uint8_t* buf, size_t len,

@@ -21,7 +21,10 @@ struct ServoReading {
     uint8_t status;  // the servo's own error byte (Feetech), 0 on ZP
 };
 
-enum class ServoParse : uint8_t { incomplete, ok, garbled };
+// other_id: a complete, well-formed reply from a servo other than the one asked (a late answer
+// to an earlier query on the shared bus). It says nothing about the servo asked, so the bus
+// drops it and keeps listening, instead of counting it against that servo.
+enum class ServoParse : uint8_t { incomplete, ok, garbled, other_id };
 
 class ServoProtocol {
 public:
@@ -39,7 +42,16 @@ public:
     // Presence query (scan).
     virtual size_t encode_ping(uint8_t id, uint8_t* buf, size_t cap) const = 0;
 
-    // Decoders see every byte received since the query (echo already removed).
+    // Framing, for the bus to resynchronise on a line that carries leftovers of earlier
+    // exchanges. frame_sync: offset of the first byte that can start a reply frame (len when
+    // none does; what lies before it cannot belong to any reply). frame_len: with buf at a
+    // frame start, the length of that frame once it is complete, else 0.
+    virtual size_t frame_sync(const uint8_t* buf, size_t len) const = 0;
+    virtual size_t frame_len(const uint8_t* buf, size_t len) const = 0;
+
+    // Decoders see one frame from its start: the received bytes up to frame_len, or all of
+    // them while the frame is incomplete (echo already removed). other_id only for a
+    // complete frame, so that frame_len tells the bus how much to drop.
     virtual ServoParse parse_read(uint8_t id, const uint8_t* buf, size_t len,
                                   ServoReading* out) const = 0;
     virtual ServoParse parse_ping(uint8_t id, const uint8_t* buf, size_t len) const = 0;

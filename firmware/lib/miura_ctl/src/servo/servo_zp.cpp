@@ -36,11 +36,10 @@ size_t put_cmd(uint8_t id, const char* cmd, uint8_t* buf, size_t cap) {
 
 bool is_digit(uint8_t c) { return c >= '0' && c <= '9'; }
 
-// Parses "#iii" at buf and checks the id.
-bool id_matches(uint8_t id, const uint8_t* buf) {
-    if (buf[0] != '#' || !is_digit(buf[1]) || !is_digit(buf[2]) || !is_digit(buf[3])) return false;
-    const int v = (buf[1] - '0') * 100 + (buf[2] - '0') * 10 + (buf[3] - '0');
-    return v == id;
+// Parses "#iii" at buf: the id, or -1 when the digits are not there.
+int frame_id(const uint8_t* buf) {
+    if (buf[0] != '#' || !is_digit(buf[1]) || !is_digit(buf[2]) || !is_digit(buf[3])) return -1;
+    return (buf[1] - '0') * 100 + (buf[2] - '0') * 10 + (buf[3] - '0');
 }
 
 // Index of the frame's closing '!', or -1; garbled when a byte is not printable ASCII.
@@ -134,14 +133,39 @@ size_t ZpProtocol::encode_ping(uint8_t id, uint8_t* buf, size_t cap) const {
     return put_cmd(id, "PVER", buf, cap);
 }
 
+size_t ZpProtocol::frame_sync(const uint8_t* buf, size_t len) const {
+    // '#' opens every frame and never occurs inside one, so a frame starts at the last '#'
+    // before the first '!' that follows one: an earlier '#' belongs to a cut-off frame.
+    size_t start = len;
+    for (size_t i = 0; i < len; ++i) {
+        if (buf[i] == '#') {
+            start = i;
+        } else if (buf[i] == '!' && start < len) {
+            return start;
+        }
+    }
+    return start;
+}
+
+size_t ZpProtocol::frame_len(const uint8_t* buf, size_t len) const {
+    for (size_t i = 0; i < len && i < kReplyMax; ++i)
+        if (buf[i] == '!') return i + 1;
+    return 0;
+}
+
 ServoParse ZpProtocol::parse_read(uint8_t id, const uint8_t* buf, size_t len,
                                   ServoReading* out) const {
     bool bad = false;
     const int end = find_end(buf, len, &bad);
     if (bad) return ServoParse::garbled;
     if (end < 0) return ServoParse::incomplete;
+    const int from = end >= 4 ? frame_id(buf) : -1;
+    if (from < 0) return ServoParse::garbled;
+    // Printable "#iii...!" from someone else: ZP has no checksum, so the id digits are all
+    // that tell a late answer of another servo from ours.
+    if (from != id) return ServoParse::other_id;
     // Exactly #iiiPdddd!
-    if (end != 9 || !id_matches(id, buf) || buf[4] != 'P') return ServoParse::garbled;
+    if (end != 9 || buf[4] != 'P') return ServoParse::garbled;
     int32_t pulse = 0;
     for (int i = 5; i < 9; ++i) {
         if (!is_digit(buf[i])) return ServoParse::garbled;
@@ -160,8 +184,9 @@ ServoParse ZpProtocol::parse_ping(uint8_t id, const uint8_t* buf, size_t len) co
     if (bad) return ServoParse::garbled;
     if (end < 0) return ServoParse::incomplete;
     // The version text differs between firmware releases; the id is what counts.
-    if (end < 4 || !id_matches(id, buf)) return ServoParse::garbled;
-    return ServoParse::ok;
+    const int from = end >= 4 ? frame_id(buf) : -1;
+    if (from < 0) return ServoParse::garbled;
+    return from == id ? ServoParse::ok : ServoParse::other_id;
 }
 
 }  // namespace miura

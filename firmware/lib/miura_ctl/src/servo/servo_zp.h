@@ -17,6 +17,8 @@ public:
                          size_t cap) const override;
     size_t encode_read(uint8_t id, uint8_t* buf, size_t cap) const override;
     size_t encode_ping(uint8_t id, uint8_t* buf, size_t cap) const override;
+    size_t frame_sync(const uint8_t* buf, size_t len) const override;
+    size_t frame_len(const uint8_t* buf, size_t len) const override;
     ServoParse parse_read(uint8_t id, const uint8_t* buf, size_t len,
                           ServoReading* out) const override;
     ServoParse parse_ping(uint8_t id, const uint8_t* buf, size_t len) const override;
