@@ -1,15 +1,23 @@
 // Composition root of the Arduino boards (Mega 2560 first): USB serial for commands,
 // Serial1 as the half-duplex servo bus with its transceiver's direction pin, EEPROM for the
-// configuration. Boards with a CAN controller (the ESP32's TWAI) also serve the CAN mapping
-// through the same dispatcher; the Mega has none.
+// configuration. Boards with a CAN controller (the ESP32's TWAI, the STM32F4's bxCAN) also serve
+// the CAN mapping through the same dispatcher; the Mega has none.
 #include <Arduino.h>
 
 #include "arduino_hal.h"
 #include "controller.h"
 #include "proto/proto.h"
 #if defined(ARDUINO_ARCH_ESP32)
-#include "can/can_map.h"
 #include "esp32_twai.h"
+#define MIURA_HAS_CAN 1
+using BoardCanPort = miura::Esp32TwaiPort;
+#elif defined(MIURA_STM32_CAN)
+#include "stm32_bxcan.h"
+#define MIURA_HAS_CAN 1
+using BoardCanPort = miura::Stm32BxCanPort;
+#endif
+#if defined(MIURA_HAS_CAN)
+#include "can/can_map.h"
 #endif
 
 #ifndef MIURA_FW_VERSION
@@ -38,7 +46,7 @@ miura::Proto g_proto;
 miura::ProtoStream g_stream;
 bool g_ok = false;
 
-#if defined(ARDUINO_ARCH_ESP32)
+#if defined(MIURA_HAS_CAN)
 #ifndef MIURA_CAN_NODE
 #define MIURA_CAN_NODE 1  // 0 is broadcast
 #endif
@@ -52,7 +60,7 @@ public:
     miura::EventSink* a = nullptr;
     miura::EventSink* b = nullptr;
 };
-miura::Esp32TwaiPort g_can_port;
+BoardCanPort g_can_port;
 miura::CanLink g_can_link;
 FanOut g_fan;
 #endif
@@ -62,7 +70,7 @@ FanOut g_fan;
 void setup() {
     Serial.begin(MIURA_CMD_BAUD);
     g_events.attach(&g_sink);
-#if defined(ARDUINO_ARCH_ESP32)
+#if defined(MIURA_HAS_CAN)
     g_fan.a = &g_events;
     g_fan.b = &g_can_link;
     g_ok = g_ctl.begin(g_clock, g_bus, g_storage, g_fan);
@@ -72,7 +80,7 @@ void setup() {
     g_bus.begin(g_ctl.config().bus_baud);
     miura::proto_init(g_proto, g_ctl, MIURA_FW_VERSION);
     miura::proto_stream_init(g_stream, g_proto, g_sink);
-#if defined(ARDUINO_ARCH_ESP32)
+#if defined(MIURA_HAS_CAN)
     if (g_can_port.begin()) g_can_link.begin(g_proto, g_can_port, MIURA_CAN_NODE);
 #endif
 }
@@ -93,7 +101,7 @@ void loop() {
         g_bus.begin(g_ctl.config().bus_baud);
     }
     g_sink.pump();
-#if defined(ARDUINO_ARCH_ESP32)
+#if defined(MIURA_HAS_CAN)
     g_can_link.poll(now);
 #endif
 }
