@@ -90,11 +90,13 @@ failure = "" if ok else f'<failure message="tools/avr_compile_check.sh failed">{
 PY
 rm -f "$avr_log"
 
-"$ROOT/.venv/bin/python" - "$RESULTS" "$build_ok" "$build_secs" "$build_log" "$smoke_ok" "$smoke_log" <<'PY' || status=1
+"$ROOT/.venv/bin/python" - "$RESULTS" "$build_ok" "$build_secs" "$build_log" "$smoke_ok" "$smoke_log" "$ROOT/tools" <<'PY' || status=1
 import sys
-import xml.etree.ElementTree as ET
 from pathlib import Path
 from xml.sax.saxutils import escape
+
+sys.path.insert(0, sys.argv[7])
+from test_summary import count  # noqa: E402  the one JUnit counter
 
 results, build_ok, secs, log = Path(sys.argv[1]), sys.argv[2] == "1", sys.argv[3], sys.argv[4]
 smoke_ok, smoke_log = sys.argv[5] == "1", sys.argv[6]
@@ -116,12 +118,9 @@ bad = sum("<failure" in c for c in cases)
 )
 
 passed = failed = 0
-files = sorted(results.glob("fw_*.xml"))
-for f in files:
-    for ts in ET.parse(f).getroot().iter("testsuite"):
-        n, bad = int(ts.get("tests", 0)), int(ts.get("failures", 0)) + int(ts.get("errors", 0))
-        skipped = int(ts.get("skipped", 0))
-        passed, failed = passed + n - bad - skipped, failed + bad
+for f in sorted(results.glob("fw_*.xml")):
+    p, fl, _ = count(f)
+    passed, failed = passed + p, failed + fl
 print(f"fw: {passed} passed, {failed} failed")
 sys.exit(1 if failed or passed == 0 else 0)
 PY

@@ -19,18 +19,6 @@ namespace {
     abort();
 }
 
-std::string snapshot(testrig::ProtoRig& rig) {
-    const miura::Config& c = rig.ctl.config();
-    std::string s;
-    for (uint8_t f = 0; f < PROTO_CONFIG_COUNT; ++f)
-        for (uint8_t k = 0; k < (miura::proto_config_fields[f].servo ? MIURA_MAX_SERVO : 1); ++k)
-            s += std::to_string(miura::proto_config_read(c, f, k)) + ",";
-    miura::Status st;
-    rig.ctl.status(&st);
-    for (uint8_t i = 0; i < st.nseg; ++i) s += std::to_string(st.seg[i].target[0]) + "," + std::to_string(st.seg[i].target[1]) + ";";
-    return s;
-}
-
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
@@ -45,7 +33,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         f.len = static_cast<uint8_t>((data[i + 1] >> 3) % 9);
         i += 2;
         for (uint8_t k = 0; k < f.len && i < size; ++k) f.data[k] = data[i++];
-        const std::string before = snapshot(rig);
+        const std::string before = rig.snapshot();
         miura::CanFrame out[miura::CAN_MAX_FRAMES];
         const size_t n = miura::can_handle_frame(rig.proto, node, f, out, miura::CAN_MAX_FRAMES, rig.clock.now_ms());
         const uint32_t to = f.id & 15, type = f.id >> 4;
@@ -63,7 +51,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         if (out[0].len < 2) fail("no status byte", f);
         const uint8_t status = out[0].data[1];
         if (status > PROTO_ERR_MAX) fail("unknown status code", f);
-        if (status != 0 && snapshot(rig) != before) fail("a refused request changed state", f);
+        if (status != 0 && rig.snapshot() != before) fail("a refused request changed state", f);
         rig.run_ms(1);
     }
     return 0;

@@ -30,20 +30,6 @@ bool blank(const std::string& s) {
     return true;
 }
 
-// The state a refused request must not touch, read straight from the controller.
-std::string snapshot(testrig::ProtoRig& rig) {
-    const miura::Config& c = rig.ctl.config();
-    std::string s;
-    for (uint8_t f = 0; f < PROTO_CONFIG_COUNT; ++f)
-        for (uint8_t k = 0; k < (miura::proto_config_fields[f].servo ? MIURA_MAX_SERVO : 1); ++k)
-            s += std::to_string(miura::proto_config_read(c, f, k)) + ",";
-    miura::Status st;
-    rig.ctl.status(&st);
-    for (uint8_t i = 0; i < st.nseg; ++i)
-        s += std::to_string(st.seg[i].target[0]) + "," + std::to_string(st.seg[i].target[1]) + ";";
-    return s;
-}
-
 bool known_error(const std::string& e) {
     for (int i = 1; i <= PROTO_ERR_MAX; ++i)
         if (e == miura::rom_get(miura::proto_err_names[i]).p) return true;  // a RomStr: plain memory on the host
@@ -97,7 +83,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     // Lines are split here independently of the firmware's assembler: max_line counts every
     // byte up to and including the newline.
     std::string cur;
-    std::string before = snapshot(rig);
+    std::string before = rig.snapshot();
     for (size_t i = 0; i < size; ++i) {
         out.lines.clear();
         miura::proto_stream_feed(stream, data + i, 1, rig.clock.now_ms());
@@ -117,10 +103,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         if (out.lines.size() != 1) fail("not exactly one reply", line, std::to_string(out.lines.size()) + " replies");
         const std::string reply = out.lines[0];
         check_reply(line, reply, too_long);
-        if (reply.find("\"ok\":false") != std::string::npos && snapshot(rig) != before)
+        if (reply.find("\"ok\":false") != std::string::npos && rig.snapshot() != before)
             fail("a refused request changed the configuration or a target", line, reply);
         rig.run_ms(2);
-        before = snapshot(rig);
+        before = rig.snapshot();
     }
     return 0;
 }

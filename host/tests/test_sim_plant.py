@@ -20,6 +20,14 @@ def settle(w: World, seconds: float = 1.5) -> None:
         w.step(t + (i + 1) * 0.001)
 
 
+def close_fingers(w: World, theta_deg: float, ms: int) -> None:
+    """Command every finger's servo to bend it to theta_deg in ms milliseconds, from time 0."""
+    d = w.design
+    for j in range(d.segments):
+        spec = d.servo(j, 0)
+        w.bus.servos[spec.id].command_move(tendon.finger_servo_angle_deg(d, spec, math.radians(theta_deg)), ms, 0.0)
+
+
 def test_continuum_plant_matches_the_model() -> None:
     w = World(WorldConfig(rig="continuum"))
     d = w.design
@@ -50,10 +58,7 @@ def test_objects_stop_fingers_at_contact(kind: str) -> None:
     w = World(WorldConfig(rig="gripper", obj=kind))
     cmap = w.plant.contact_map
     assert cmap is not None and all(t is not None and t > 0 for t in cmap.contact_theta)
-    d = w.design
-    for j in range(3):
-        spec = d.servo(j, 0)
-        w.bus.servos[spec.id].command_move(tendon.finger_servo_angle_deg(d, spec, math.radians(80)), 1000, 0.0)
+    close_fingers(w, 80, 1000)
     settle(w, 2.0)
     for j in range(3):
         st = w.plant.segs[j]
@@ -99,10 +104,7 @@ def test_imperfections_are_seeded_and_scatter() -> None:
 
 def test_payload_holds_then_slips_when_torque_goes() -> None:
     w = World(WorldConfig(rig="gripper", obj="sphere", payload_g=150))
-    d = w.design
-    for j in range(3):
-        spec = d.servo(j, 0)
-        w.bus.servos[spec.id].command_move(tendon.finger_servo_angle_deg(d, spec, math.radians(60)), 500, 0.0)
+    close_fingers(w, 60, 500)
     settle(w, 1.0)
     assert w.payload is not None and w.payload.held
     for s in w.servo_list:
@@ -113,9 +115,6 @@ def test_payload_holds_then_slips_when_torque_goes() -> None:
 
 def test_heavy_payload_slips() -> None:
     w = World(WorldConfig(rig="gripper", obj="sphere", payload_g=5000))
-    d = w.design
-    for j in range(3):
-        spec = d.servo(j, 0)
-        w.bus.servos[spec.id].command_move(tendon.finger_servo_angle_deg(d, spec, math.radians(60)), 500, 0.0)
+    close_fingers(w, 60, 500)
     settle(w, 1.0)
     assert w.payload is not None and not w.payload.held

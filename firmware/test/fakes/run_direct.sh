@@ -7,7 +7,7 @@ FW="$(cd "$HERE/../.." && pwd)"
 OUT="${TMPDIR:-/tmp}/miura_direct"
 mkdir -p "$OUT"
 LIB="$FW/lib"
-SRCS=$(ls "$LIB"/miura_core/src/*.cpp "$LIB"/miura_ctl/src/*.cpp "$LIB"/miura_ctl/src/{servo,motion,grasp,safety,settings}/*.cpp)
+SRCS=$(ls "$LIB"/miura_core/src/*.cpp "$LIB"/miura_ctl/src/*.cpp "$LIB"/miura_ctl/src/{servo,motion,grasp,safety,settings,proto,can}/*.cpp)
 FLAGS="-std=c++17 -Wall -Wextra -Werror -fno-exceptions -g -O1 -fsanitize=address,undefined -fno-sanitize-recover=all"
 INC="-I$LIB/miura_core/src -I$LIB/miura_hal/src -I$LIB/miura_ctl/src"
 dirs=("$@")

@@ -60,6 +60,21 @@ struct ProtoRig {
         const size_t n = miura::proto_handle_line(proto, line.data(), line.size(), reply, sizeof reply, clock.now_ms());
         return std::string(reply, n);
     }
+
+    // The state a refused request must not touch (every configuration field, every segment
+    // target), as text to compare, read straight from the controller.
+    std::string snapshot() {
+        const miura::Config& c = ctl.config();
+        std::string s;
+        for (uint8_t f = 0; f < PROTO_CONFIG_COUNT; ++f)
+            for (uint8_t k = 0; k < (miura::proto_config_fields[f].servo ? MIURA_MAX_SERVO : 1); ++k)
+                s += std::to_string(miura::proto_config_read(c, f, k)) + ",";
+        miura::Status st;
+        ctl.status(&st);
+        for (uint8_t i = 0; i < st.nseg; ++i)
+            s += std::to_string(st.seg[i].target[0]) + "," + std::to_string(st.seg[i].target[1]) + ";";
+        return s;
+    }
 };
 
 }  // namespace testrig

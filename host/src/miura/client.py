@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from typing import Any, Callable, Iterable
 
 from miura.constants import PROTO_MAJOR
+from miura.protocol.generated import PROTO_ID_MAX as ID_MAX
 from miura.transport.base import Transport
 
 Event = dict[str, Any]
@@ -24,7 +25,6 @@ EventCallback = Callable[[Event], None]
 IDEMPOTENT = frozenset(
     {"hello", "ik", "fk", "status", "heartbeat", "stop", "disable", "config_get", "watchdog", "telemetry"}
 )
-ID_MAX = 2**31 - 1
 
 
 class ClientError(Exception):

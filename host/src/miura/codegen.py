@@ -174,17 +174,22 @@ def main(argv: list[str] | None = None) -> int:
     if args.stdout:
         sys.stdout.write(text)
         return 0
-    if args.check:
+    return write_or_check(out, text, args.check, "codegen", "python -m miura.codegen", context=1, limit=60)
+
+
+def write_or_check(out: Path, text: str, check: bool, tool: str, command: str, *, context: int, limit: int) -> int:
+    """Write a generated file, or with ``check`` exit 1 (and show a diff) if the one on disk differs."""
+    if check:
         current = out.read_text(encoding="utf-8") if out.exists() else ""
         if current == text:
             return 0
-        diff = difflib.unified_diff(current.splitlines(), text.splitlines(), str(out), "generated", lineterm="", n=1)
-        sys.stderr.write("\n".join(list(diff)[:60]) + "\n")
-        sys.stderr.write(f"codegen: {out} is stale; run `python -m miura.codegen`\n")
+        diff = difflib.unified_diff(current.splitlines(), text.splitlines(), str(out), "generated", lineterm="", n=context)
+        sys.stderr.write("\n".join(list(diff)[:limit]) + "\n")
+        sys.stderr.write(f"{tool}: {out} is stale; run `{command}`\n")
         return 1
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(text, encoding="utf-8")
-    sys.stderr.write(f"codegen: wrote {out}\n")
+    sys.stderr.write(f"{tool}: wrote {out}\n")
     return 0
 
 

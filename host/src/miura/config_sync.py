@@ -66,19 +66,32 @@ def _same(field: str, want: Any, got: Any) -> bool:
     return bool(got == want) and type(got) is type(want)
 
 
-def config_mismatches(want: dict[str, Any], got: dict[str, Any]) -> list[tuple[str, Any, Any]]:
-    """(field, wanted, held) for every design field that config_get reply `got` does not hold."""
-    out: list[tuple[str, Any, Any]] = []
-    for k, v in want.items():
-        if k != "servos" and not _same(k, v, got.get(k)):
-            out.append((k, v, got.get(k)))
+def _held_servos(got: dict[str, Any]) -> list[Any]:
     held = got.get("servos")
-    held_list = held if isinstance(held, list) else []
+    return held if isinstance(held, list) else []
+
+
+def _differences(want: dict[str, Any], got: dict[str, Any]) -> tuple[dict[str, Any], list[tuple[int, dict[str, Any]]]]:
+    """The top-level fields, and per servo index the servo fields, of `want` that `got` does not hold."""
+    top = {k: v for k, v in want.items() if k != "servos" and not _same(k, v, got.get(k))}
+    held_list = _held_servos(got)
+    servos: list[tuple[int, dict[str, Any]]] = []
     for i, sv in enumerate(want.get("servos", [])):
         have = held_list[i] if i < len(held_list) and isinstance(held_list[i], dict) else {}
-        for k, v in sv.items():
-            if not _same(k, v, have.get(k)):
-                out.append((f"servos[{i}].{k}", v, have.get(k)))
+        diff = {k: v for k, v in sv.items() if not _same(k, v, have.get(k))}
+        if diff:
+            servos.append((i, diff))
+    return top, servos
+
+
+def config_mismatches(want: dict[str, Any], got: dict[str, Any]) -> list[tuple[str, Any, Any]]:
+    """(field, wanted, held) for every design field that config_get reply `got` does not hold."""
+    top, servos = _differences(want, got)
+    out: list[tuple[str, Any, Any]] = [(k, v, got.get(k)) for k, v in top.items()]
+    held_list = _held_servos(got)
+    for i, diff in servos:
+        have = held_list[i] if i < len(held_list) and isinstance(held_list[i], dict) else {}
+        out.extend((f"servos[{i}].{k}", v, have.get(k)) for k, v in diff.items())
     return out
 
 
@@ -110,17 +123,9 @@ def push_design(client: Client, design: Design) -> dict[str, Any]:
     that swap ids go through a free id)."""
     want = design_to_config(design)
     before = client.request("config_get")
-    pending: list[dict[str, Any]] = []
-    top = {k: v for k, v in want.items() if k != "servos" and not _same(k, v, before.get(k))}
-    if top:
-        pending.append(top)
-    held = before.get("servos")
-    held_list = held if isinstance(held, list) else []
-    for i, sv in enumerate(want["servos"]):
-        have = held_list[i] if i < len(held_list) and isinstance(held_list[i], dict) else {}
-        diff = {k: v for k, v in sv.items() if not _same(k, v, have.get(k))}
-        if diff:
-            pending.append({"servo": i, **diff})
+    top, servos = _differences(want, before)
+    pending: list[dict[str, Any]] = ([top] if top else []) + [{"servo": i, **diff} for i, diff in servos]
+    held_list = _held_servos(before)
     last: ControllerError | None = None
     parked: set[int] = set()
     while pending:

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import math
 
+from miura.protocol import generated as _protocol_generated
+
 # Reachability at the folding limits is decided with this tolerance, on both sides, so that the
 # float64 host and the fixed-point firmware never disagree about a target on the boundary
 # (model.md section 4). A folding angle within it outside the range is clamped onto the limit.
@@ -27,8 +29,9 @@ THETA_MAX_LIMIT_TEXT: str = f"bending range Theta_max exceeds {THETA_MAX_LIMIT_D
 # an LSB never fail it, so a design exact in decimal is never refused for its rounding.
 RECTANGLE_TOL_Q16: int = 3
 
-# Integer major version of the command protocol, reported by `hello`.
-PROTO_MAJOR: int = 1
+# Integer major version of the command protocol, reported by `hello`: protocol/commands.toml is
+# its one source (through the generated module), re-exported here for the model's codegen.
+PROTO_MAJOR: int = _protocol_generated.PROTO_MAJOR
 
 # Protocol argument ranges (protocol-core.md, "Units"): values outside are bad_arg, values
 # inside that the design cannot reach are unreachable.

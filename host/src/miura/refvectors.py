@@ -44,7 +44,6 @@ same inputs as the generator.
 from __future__ import annotations
 
 import argparse
-import difflib
 import json
 import math
 import sys
@@ -55,6 +54,8 @@ import numpy as np
 import numpy.typing as npt
 from tqdm import tqdm
 
+from miura.codegen import repo_root as repo_root  # the tests and tools reach it as refvectors.repo_root
+from miura.codegen import write_or_check
 from miura.constants import BOUNDARY_TOL_DEG
 from miura.model.design import Design, DesignError, load_design
 from miura.model.kinematics import IkStatus, beta_status, fk, ik_array, ik_solve
@@ -212,11 +213,6 @@ def _cross_check(design: Design, lines: list[str]) -> None:
         raise AssertionError(f"reference vectors fail their own FK(IK) check: {err} mm > {limit} mm")
 
 
-def repo_root() -> Path:
-    """The work tree this package lives in (host/src/miura/refvectors.py -> the root)."""
-    return Path(__file__).resolve().parents[3]
-
-
 def firmware_sample(design: Design | None = None) -> str:
     """The text of FIRMWARE_SAMPLE_REL: the sample's CSV inside a C++ raw string literal."""
     design = design or load_design()
@@ -238,18 +234,8 @@ def firmware_sample(design: Design | None = None) -> str:
 
 def _firmware_sample_main(check: bool) -> int:
     out = repo_root() / FIRMWARE_SAMPLE_REL
-    text = firmware_sample()
-    if check:
-        current = out.read_text(encoding="utf-8") if out.exists() else ""
-        if current == text:
-            return 0
-        diff = difflib.unified_diff(current.splitlines(), text.splitlines(), str(out), "generated", lineterm="", n=0)
-        sys.stderr.write("\n".join(list(diff)[:20]) + "\n")
-        sys.stderr.write(f"refvectors: {out} is stale; run `python -m miura.refvectors --firmware-sample`\n")
-        return 1
-    out.write_text(text, encoding="utf-8")
-    sys.stderr.write(f"refvectors: wrote {out}\n")
-    return 0
+    cmd = "python -m miura.refvectors --firmware-sample"
+    return write_or_check(out, firmware_sample(), check, "refvectors", cmd, context=0, limit=20)
 
 
 def main(argv: list[str] | None = None) -> int:

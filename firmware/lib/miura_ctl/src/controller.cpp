@@ -91,10 +91,10 @@ Err Controller::apply_config(const Config& c, bool initial) {
     design_ = d;
     rig_ = rig;
     period_us_ = 1000000u / cfg_.loop_hz;
+    const ServoBusConfig bc{cfg_.bus_baud, cfg_.bus_echo, cfg_.reply_timeout_us, cfg_.retries};
     if (!same) {
         if (cfg_.bus == BusKind::scs) ft_ = FeetechProtocol(feetech_format_scs());
         else ft_ = FeetechProtocol(feetech_format_sts());
-        ServoBusConfig bc{cfg_.bus_baud, cfg_.bus_echo, cfg_.reply_timeout_us, cfg_.retries};
         bus_.servo_bus_begin(io_, protocol(), bc);
         uint8_t ids[MIURA_MAX_SERVO];
         for (uint8_t i = 0; i < cfg_.nservo; ++i) ids[i] = cfg_.servo[i].id;
@@ -108,7 +108,6 @@ Err Controller::apply_config(const Config& c, bool initial) {
         grasp_.grasp_abort();
     } else {
         // Tunables only: the bus keeps running; timeouts and retries take effect now.
-        ServoBusConfig bc{cfg_.bus_baud, cfg_.bus_echo, cfg_.reply_timeout_us, cfg_.retries};
         if (!bus_.busy()) bus_.servo_bus_begin(io_, protocol(), bc);
     }
     next_step_us_ = clock_ != nullptr ? clock_->now_us() : 0;
@@ -256,13 +255,7 @@ void Controller::trip(FaultReason r, uint8_t servo_id) {
     e.servo_id = servo_id;
     e.seg = -1;
     events_->emit(e);
-    if (was_grasp) {
-        Event g{};
-        g.kind = EventKind::grasp_phase;
-        g.phase = GraspPhase::none;
-        g.seg = -1;
-        events_->emit(g);
-    }
+    if (was_grasp) emit_phase(GraspPhase::none);
 }
 
 void Controller::hold_all() {
@@ -271,7 +264,8 @@ void Controller::hold_all() {
 
 void Controller::update_estimates() {
     qang_t q[MIURA_MAX_SERVO];
-    bool all_online[MIURA_MAX_SEG] = {true, true, true};
+    bool all_online[MIURA_MAX_SEG];
+    for (bool& b : all_online) b = true;  // whatever MIURA_MAX_SEG is
     for (uint8_t i = 0; i < cfg_.nservo; ++i) {
         const ServoFeedback& f = sched_.feedback(i);
         q[i] = f.q;
@@ -325,9 +319,7 @@ void Controller::loop_step(uint32_t now_ms) {
     // Contact flags per segment: any of its servos in the contact condition, or (in a grasp)
     // the finger having met the object.
     for (uint8_t j = 0; j < cfg_.nseg; ++j) {
-        bool c = grasp_.contact(j);
-        for (uint8_t i = 0; i < cfg_.nservo; ++i)
-            if (cfg_.servo[i].seg == j && srv_[i].cond) c = true;
+        const bool c = grasp_.contact(j) || seg_cond(j);
         if (c != seg_[j].contact) {
             seg_[j].contact = c;
             emit_simple(EventKind::contact, static_cast<int8_t>(j), c, 0);
@@ -338,10 +330,7 @@ void Controller::loop_step(uint32_t now_ms) {
 void Controller::grasp_step(uint32_t now_ms) {
     GraspFinger io[MIURA_MAX_SEG] = {};
     for (uint8_t j = 0; j < cfg_.nseg; ++j) {
-        bool cond = false;
-        for (uint8_t i = 0; i < cfg_.nservo; ++i)
-            if (cfg_.servo[i].seg == j && srv_[i].cond) cond = true;
-        io[j].contact = cond;
+        io[j].contact = seg_cond(j);
         io[j].done = traj_[j].traj_done();
         io[j].theta_est = seg_[j].est_ok ? segmap_theta(design_, seg_[j].est[0], seg_[j].est[1])
                                          : segmap_theta(design_, traj_[j].setpoint(0), traj_[j].setpoint(1));
@@ -359,13 +348,7 @@ void Controller::grasp_step(uint32_t now_ms) {
         else
             traj_[j].traj_hold();
     }
-    if (changed) {
-        Event e{};
-        e.kind = EventKind::grasp_phase;
-        e.phase = grasp_.phase();
-        e.seg = -1;
-        events_->emit(e);
-    }
+    if (changed) emit_phase(grasp_.phase());
     if (r == GraspResult::stalled) {
         for (uint8_t i = 0; i < cfg_.nservo; ++i)
             if (cfg_.servo[i].seg == stalled) {
@@ -374,6 +357,20 @@ void Controller::grasp_step(uint32_t now_ms) {
                 break;
             }
     }
+}
+
+bool Controller::seg_cond(uint8_t seg) const {
+    for (uint8_t i = 0; i < cfg_.nservo; ++i)
+        if (cfg_.servo[i].seg == seg && srv_[i].cond) return true;
+    return false;
+}
+
+void Controller::emit_phase(GraspPhase ph) {
+    Event e{};
+    e.kind = EventKind::grasp_phase;
+    e.phase = ph;
+    e.seg = -1;
+    events_->emit(e);
 }
 
 void Controller::emit_simple(EventKind k, int8_t seg, bool flag, int32_t value) {
@@ -433,11 +430,7 @@ Err Controller::stop() {
 // A client watching phase events must see the cycle end, whoever ended it.
 void Controller::abort_grasp() {
     grasp_.grasp_abort();
-    Event g{};
-    g.kind = EventKind::grasp_phase;
-    g.phase = GraspPhase::none;
-    g.seg = -1;
-    events_->emit(g);
+    emit_phase(GraspPhase::none);
 }
 
 Err Controller::clear() {

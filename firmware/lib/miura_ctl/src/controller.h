@@ -91,6 +91,9 @@ private:
     void loop_step(uint32_t now_ms);
     void grasp_step(uint32_t now_ms);
     void update_estimates();
+    // Any servo of segment seg in the contact condition.
+    bool seg_cond(uint8_t seg) const;
+    void emit_phase(GraspPhase ph);
     void emit_simple(EventKind k, int8_t seg, bool flag, int32_t value);
     void grasp_limits(GraspLimits* lim) const;
 

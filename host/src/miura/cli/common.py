@@ -29,7 +29,8 @@ def add_json_flag(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", default=argparse.SUPPRESS, help="print one JSON object")
 
 
-def _real(text: str) -> float:
+def finite_number(text: str) -> float:
+    """Any finite number."""
     try:
         value = float(text)
     except ValueError:
@@ -41,7 +42,7 @@ def _real(text: str) -> float:
 
 def length_mm(text: str) -> float:
     """A length within the protocol's +-LENGTH_LIMIT_MM."""
-    value = _real(text)
+    value = finite_number(text)
     if abs(value) > LENGTH_LIMIT_MM:
         raise argparse.ArgumentTypeError(f"{value!r} mm is beyond +-{LENGTH_LIMIT_MM} mm")
     return value
@@ -49,7 +50,7 @@ def length_mm(text: str) -> float:
 
 def beta_deg(text: str) -> float:
     """A folding angle in degrees within the protocol's BETA_ARG_RANGE_DEG."""
-    value = _real(text)
+    value = finite_number(text)
     lo, hi = BETA_ARG_RANGE_DEG
     if not lo <= value <= hi:
         raise argparse.ArgumentTypeError(f"{value!r} deg is outside [{lo}, {hi}] deg")
@@ -58,7 +59,7 @@ def beta_deg(text: str) -> float:
 
 def angle_deg(text: str) -> float:
     """Any finite angle in degrees (for example a bend Theta)."""
-    return _real(text)
+    return finite_number(text)
 
 
 def design_from_args(args: argparse.Namespace) -> Design:

@@ -3,25 +3,14 @@
 from __future__ import annotations
 
 import argparse
-import math
 from typing import Any
 
-from miura.cli.common import EXIT_OK, UsageError, add_json_flag, design_from_args, emit, wants_json
+from miura.cli.common import EXIT_OK, UsageError, add_json_flag, design_from_args, emit, finite_number, wants_json
 from miura.cli.workspace_cmd import check_plot_path, positive_int, positive_mm
 from miura.workspace.engine import want_progress
 from miura.workspace.grid import GridError
 from miura.workspace.sensitivity import sweep
 from miura.workspace.variants import PARAMS, UNITS
-
-
-def _value(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not math.isfinite(v):
-        raise argparse.ArgumentTypeError(f"not finite: {text!r}")
-    return v
 
 
 def _sensitivity(args: argparse.Namespace) -> int:
@@ -82,7 +71,7 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
         "bR: base circumradius. Lengths in mm.",
     )
     p.add_argument("--param", choices=PARAMS, required=True, help="the parameter to vary")
-    p.add_argument("--values", type=_value, nargs="+", default=None, help="values to try (default: a sweep around the design's own)")
+    p.add_argument("--values", type=finite_number, nargs="+", default=None, help="values to try (default: a sweep around the design's own)")
     p.add_argument("--samples", type=positive_int, default=4_000_000, help="Monte Carlo samples per value (default 4M)")
     p.add_argument("--grid", type=positive_mm, default=0.5, metavar="MM", help="cell size in mm (default 0.5)")
     p.add_argument("--plot", metavar="F.png", default=None, help="write a PNG figure")

@@ -32,6 +32,20 @@ def finger_azimuths(design: Design) -> tuple[float, ...]:
 
 
 @overload
+def finger_rho(design: Design, x: float) -> float: ...
+
+
+@overload
+def finger_rho(design: Design, x: FloatArray) -> FloatArray: ...
+
+
+def finger_rho(design: Design, x: float | FloatArray) -> float | FloatArray:
+    """rho = bR - x: a finger's planar lateral tip coordinate x as distance from the gripper's axis
+    in its radial plane (negative once the tip has crossed the axis); the plane's other coordinate is y."""
+    return design.base_radius - x
+
+
+@overload
 def finger_tip_in_gripper(design: Design, j: int, x: float, y: float) -> tuple[float, float, float]: ...
 
 
@@ -46,7 +60,7 @@ def finger_tip_in_gripper(
 ) -> tuple[float, float, float] | tuple[FloatArray, FloatArray, FloatArray]:
     """Tip of finger j in the gripper frame from its planar tip (x, y): ((bR - x) cos psi, (bR - x) sin psi, y)."""
     psi = finger_azimuth(design, j)
-    radial = design.base_radius - x
+    radial = finger_rho(design, x)
     return radial * math.cos(psi), radial * math.sin(psi), y  # type: ignore[return-value]
 
 

@@ -78,6 +78,9 @@ class Plant:
             [self._drives[sp.id] for sp in self.design.servos if sp.seg == seg] for seg in range(self.design.segments)
         ]
         self._seg_keys: list[tuple[float, ...] | None] = [None] * self.design.segments
+        # Servo angle at a finger's contact bend, per (servo, contact Theta): constant for a
+        # design, and `constraint` runs twice per servo on every step.
+        self._contact_q: dict[tuple[int, float], float] = {}
         self.contact_map: ContactMap | None = None
         if self.obj is not None and self.design.kind == "gripper":
             self.contact_map = ContactMap(self.design, self.obj)
@@ -103,7 +106,10 @@ class Plant:
         theta_c = self.contact_map.contact_theta[d.spec.seg]
         if theta_c is None:
             return None
-        q_eff = tendon.finger_servo_angle_deg(self.design, d.spec, theta_c)
+        key = (sid, theta_c)
+        q_eff = self._contact_q.get(key)
+        if q_eff is None:
+            q_eff = self._contact_q[key] = tendon.finger_servo_angle_deg(self.design, d.spec, theta_c)
         return self._shaft_for_effective(d, q_eff), float(d.spec.sign)
 
     def step(self, now: float) -> None:
@@ -155,15 +161,14 @@ class Plant:
 
     def _update_finger(self, seg: int, st: SegmentState) -> None:
         d = self._drives[self.design.servo(seg, 0).id]
-        lo, hi = gripper.bend_range(self.design)
         q_eff = self._effective(d, d.pulley)
         try:
             theta = tendon.finger_theta_from_servo_deg(self.design, d.spec, q_eff)
         except TendonError:
-            # Past the bend range the tube sits at its fold limit and the tendon goes slack.
-            per = self.design.pulley_radius / self.design.r_d
-            raw = d.spec.sign * math.radians(q_eff - d.spec.zero_deg) * per
-            theta = min(max(raw, lo if self.design.routing == "antagonistic" else 0.0), hi)
+            # Past the bend range the tube sits at its fold limit (lo is 0 for a single tendon,
+            # which then goes slack): the end of the range the servo has turned towards.
+            lo, hi = gripper.bend_range(self.design)
+            theta = hi if d.spec.sign * (q_eff - d.spec.zero_deg) > 0 else lo
         st.theta = theta
         st.beta = gripper.finger_bend_pose(self.design, theta)
         fk = kinematics.fk(self.design, st.beta[0], st.beta[1])

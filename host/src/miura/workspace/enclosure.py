@@ -40,7 +40,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from miura.model.design import Design
-from miura.model.gripper import bend_range, finger_bend_pose
+from miura.model.gripper import bend_range, finger_bend_pose, finger_rho
 from miura.model.kinematics import Unreachable, fk
 from miura.model.tendon import TendonError
 
@@ -82,7 +82,7 @@ def backbone(design: Design, beta1: F64, beta2: F64) -> tuple[F64, F64]:
     for k in range(1, m + 1):
         sub = design if k == m else design.replace(m=k, servos=())
         tip = fk(sub, beta1, beta2)
-        rho[k] = design.base_radius - tip.x
+        rho[k] = finger_rho(design, tip.x)
         z[k] = tip.y
     return rho, z
 

@@ -52,6 +52,10 @@ class Grid:
         """Area (2-D) or volume (3-D) of one cell, mm^2 or mm^3."""
         return float(self.cell**self.ndim)
 
+    def span(self, axis: int) -> tuple[float, float]:
+        """Low and high edge of the grid along coordinate ``axis`` (0 = x, 1 = y, 2 = z)."""
+        return self.lo[axis], self.lo[axis] + self.shape[self.ndim - 1 - axis] * self.cell
+
     def centres(self, axis: int) -> F64:
         """Cell-centre coordinates along coordinate ``axis`` (0 = x, 1 = y, 2 = z)."""
         n = self.shape[self.ndim - 1 - axis]

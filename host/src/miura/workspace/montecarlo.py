@@ -18,10 +18,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from miura.model.design import Design
-from miura.model.gripper import finger_azimuths, finger_tip_in_gripper
+from miura.model.gripper import finger_azimuths, finger_rho, finger_tip_in_gripper
 from miura.model.kinematics import fk_xy_into
 from miura.workspace.boundary import OutlineFigures, outline_figures
-from miura.workspace.engine import CHUNK, Pool, checkpoints, default_threads, progress_bar, spawn_generators
+from miura.workspace.engine import CHUNK, Pool, Worker, checkpoints, default_threads, progress_bar, spawn_generators
 from miura.workspace.grid import Grid, Measure, boundary_mask, grid_around, measure
 from miura.workspace.kernels import GripperWorker, PlanarWorker, SpatialWorker
 
@@ -114,6 +114,12 @@ def _check(samples: int, cell: float) -> None:
         raise ValueError(f"--grid must be a positive cell size in mm, got {cell}")
 
 
+def _pool(make: Callable[[np.random.Generator], Worker], seed: int | None, threads: int | None, chunk: int) -> tuple[Pool, int]:
+    """One worker per thread (``threads`` or the default), each on its own spawned generator."""
+    k = threads or default_threads()
+    return Pool([make(g) for g in spawn_generators(seed, k)], chunk), k
+
+
 def planar(
     design: Design,
     samples: int = 10_000_000,
@@ -129,8 +135,7 @@ def planar(
     _check(samples, cell)
     ref = outline_figures(design)
     grid = grid_around((ref.x_min, ref.y_min), (ref.x_max, ref.y_max), cell)
-    k = threads or default_threads()
-    pool = Pool([PlanarWorker(design, grid, g, chunk) for g in spawn_generators(seed, k)], chunk)
+    pool, k = _pool(lambda g: PlanarWorker(design, grid, g, chunk), seed, threads, chunk)
     steps, occ, secs = _drive(pool, samples, convergence, progress, "planar", lambda o: measure(o, grid))
     return Run("planar", grid, occ, steps, ref.area, ref, k, secs)
 
@@ -164,8 +169,7 @@ def spatial(
     ref = outline_figures(design)
     r = max(abs(ref.x_min), abs(ref.x_max))
     grid = grid_around((-r, -r, ref.y_min), (r, r, ref.y_max), cell)
-    k = threads or default_threads()
-    pool = Pool([SpatialWorker(design, grid, g, chunk) for g in spawn_generators(seed, k)], chunk)
+    pool, k = _pool(lambda g: SpatialWorker(design, grid, g, chunk), seed, threads, chunk)
     steps, occ, secs = _drive(pool, samples, convergence, progress, "spatial", lambda o: measure(o, grid))
     return Run("spatial", grid, occ, steps, ref.pappus_volume, ref, k, secs)
 
@@ -189,13 +193,10 @@ def gripper(
     """
     _check(samples, cell)
     ref = outline_figures(design)
-    br = design.base_radius
-    grid = grid_around((br - ref.x_max, ref.y_min), (br - ref.x_min, ref.y_max), cell)
+    grid = grid_around((finger_rho(design, ref.x_max), ref.y_min), (finger_rho(design, ref.x_min), ref.y_max), cell)
     radial = [(math.cos(p), math.sin(p)) for p in finger_azimuths(design)]
     nf = len(radial)
-    k = threads or default_threads()
-    workers = [GripperWorker(design, grid, g, chunk, radial) for g in spawn_generators(seed, k)]
-    pool = Pool(workers, chunk)
+    pool, k = _pool(lambda g: GripperWorker(design, grid, g, chunk, radial), seed, threads, chunk)
 
     def total(o: Occ) -> Measure:
         parts = [measure(o[j * grid.size : (j + 1) * grid.size], grid) for j in range(nf)]

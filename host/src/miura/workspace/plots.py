@@ -19,7 +19,8 @@ from numpy.typing import NDArray
 from miura.model.design import Design
 from miura.workspace.boundary import outline
 from miura.workspace.enclosure import Enclosure
-from miura.workspace.montecarlo import Run, gripper_tips, sample_tips
+from miura.workspace.grid import Grid
+from miura.workspace.montecarlo import Occ, Run, gripper_tips, sample_tips
 from miura.workspace.sensitivity import Sweep
 from miura.workspace.variants import LABELS
 
@@ -47,10 +48,9 @@ def _convergence(fig: Figure, spec: Any, run: Run, unit: str, ref_label: str) ->
     low.legend(fontsize=8)
 
 
-def _occupancy_image(ax: Axes, run: Run) -> None:
-    g = run.grid
-    img = run.occ.reshape(g.shape)
-    extent = (g.lo[0], g.lo[0] + g.shape[1] * g.cell, g.lo[1], g.lo[1] + g.shape[0] * g.cell)
+def _occupancy_image(ax: Axes, img: Occ, g: Grid, axes: tuple[int, int] = (0, 1)) -> None:
+    """Occupied cells of the 2-D image ``img`` over the grid's coordinates ``axes`` (horizontal, vertical)."""
+    extent = (*g.span(axes[0]), *g.span(axes[1]))
     ax.imshow(img, origin="lower", extent=extent, cmap="Blues", vmin=0, vmax=1.5, interpolation="nearest")
 
 
@@ -60,7 +60,7 @@ def planar_figure(design: Design, run: Run, path: str | Path) -> None:
     fig = Figure(figsize=(11 if conv else 6, 5.5))
     grid = fig.add_gridspec(2, 2 if conv else 1)
     ax = fig.add_subplot(grid[:, 0])
-    _occupancy_image(ax, run)
+    _occupancy_image(ax, run.occ.reshape(run.grid.shape), run.grid)
     x, y = outline(design)
     ax.plot(np.append(x, x[0]), np.append(y, y[0]), "k-", lw=0.8, label="image of the box edges")
     ax.plot([0.0], [0.0], "r^", label="base")
@@ -94,8 +94,7 @@ def spatial_figure(design: Design, run: Run, path: str | Path) -> None:
     occ = run.occ.reshape(g.shape)
     # The section through the axis at phi = 0: voxels of the middle Y layer.
     mid = g.shape[1] // 2
-    extent = (g.lo[0], g.lo[0] + g.shape[2] * g.cell, g.lo[2], g.lo[2] + g.shape[0] * g.cell)
-    ax.imshow(occ[:, mid, :], origin="lower", extent=extent, cmap="Blues", vmin=0, vmax=1.5, interpolation="nearest")
+    _occupancy_image(ax, occ[:, mid, :], g, (0, 2))
     ox, oy = outline(design)
     ax.plot(np.append(ox, ox[0]), np.append(oy, oy[0]), "k-", lw=0.8, label="planar outline")
     ax.set_aspect("equal")
@@ -141,9 +140,7 @@ def gripper_figure(design: Design, run: Run, spheres: list[Enclosure], path: str
     ax3.legend(fontsize=8, markerscale=6)
     ax = fig.add_subplot(grid[:, 1])
     g = run.grid
-    img = run.occ[: g.size].reshape(g.shape)
-    extent = (g.lo[0], g.lo[0] + g.shape[1] * g.cell, g.lo[1], g.lo[1] + g.shape[0] * g.cell)
-    ax.imshow(img, origin="lower", extent=extent, cmap="Blues", vmin=0, vmax=1.5, interpolation="nearest")
+    _occupancy_image(ax, run.occ[: g.size].reshape(g.shape), g)
     ax.axvline(0.0, color="k", lw=0.6, ls=":", label="gripper axis")
     styles = ("crimson", "darkorange", "purple", "teal")
     for e, colour in zip(spheres, styles):

@@ -14,6 +14,15 @@ static_assert(PROTO_ENUM_GRASP_ACTION_COUNT == static_cast<int>(GraspAction::rel
 // The kinematics accepted the target; the servo configuration refused it.
 static const char kServoRange[] MIURA_ROM = "target needs a servo angle outside its range";
 
+// The common reply of a planned motion: `unreachable` for a refused target, the controller's
+// other refusals as they are, else the planned duration.
+static ProtoErr motion_reply(Err e, int32_t planned, RomStr unreachable, ProtoOut& out) {
+    if (e == Err::unreachable) return out.fail(ProtoErr::unreachable, unreachable);
+    if (e != Err::ok) return proto_from_err(e, out);
+    out.put_int("ms", planned);
+    return ProtoErr::ok;
+}
+
 static ProtoErr cmd_enable(ProtoCtx& ctx, const ProtoArgs&, ProtoOut& out) {
     return proto_from_err(ctx.ctl->enable(), out);
 }
@@ -42,10 +51,7 @@ static ProtoErr cmd_move(ProtoCtx& ctx, const ProtoArgs& a, ProtoOut& out) {
     const Err e = ctx.ctl->move_xy(static_cast<uint8_t>(a.get(A::seg)), a.get(A::x), a.get(A::y),
                                    a.get(A::ms, -1), &planned, &why);
     if (e == Err::unreachable && why != IkStatus::ok) return proto_unreachable(out, why, MIURA_STR("unreachable"));
-    if (e == Err::unreachable) return out.fail(ProtoErr::unreachable, RomStr{kServoRange});
-    if (e != Err::ok) return proto_from_err(e, out);
-    out.put_int("ms", planned);
-    return ProtoErr::ok;
+    return motion_reply(e, planned, RomStr{kServoRange}, out);
 }
 PROTO_DECL_COMMAND(move, cmd_move)
 
@@ -57,10 +63,7 @@ static ProtoErr cmd_beta(ProtoCtx& ctx, const ProtoArgs& a, ProtoOut& out) {
     if (st != IkStatus::ok) return proto_unreachable(out, st, MIURA_STR("outside the folding range"));
     int32_t planned = 0;
     const Err e = ctx.ctl->move_beta(static_cast<uint8_t>(a.get(A::seg)), b1, b2, a.get(A::ms, -1), &planned);
-    if (e == Err::unreachable) return out.fail(ProtoErr::unreachable, RomStr{kServoRange});
-    if (e != Err::ok) return proto_from_err(e, out);
-    out.put_int("ms", planned);
-    return ProtoErr::ok;
+    return motion_reply(e, planned, RomStr{kServoRange}, out);
 }
 PROTO_DECL_COMMAND(beta, cmd_beta)
 
@@ -69,11 +72,8 @@ static ProtoErr cmd_bend(ProtoCtx& ctx, const ProtoArgs& a, ProtoOut& out) {
     if (!proto_seg_ok(ctx, a.get(A::seg), out)) return ProtoErr::bad_arg;
     int32_t planned = 0;
     const Err e = ctx.ctl->bend(static_cast<uint8_t>(a.get(A::seg)), a.get(A::theta), a.get(A::ms, -1), &planned);
-    if (e == Err::unreachable) return out.fail(ProtoErr::unreachable, MIURA_STR("theta outside the finger's bending range or its servo's range"));
     if (e == Err::bad_arg && out.msg.len == 0) return out.fail(ProtoErr::bad_arg, MIURA_STR("bend needs a one-servo finger"));
-    if (e != Err::ok) return proto_from_err(e, out);
-    out.put_int("ms", planned);
-    return ProtoErr::ok;
+    return motion_reply(e, planned, MIURA_STR("theta outside the finger's bending range or its servo's range"), out);
 }
 PROTO_DECL_COMMAND(bend, cmd_bend)
 

@@ -205,9 +205,9 @@ void ProtoJsonOut::put_str(const char* k, const char* v) {
     quoted(v != nullptr ? v : "");
 }
 
-void ProtoJsonOut::list_begin(const char* k, uint8_t) {
+void ProtoJsonOut::nest_open(const char* k, char c) {
     key(k);
-    ch('[');
+    ch(c);
     if (depth_ + 1 < static_cast<int>(sizeof first_)) {
         first_[++depth_] = true;
     } else {
@@ -215,24 +215,14 @@ void ProtoJsonOut::list_begin(const char* k, uint8_t) {
     }
 }
 
-void ProtoJsonOut::item_begin() {
-    key(nullptr);
-    ch('{');
-    if (depth_ + 1 < static_cast<int>(sizeof first_)) {
-        first_[++depth_] = true;
-    } else {
-        overflow_ = true;
-    }
-}
-
-void ProtoJsonOut::item_end() {
-    ch('}');
+void ProtoJsonOut::nest_close(char c) {
+    ch(c);
     if (depth_ > 0) --depth_;
 }
 
-void ProtoJsonOut::list_end() {
-    ch(']');
-    if (depth_ > 0) --depth_;
-}
+void ProtoJsonOut::list_begin(const char* k, uint8_t) { nest_open(k, '['); }
+void ProtoJsonOut::item_begin() { nest_open(nullptr, '{'); }
+void ProtoJsonOut::item_end() { nest_close('}'); }
+void ProtoJsonOut::list_end() { nest_close(']'); }
 
 }  // namespace miura

@@ -42,6 +42,8 @@ private:
     void raw(const char* s);
     void ch(char c);
     void key(const char* k);  // separator, then "k": (k null inside a list)
+    void nest_open(const char* k, char c);  // key, bracket, one nesting level deeper
+    void nest_close(char c);
     void quoted(const char* s);
     void quoted(RomStr s);
     void quoted_from(const char* s, bool rom);  // rom: s is a MIURA_ROM address
