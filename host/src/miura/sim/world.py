@@ -61,7 +61,7 @@ class World:
         self.obj: SimObject | None = None
         if cfg.obj and self.design.kind == "gripper":
             self.obj = make_object(cfg.obj)
-        self.payload = Payload(cfg.payload_g) if cfg.payload_g else None
+        self.payload = Payload.calibrated(self.design, cfg.payload_g) if cfg.payload_g else None
         self.plant = Plant(self.design, self.bus.servos, cfg.imperfections, self.obj, self.payload)
         self.now = 0.0
 
