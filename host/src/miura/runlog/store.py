@@ -1,8 +1,12 @@
 """The run log proper: one SQLite file of runs, their samples and their resumes.
 
-Every write is its own transaction, committed before the call returns: a sample added is on disk
-(WAL, synchronous=FULL) before the trial makes its next motion, so a kill at any instant loses at
-most the sample in flight. Two processes may write one file at once (WAL plus a busy timeout).
+Every write is its own transaction, committed before the call returns: a sample added is in the
+operating system's hands before the trial makes its next motion, so killing the process (even
+kill -9) at any instant loses at most the sample in flight. The default is WAL with
+synchronous=NORMAL, which a power cut or an OS crash may cost the last few commits;
+``power_safe=True`` (synchronous=FULL, an fsync per commit) survives those too, at about a tenth
+of the rate (230 against 3,100 commits/s on the development machine; tools/bench/trial_log).
+Two processes may write one file at once (WAL plus a busy timeout).
 """
 
 from __future__ import annotations
@@ -19,7 +23,7 @@ from pathlib import Path
 from typing import Any
 
 import miura
-from miura.runlog.schema import VERSION, migrate, refuse_newer
+from miura.runlog.schema import migrate, refuse_newer
 
 STATUSES = ("running", "done", "aborted")
 BUSY_TIMEOUT_MS = 30_000
@@ -86,15 +90,15 @@ _RUN_COLUMNS = ("id, kind, params, status, started_at, ended_at, host_version, h
 class RunLog:
     """An open run log. Use as a context manager, or call close()."""
 
-    def __init__(self, path: str | Path, *, migrate_to: int = VERSION) -> None:
+    def __init__(self, path: str | Path, *, power_safe: bool = False) -> None:
         self.path = str(path)
         self._conn = sqlite3.connect(self.path, timeout=BUSY_TIMEOUT_MS / 1000.0, isolation_level=None)
         try:
             self._conn.execute(f"PRAGMA busy_timeout = {BUSY_TIMEOUT_MS}")
             refuse_newer(self._conn, self.path)  # before anything could change the file
             self._conn.execute("PRAGMA journal_mode = WAL")
-            migrate(self._conn, self.path, migrate_to)
-            self._conn.execute("PRAGMA synchronous = FULL")
+            migrate(self._conn, self.path)
+            self._conn.execute("PRAGMA synchronous = " + ("FULL" if power_safe else "NORMAL"))
             self._conn.execute("PRAGMA foreign_keys = ON")
         except BaseException:
             self._conn.close()
