@@ -14,6 +14,7 @@ internals (fault injection, the true tip), is skipped with the reason.
 
 from __future__ import annotations
 
+import datetime as dt
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
@@ -37,6 +38,8 @@ Opener = Callable[..., Session]
 def pytest_addoption(parser: pytest.Parser) -> None:
     parser.addoption("--target", default="sil", help="sil (default) | qemu | serial:URL | can:INTERFACE:CHANNEL")
     parser.addoption("--rig", default=None, help="rig file of the connected hardware (hil_tests/rigs/*.toml)")
+    parser.addoption("--artifacts", default=None,
+                     help="folder for the trials' run database and figures (default build/hil-artifacts/<UTC time>/)")
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
@@ -67,9 +70,28 @@ def hardware_rig(request: pytest.FixtureRequest, target: str) -> Rig | None:
 
 
 @pytest.fixture(scope="session")
-def artifacts() -> Path:
-    ARTIFACTS.mkdir(parents=True, exist_ok=True)
-    return ARTIFACTS
+def artifacts(request: pytest.FixtureRequest) -> Path:
+    """A folder of this session's own: never one that an earlier session wrote."""
+    given = request.config.getoption("--artifacts")
+    if given:
+        folder = Path(str(given))
+        folder.mkdir(parents=True, exist_ok=True)
+        return folder
+    stamp = dt.datetime.now(dt.timezone.utc).strftime("%Y%m%dT%H%M%SZ")
+    for k in range(1000):
+        folder = ARTIFACTS / (stamp if k == 0 else f"{stamp}-{k}")
+        try:
+            folder.mkdir(parents=True)
+            return folder
+        except FileExistsError:
+            continue
+    raise RuntimeError(f"no free artifacts folder under {ARTIFACTS}")
+
+
+@pytest.fixture(scope="session")
+def run_db(artifacts: Path) -> Path:
+    """The session's run log (miura log list --db PATH)."""
+    return artifacts / "runs.sqlite"
 
 
 @pytest.fixture

@@ -14,9 +14,13 @@ from miura.client import Client
 from miura.model.design import KINDS, Design, load_design
 from miura.sim.lockstep import LockstepSim
 from miura.sim.world import World
+from miura.trials.link import Link
+from miura.trials.session import Setup
 
 RIG_DIR = Path(__file__).parent / "rigs"
-_KEYS = {"name", "kind", "design", "servo", "measures_tip", "fault_injection", "objects", "move_tol_mm"}
+TIPS = ("sim", "prompt", "status", "none")
+JUDGES = ("sim", "prompt", "none")
+_KEYS = {"name", "kind", "design", "servo", "measures_tip", "fault_injection", "objects", "move_tol_mm", "tip", "judge"}
 
 
 @dataclass(frozen=True)
@@ -29,6 +33,8 @@ class Rig:
     fault_injection: bool
     objects: tuple[str, ...]
     move_tol_mm: float
+    tip: str  # the trials' tip source: sim | prompt | status | cmd:PROGRAM | none
+    judge: str  # who judges held/slipped: sim | prompt | cmd:PROGRAM | none
     path: Path = field(compare=False)
 
     def load_design(self) -> Design:
@@ -43,8 +49,15 @@ def load_rig(path: Path) -> Rig:
     missing = _KEYS - set(doc)
     if unknown or missing:
         raise ValueError(f"{path}: unknown keys {sorted(unknown)}, missing keys {sorted(missing)}")
+    tip, judge = str(doc["tip"]), str(doc["judge"])
+    if tip not in TIPS and not (tip.startswith("cmd:") and tip[4:].strip()):
+        raise ValueError(f"{path}: tip = {tip!r}; expected one of {', '.join(TIPS)} or cmd:PROGRAM")
+    if judge not in JUDGES and not (judge.startswith("cmd:") and judge[4:].strip()):
+        raise ValueError(f"{path}: judge = {judge!r}; expected one of {', '.join(JUDGES)} or cmd:PROGRAM")
+    if "sim" in (tip, judge) and not doc["measures_tip"]:
+        raise ValueError(f"{path}: tip/judge 'sim' needs the simulator (measures_tip = true)")
     return Rig(doc["name"], doc["kind"], doc["design"], doc["servo"], bool(doc["measures_tip"]),
-               bool(doc["fault_injection"]), tuple(doc["objects"]), float(doc["move_tol_mm"]), path)
+               bool(doc["fault_injection"]), tuple(doc["objects"]), float(doc["move_tol_mm"]), tip, judge, path)
 
 
 @dataclass
@@ -63,6 +76,17 @@ class Session:
     @property
     def simulated(self) -> bool:
         return self.sim is not None
+
+    def trial_setup(self, db: Path, seed: int = 0, need: str = "tip") -> Setup:
+        """A trial on this session's link, with the rig's tip source or judge (`need`); skips
+        when the rig has none."""
+        source = self.rig.tip if need == "tip" else self.rig.judge
+        if source == "none":
+            pytest.skip(f"{self.rig.name} has no {need} source (rig file: {need} = \"none\")")
+        link = Link(self.client, f"sim:{self.rig.kind}" if self.sim is not None else self.rig.name, self.sim)
+        return Setup(db=db, url=link.url, seed=seed, tip=source if need == "tip" else None,
+                     judge=source if need == "judge" else None, link=link,
+                     rig_text=self.rig.path.read_text(encoding="utf-8"))
 
     def wait(self, seconds: float) -> None:
         self.client.t.wait(seconds)

@@ -1,43 +1,33 @@
-"""The paper's load test in simulation: a container from 115.8 g in 50 g steps, each grasped and
-held for 10 s; the simulated grip must hold the paper's range and let a clearly heavier one slip.
-Results go to build/hil-artifacts/load.csv."""
+"""The paper's load ladder through the trial library: the container from 115.8 g to 365.8 g in
+50 g steps, 10 lifts a step, each held 10 s, judged by the rig's judge (the calibrated payload
+model on a simulated rig). The simulated gripper must reproduce the prototype: every lift held up
+to 265.8 g, about 85 % at 315.8 g, none at 365.8 g (docs/payload-calibration.md)."""
 
 from __future__ import annotations
 
-import csv
 from pathlib import Path
 from typing import Any
 
+from miura.runlog import RunLog
+from miura.trials import session
+from miura.trials.kind import kind
+
 from rig import Session
-
-MASSES_G = [115.8 + 50.0 * k for k in range(6)]  # 115.8 .. 365.8 g, as on the prototype
-TOO_HEAVY_G = 800.0
-HOLD_S = 10.0
+from trial_args import params_for
 
 
-def lift(open_rig: Any, mass_g: float) -> tuple[bool, float]:
-    s: Session = open_rig("gripper", obj="sphere", payload_g=mass_g)
-    payload = s.world.payload
-    assert payload is not None
-    s.client.enable()
-    s.client.grasp("close")
-    s.client.wait_idle(timeout=30.0, poll=0.05)
-    t_end = s.client.t.now() + HOLD_S
-    while s.client.t.now() < t_end:
-        s.wait(0.5)
-        s.client.heartbeat()
-    return payload.held, payload.capacity_g(s.world.plant)
-
-
-def test_load_steps(open_rig: Any, artifacts: Path) -> None:
-    rows = []
-    for m in [*MASSES_G, TOO_HEAVY_G]:
-        held, cap = lift(open_rig, m)
-        rows.append((m, held, cap))
-    with (artifacts / "load.csv").open("w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(["mass_g", "held_10s", "grip_capacity_g"])
-        for m, held, cap in rows:
-            w.writerow([f"{m:.1f}", int(held), f"{cap:.1f}"])
-    assert all(held for m, held, _ in rows if m <= MASSES_G[-1]), rows
-    assert not rows[-1][1], f"{TOO_HEAVY_G} g should slip: {rows[-1]}"
+def test_load_ladder(open_rig: Any, run_db: Path, artifacts: Path) -> None:
+    s: Session = open_rig("gripper", obj="prism")
+    setup = s.trial_setup(run_db, seed=1, need="judge")
+    params = params_for("load", s.design)  # the defaults are the paper's ladder
+    assert params["masses_g"] == [115.8, 165.8, 215.8, 265.8, 315.8, 365.8] and params["reps"] == 10
+    result = session.start("load", params, setup)
+    assert result.outcome.status == "done", result.text
+    out = result.summary
+    with RunLog(run_db) as log:
+        kind("load").plot(params, log.samples(out["run"]), artifacts / f"load-{out['run']}.png")
+    rate = {lv["mass_g"]: lv["held"] / lv["reps"] for lv in out["levels"]}
+    assert all(rate[m] == 1.0 for m in (115.8, 165.8, 215.8, 265.8)), out["levels"]
+    assert 0.6 <= rate[315.8] < 1.0, out["levels"]  # about 85 %: 10 lifts of a binomial, seed 1 gives 7
+    assert rate[365.8] == 0.0, out["levels"]
+    assert (out["max_always_held_g"], out["failure_g"]) == (265.8, 365.8)

@@ -7,7 +7,8 @@
 ``announce(run_id)`` is called once the run row exists and before the first motion (the CLI
 prints ``run: N`` there). The design is ``setup.design_path`` if given, else the packaged one of
 the simulated rig (``sim:RIG``), else the packaged one of the kind's rig; a resume uses the design
-stored in the run row.
+stored in the run row. ``setup.link`` hands over a link that is already open (hil_tests do, with
+their rig's simulation behind it); it is left open.
 """
 
 from __future__ import annotations
@@ -40,6 +41,7 @@ class Setup:
     rig_text: str | None = None
     progress: bool = False
     timeout: float = 1.0
+    link: Link | None = None  # an open link to use (and leave open) instead of opening `url`
     announce: Callable[[int], None] = field(default=lambda _run: None)
     say: Callable[[str], None] = field(default=lambda _msg: None)
 
@@ -98,14 +100,16 @@ def start(kind_name: str, params: dict[str, Any], setup: Setup) -> Result:
     trial = kind(kind_name)
     design, text = design_for(trial, setup)
     with RunLog(setup.db) as runlog:
-        link = open_link(setup.url, design, seed=setup.seed, obj=_sim_object(params, setup.url), timeout=setup.timeout)
+        link = setup.link or open_link(setup.url, design, seed=setup.seed, obj=_sim_object(params, setup.url),
+                                       timeout=setup.timeout)
         try:
             ctx = _context(trial, params, design, setup, link, setup.tip, setup.judge)
             run_id = begin(runlog, trial, params, ctx, design_text=text, rig_text=setup.rig_text, note=setup.note)
             setup.announce(run_id)
             outcome = execute(runlog, run_id, trial, ctx, 0, progress=setup.progress)
         finally:
-            link.close()
+            if setup.link is None:
+                link.close()
         return _finish(runlog, trial, run_id, outcome)
 
 
@@ -115,8 +119,8 @@ def resume(run_id: int, setup: Setup) -> Result:
         run = runlog.run(run_id)
         trial = kind(run.kind)
         design = design_from_text(run.design_text) if run.design_text else design_for(trial, setup)[0]
-        link = open_link(setup.url, design, seed=run.seed or 0, obj=_sim_object(run.params, setup.url),
-                         timeout=setup.timeout)
+        link = setup.link or open_link(setup.url, design, seed=run.seed or 0, obj=_sim_object(run.params, setup.url),
+                                       timeout=setup.timeout)
         try:
             source = setup.tip if trial.uses_tip else setup.judge
             if source is None and run.tip_source is not None and not (run.tip_source == "sim" and not link.simulated):
@@ -127,5 +131,6 @@ def resume(run_id: int, setup: Setup) -> Result:
             setup.announce(run_id)
             outcome = execute(runlog, run_id, trial, ctx, start_index, progress=setup.progress)
         finally:
-            link.close()
+            if setup.link is None:
+                link.close()
         return _finish(runlog, trial, run_id, outcome)
