@@ -4,7 +4,8 @@ Subcommands are discovered, not listed: every module ``miura/cli/*_cmd.py`` that
 ``register(subparsers) -> None`` is imported, and its ``register`` adds its parsers, each of which
 sets ``func=handler`` with ``handler(args) -> int`` (the exit code). So a new command is one new
 file and no edit here. Global options (before the subcommand): --design FILE, --json, --port URL,
---can INTERFACE:CHANNEL, -v.
+--can INTERFACE:CHANNEL, --record FILE.mcap (the link's traffic), -v/-vv (stdlib logging on
+stderr: info, then debug with every line on the link).
 
 Exit codes: 0 success; 2 invalid input or an unreachable target (argparse's usage errors are 2
 as well), with the message on stderr; a command may return others (1 for a failed check).
@@ -14,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import logging
 import pkgutil
 import sys
 from collections.abc import Sequence
@@ -45,7 +47,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--json", action="store_true", default=False, help="machine-readable output: one JSON object")
     parser.add_argument("--port", metavar="URL", help="controller link: serial device, socket://HOST:PORT, or sim")
     parser.add_argument("--can", metavar="INTERFACE:CHANNEL", help="controller over CAN, for example socketcan:can0")
-    parser.add_argument("-v", "--verbose", action="count", default=0, help="more log output (repeatable)")
+    parser.add_argument("--record", metavar="FILE.mcap", help="record the controller link's traffic as MCAP")
+    parser.add_argument("-v", "--verbose", action="count", default=0,
+                        help="log output: -v info, -vv debug with every line on the link (default warnings)")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name in command_modules():
         try:
@@ -59,9 +63,17 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def setup_logging(verbose: int) -> None:
+    """Diagnostics on stderr through stdlib logging: warnings, -v info, -vv debug."""
+    level = logging.WARNING if verbose <= 0 else logging.INFO if verbose == 1 else logging.DEBUG
+    logging.basicConfig(level=level, format="miura: %(levelname)s: %(name)s: %(message)s", stream=sys.stderr,
+                        force=True)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    setup_logging(args.verbose)
     if not callable(getattr(args, "func", None)):
         parser.error(f"command {args.command!r} needs a subcommand (see miura {args.command} --help)")
     try:

@@ -23,6 +23,7 @@ from miura.cli.common import (EXIT_INVALID, UsageError, add_json_flag, angle_deg
                               length_mm)
 from miura.client import Client, ClientError, ControllerError
 from miura.config_sync import ConfigSyncError, push_design
+from miura.traffic import attach
 from miura.transport import TransportError, open_transport
 
 EXIT_REFUSED = 1
@@ -38,6 +39,8 @@ def connect(args: argparse.Namespace) -> Client:
         raise UsageError("this command talks to a controller: give --port URL (or 'sim') or --can INTERFACE:CHANNEL")
     spec = port if port else f"can:{can}"
     client = Client(open_transport(spec), timeout=getattr(args, "timeout", 1.0))
+    if getattr(args, "record", None):
+        attach(client.t, args.record)  # closes with the transport
     try:
         client.connect()
     except BaseException:

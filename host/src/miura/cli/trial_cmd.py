@@ -57,7 +57,8 @@ def _setup(args: argparse.Namespace) -> session.Setup:
     return session.Setup(db=Path(args.db), url=link_url(args), design_path=Path(design) if design else None,
                          seed=args.seed, tip=getattr(args, "tip", None), judge=getattr(args, "judge", None),
                          note=args.note, progress=not quiet and sys.stderr.isatty(), announce=announce,
-                         say=say)
+                         say=say, record=Path(args.record) if getattr(args, "record", None) else None, recording=not args.no_record,
+                         telemetry_ms=args.telemetry_ms)
 
 
 def _report(args: argparse.Namespace, result: session.Result) -> int:
@@ -97,10 +98,25 @@ def _resume(args: argparse.Namespace) -> int:
     return _guard(args, lambda: session.resume(args.run, _setup(args)))
 
 
+def _telemetry_ms(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if not 0 <= value <= 60_000:
+        raise argparse.ArgumentTypeError("--telemetry-ms must be 0..60000")
+    return value
+
+
 def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--db", default=DEFAULT_DB, metavar="FILE", help=f"run log (default {DEFAULT_DB})")
     p.add_argument("--seed", type=int, default=0, help="seed of the simulated rig's imperfections (default 0)")
     p.add_argument("--note", default=None, help="operator note kept with the run")
+    p.add_argument("--record", metavar="FILE.mcap", default=argparse.SUPPRESS,
+                   help="record the link's traffic here (default beside the database: DB-runN.mcap)")
+    p.add_argument("--no-record", action="store_true", help="no MCAP recording")
+    p.add_argument("--telemetry-ms", type=_telemetry_ms, default=100,
+                   help="period of the controller's status stream in the recording (default 100 ms; 0 = none)")
     add_json_flag(p)
 
 

@@ -16,7 +16,8 @@ Public API (stable; extend, do not rename)::
         log.runs()             # newest first
         log.finish(run_id, "done" | "aborted")
         log.reopen(run_id, link=..., hello=...)   # resume: back to 'running', returns the next index
-        log.resumes(run_id)
+        log.resumes(run_id)    # [Resume(at, from_index, link, hello, pid, record_path)]
+        log.set_record_path(run_id, "runs-run1.mcap")   # the run's (or its latest resume's) MCAP
 
 ``target``, ``measured`` and ``status`` are JSON objects whose keys belong to the trial kind
 (miura.trials); sample indices are unique per run (a duplicate raises RunLogError).

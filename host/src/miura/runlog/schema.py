@@ -54,6 +54,10 @@ MIGRATIONS: tuple[str, ...] = (
     );
     ALTER TABLE runs ADD COLUMN record_path TEXT;
     """,
+    # 3: each resume's own MCAP recording.
+    """
+    ALTER TABLE resumes ADD COLUMN record_path TEXT;
+    """,
 )
 
 VERSION = len(MIGRATIONS)

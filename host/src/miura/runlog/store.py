@@ -72,6 +72,7 @@ class Resume:
     link: str | None
     hello: dict[str, Any] | None
     pid: int | None
+    record_path: str | None = None
 
 
 def _dump(value: Any) -> str | None:
@@ -180,9 +181,20 @@ class RunLog:
             return nxt
 
     def resumes(self, run_id: int) -> list[Resume]:
-        rows = self._conn.execute("SELECT at, from_idx, link, hello, pid FROM resumes WHERE run_id = ? ORDER BY id",
-                                  (run_id,)).fetchall()
-        return [Resume(r[0], r[1], r[2], _load(r[3]), r[4]) for r in rows]
+        rows = self._conn.execute("SELECT at, from_idx, link, hello, pid, record_path FROM resumes WHERE run_id = ? "
+                                  "ORDER BY id", (run_id,)).fetchall()
+        return [Resume(r[0], r[1], r[2], _load(r[3]), r[4], r[5]) for r in rows]
+
+    def set_record_path(self, run_id: int, path: str) -> None:
+        """Where the run's traffic is recorded: the run row when it has none yet, else its latest
+        resume (each resume records to its own file)."""
+        with self._write() as c:
+            if c.execute("UPDATE runs SET record_path = ? WHERE id = ? AND record_path IS NULL",
+                         (path, run_id)).rowcount == 1:
+                return
+            if c.execute("UPDATE resumes SET record_path = ? WHERE id = (SELECT MAX(id) FROM resumes WHERE run_id = ?)",
+                         (path, run_id)).rowcount != 1:
+                raise RunLogError(f"{self.path}: run {run_id} already has a recording and no resume")
 
     # -- samples -------------------------------------------------------------------------------
     def add_sample(self, run_id: int, index: int, target: dict[str, Any], measured: dict[str, Any], *,

@@ -8,11 +8,18 @@ that a client waiting for a motion to finish waits in simulated time there.
 
 from __future__ import annotations
 
+import logging
 import time
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from types import TracebackType
 
 MAX_LINE = 4096  # longest reply or event line accepted; the protocol's limit is 1280
+log = logging.getLogger("miura.link")
+
+#: An observer of every line: tap(direction, line) with direction "tx" (sent) or "rx" (received),
+#: and tap("close", "") once when the transport closes.
+Tap = Callable[[str, str], None]
 
 
 class TransportError(OSError):
@@ -30,6 +37,7 @@ class Transport(ABC):
         self._closed = False
         self.lines_sent = 0
         self.lines_received = 0
+        self.taps: list[Tap] = []  # e.g. miura.traffic.Recorder.tap: sees every line both ways
 
     # -- backend hooks ---------------------------------------------------------------------------
     @abstractmethod
@@ -64,6 +72,7 @@ class Transport(ABC):
             raise ValueError("a line must not contain a newline")
         self._write(line.encode("utf-8") + b"\n")
         self.lines_sent += 1
+        self._observe("tx", line)
 
     def send_raw(self, data: bytes) -> None:
         """Bytes exactly as given (tests of the controller's framing)."""
@@ -97,7 +106,15 @@ class Transport(ABC):
             del self._buf[: i + 1]
             if raw.strip():
                 self.lines_received += 1
-                return raw.decode("utf-8", errors="replace")
+                line = raw.decode("utf-8", errors="replace")
+                self._observe("rx", line)
+                return line
+
+    def _observe(self, direction: str, line: str) -> None:
+        if log.isEnabledFor(logging.DEBUG):
+            log.debug("%s %s", ">" if direction == "tx" else "<", line)
+        for tap in self.taps:
+            tap(direction, line)
 
     def drain(self) -> None:
         """Drop anything already received (after a reconnect or a garbled exchange)."""
@@ -109,6 +126,8 @@ class Transport(ABC):
         if not self._closed:
             self._closed = True
             self._close()
+            for tap in self.taps:
+                tap("close", "")
 
     def __enter__(self) -> Transport:
         return self

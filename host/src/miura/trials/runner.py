@@ -66,13 +66,13 @@ def execute(runlog: RunLog, run_id: int, trial: TrialKind, ctx: TrialContext, st
             t0 = time.time()
             res = trial.sample(ctx, index)
             runlog.add_sample(run_id, index, res.target, res.measured, status=res.status, t_start=t0, t_end=time.time())
-            log.debug("run %d sample %d: %s", run_id, index, res.measured)
+            log.info("run %d sample %d: %s", run_id, index, res.measured)
             bar.update(1)
         trial.end(ctx)
     except ABORTS as exc:
         reason = "interrupted" if isinstance(exc, KeyboardInterrupt) else f"{type(exc).__name__}: {exc}"
         runlog.finish(run_id, "aborted")
-        log.warning("run %d aborted: %s", run_id, reason)
+        log.info("run %d aborted: %s", run_id, reason)
         return Outcome(run_id, "aborted", reason)
     finally:
         bar.close()

@@ -19,9 +19,11 @@ from decimal import Decimal
 from pathlib import Path
 from typing import Any, Callable
 
+from miura.client import ClientError
 from miura.model.design import Design, default_design_text, design_from_dict
 from miura.runlog import RunLog
 from miura.sim.objects import KINDS as SIM_OBJECTS
+from miura.traffic.recorder import Recorder
 from miura.trials.judges import make_judge
 from miura.trials.kind import TrialContext, TrialKind, kind
 from miura.trials.link import Link, open_link, sim_rig
@@ -42,6 +44,9 @@ class Setup:
     progress: bool = False
     timeout: float = 1.0
     link: Link | None = None  # an open link to use (and leave open) instead of opening `url`
+    record: Path | None = None  # MCAP file; None: beside the database (<db stem>-run<N>[-resume<K>].mcap)
+    recording: bool = True  # False: no MCAP at all
+    telemetry_ms: int = 100  # the controller's status stream into the recording (0: none)
     announce: Callable[[int], None] = field(default=lambda _run: None)
     say: Callable[[str], None] = field(default=lambda _msg: None)
 
@@ -96,6 +101,38 @@ def _finish(runlog: RunLog, trial: TrialKind, run_id: int, outcome: Outcome) -> 
     return Result(outcome, summary, text)
 
 
+def _record(runlog: RunLog, run_id: int, link: Link, setup: Setup, resumes: int) -> Recorder | None:
+    """Start recording the link's traffic for this run (or resume), and the status stream."""
+    if not setup.recording:
+        return None
+    if setup.record is not None:
+        path = setup.record
+    else:
+        tail = f"-resume{resumes}" if resumes else ""
+        path = setup.db.with_name(f"{setup.db.stem}-run{run_id}{tail}.mcap")
+    rec = Recorder(path)
+    if link.client.hello_info is not None:
+        rec.write("/link/reply", link.client.hello_info.raw)  # the handshake came before the recording
+    link.client.t.taps.append(rec.tap)
+    runlog.set_record_path(run_id, str(path))
+    if setup.telemetry_ms > 0:
+        link.client.request("telemetry", ms=setup.telemetry_ms)
+    return rec
+
+
+def _stop_recording(link: Link, rec: Recorder | None, setup: Setup) -> None:
+    if rec is None:
+        return
+    try:
+        if setup.telemetry_ms > 0:
+            link.client.request("telemetry", ms=0)
+    except (ClientError, OSError):
+        pass  # the link is gone: the recording shows how it ended
+    if rec.tap in link.client.t.taps:
+        link.client.t.taps.remove(rec.tap)
+    rec.close()
+
+
 def start(kind_name: str, params: dict[str, Any], setup: Setup) -> Result:
     trial = kind(kind_name)
     design, text = design_for(trial, setup)
@@ -106,7 +143,11 @@ def start(kind_name: str, params: dict[str, Any], setup: Setup) -> Result:
             ctx = _context(trial, params, design, setup, link, setup.tip, setup.judge)
             run_id = begin(runlog, trial, params, ctx, design_text=text, rig_text=setup.rig_text, note=setup.note)
             setup.announce(run_id)
-            outcome = execute(runlog, run_id, trial, ctx, 0, progress=setup.progress)
+            rec = _record(runlog, run_id, link, setup, 0)
+            try:
+                outcome = execute(runlog, run_id, trial, ctx, 0, progress=setup.progress)
+            finally:
+                _stop_recording(link, rec, setup)
         finally:
             if setup.link is None:
                 link.close()
@@ -129,7 +170,11 @@ def resume(run_id: int, setup: Setup) -> Result:
             ctx = _context(trial, run.params, design, setup, link, source, source)
             start_index = reopen(runlog, run_id, ctx)
             setup.announce(run_id)
-            outcome = execute(runlog, run_id, trial, ctx, start_index, progress=setup.progress)
+            rec = _record(runlog, run_id, link, setup, len(runlog.resumes(run_id)))
+            try:
+                outcome = execute(runlog, run_id, trial, ctx, start_index, progress=setup.progress)
+            finally:
+                _stop_recording(link, rec, setup)
         finally:
             if setup.link is None:
                 link.close()
