@@ -198,3 +198,42 @@ def test_resume_of_a_live_run_is_refused(tmp_path: Path, capsys: pytest.CaptureF
         log._conn.execute("UPDATE runs SET pid = ? WHERE id = ?", (os.getppid(), rid))
     assert cli.main(["--port", "sim:continuum", "trial", "resume", str(rid), "--db", str(db)]) == 2
     assert "still running" in capsys.readouterr().err
+
+
+def test_lost_link_and_failed_measurement_abort_and_resume_elsewhere(tmp_path: Path) -> None:
+    from miura.model.design import load_design
+    from miura.trials.kind import TrialContext, kind
+    from miura.trials.link import open_link
+    from miura.trials.runner import begin, execute
+    from miura.trials.tips import SimTip
+
+    class Unplugged(SimTip):
+        """Measures, then pulls the cable after sample 2."""
+
+        def measure(self, req: TipRequest) -> tuple[float, float]:
+            tip = super().measure(req)
+            if req.index == 2 and req.sim is not None:
+                link.client.t.close()
+            return tip
+
+    design = load_design(None, kind="continuum")
+    params = _params(runs=6)
+    link = open_link("sim:continuum", design, seed=1)
+    ctx = TrialContext(link, design, params, seed=1, tip=Unplugged())
+    db = tmp_path / "u.sqlite"
+    with RunLog(db) as log:
+        rid = begin(log, kind("repeatability"), params, ctx, design_text=None)
+        out = execute(log, rid, kind("repeatability"), ctx)
+        assert out.status == "aborted" and "TransportError" in (out.reason or "")
+        assert [s.index for s in log.samples(rid)] == [0, 1, 2]
+    # A measurement program that fails also aborts, keeping what was taken.
+    prog = tmp_path / "flaky.sh"
+    prog.write_text("#!/bin/sh\n[ \"$MIURA_TIP_INDEX\" = 4 ] && exit 3\necho 51 86\n")
+    prog.chmod(prog.stat().st_mode | stat.S_IXUSR)
+    res = session.resume(rid, session.Setup(db=db, url="sim:continuum", tip=f"cmd:{prog}"))
+    assert res.outcome.status == "aborted" and "exited with 3" in (res.outcome.reason or "")
+    res = session.resume(rid, session.Setup(db=db, url="sim:continuum:zp"))  # the run's own source again: sim
+    assert res.outcome.status == "done" and res.summary["samples"] == 6
+    with RunLog(db) as log:
+        assert [(r.from_index, r.link) for r in log.resumes(rid)] == [(3, "sim:continuum"), (4, "sim:continuum:zp")]
+        assert [s.measured["x_mm"] for s in log.samples(rid)][3] == 51.0

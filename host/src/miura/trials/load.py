@@ -72,7 +72,8 @@ class Load(TrialKind):
         level, rep = divmod(index, int(p["reps"]))
         mass = float(p["masses_g"][level])
         if rep == 0:
-            ctx.say(f"load level {level + 1}/{len(p['masses_g'])}: {mass:.1f} g")
+            step = "" if level == 0 else f": add {mass - float(p['masses_g'][level - 1]):.1f} g"
+            ctx.say(f"load level {level + 1}/{len(p['masses_g'])}, {mass:.1f} g in all{step}")
         r = grasp_rep(ctx, index, mass, str(p["object"]), float(p["hold_s"]))
         return SampleResult({"mass_g": mass, "rep": rep, "level": level},
                             {"mass_g": mass, "held": r.held, "all_contact": r.all_contact}, r.status)

@@ -74,6 +74,9 @@ def execute(runlog: RunLog, run_id: int, trial: TrialKind, ctx: TrialContext, st
         runlog.finish(run_id, "aborted")
         log.info("run %d aborted: %s", run_id, reason)
         return Outcome(run_id, "aborted", reason)
+    except BaseException:
+        runlog.finish(run_id, "aborted")  # a bug, not the operator or the link: keep the samples, then fail
+        raise
     finally:
         bar.close()
     runlog.finish(run_id, "done")
@@ -83,7 +86,7 @@ def execute(runlog: RunLog, run_id: int, trial: TrialKind, ctx: TrialContext, st
 def summarize(run: Run, samples: list[Sample]) -> dict[str, Any]:
     """The run's statistics recomputed from its samples (what a trial prints and `log show` shows)."""
     return {"run": run.id, "kind": run.kind, "status": run.status, "samples": len(samples),
-            **kind(run.kind).stats(run.params, samples)}
+            "source": run.tip_source, **kind(run.kind).stats(run.params, samples)}
 
 
 def _source(ctx: TrialContext) -> str | None:
