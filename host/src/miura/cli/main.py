@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import logging
 import pkgutil
 import sys
 from collections.abc import Sequence
@@ -23,6 +22,7 @@ from collections.abc import Sequence
 import miura
 import miura.cli
 from miura.cli.common import EXIT_INVALID, UsageError
+from miura.cli.diagnostics import setup_logging
 from miura.model.design import DesignError
 from miura.model.kinematics import Unreachable
 from miura.model.tendon import TendonError
@@ -61,13 +61,6 @@ def build_parser() -> argparse.ArgumentParser:
         if callable(register):
             register(subparsers)
     return parser
-
-
-def setup_logging(verbose: int) -> None:
-    """Diagnostics on stderr through stdlib logging: warnings, -v info, -vv debug."""
-    level = logging.WARNING if verbose <= 0 else logging.INFO if verbose == 1 else logging.DEBUG
-    logging.basicConfig(level=level, format="miura: %(levelname)s: %(name)s: %(message)s", stream=sys.stderr,
-                        force=True)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
