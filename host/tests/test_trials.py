@@ -80,9 +80,11 @@ def test_load_and_grasp_contract(tmp_path: Path) -> None:
 
 
 def test_line_trial(tmp_path: Path) -> None:
+    png = tmp_path / "line.png"
     out = as_json(miura("--port", "sim:continuum", "trial", "line", "--points", "3", "--db", str(tmp_path / "l.sqlite"),
-                        "--json"))
+                        "--json", "--plot", str(png)))
     assert out["points"] == 3 and len(out["error_mm"]) == 3 and out["max_error_mm"] < 3.0
+    assert png.read_bytes()[:4] == b"\x89PNG"
 
 
 def test_invalid_input_exits_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

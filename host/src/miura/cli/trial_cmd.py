@@ -21,7 +21,7 @@ from typing import Callable
 
 from miura.cli.common import UsageError, add_json_flag, wants_json
 from miura.client import ClientError
-from miura.runlog import RunLogError, SchemaTooNew
+from miura.runlog import RunLog, RunLogError, SchemaTooNew
 from miura.trials import session
 from miura.trials.kind import kinds
 from miura.transport import TransportError
@@ -54,18 +54,32 @@ def _setup(args: argparse.Namespace) -> session.Setup:
             sys.stderr.write(msg + "\n")
 
     design = getattr(args, "design", None)
+    try:
+        rig_text = Path(args.rig).read_text(encoding="utf-8") if args.rig else None
+    except OSError as exc:
+        raise UsageError(f"cannot read rig file {args.rig!r}: {exc.strerror or exc}") from None
     return session.Setup(db=Path(args.db), url=link_url(args), design_path=Path(design) if design else None,
                          seed=args.seed, tip=getattr(args, "tip", None), judge=getattr(args, "judge", None),
-                         note=args.note, progress=not quiet and sys.stderr.isatty(), announce=announce,
+                         note=args.note, rig_text=rig_text, progress=not quiet and sys.stderr.isatty(), announce=announce,
                          say=say, record=Path(args.record) if getattr(args, "record", None) else None, recording=not args.no_record,
                          telemetry_ms=args.telemetry_ms)
 
 
 def _report(args: argparse.Namespace, result: session.Result) -> int:
+    run_id = result.summary["run"]
     if wants_json(args):
         sys.stdout.write(json.dumps(result.summary) + "\n")
+        if result.outcome.status == "aborted":
+            sys.stderr.write(f"miura: run {run_id} aborted ({result.outcome.reason}); resume with: "
+                             f"miura --port URL trial resume {run_id} --db {args.db}\n")
     else:
         sys.stdout.write(result.text.rstrip("\n") + "\n")
+    if args.plot:
+        with RunLog(Path(args.db)) as log:
+            run = log.run(run_id)
+            kinds()[run.kind].plot(run.params, log.samples(run_id), Path(args.plot))
+        if not wants_json(args):
+            sys.stdout.write(f"plot: {args.plot}\n")
     return 0 if result.outcome.status == "done" else EXIT_ABORTED
 
 
@@ -112,6 +126,8 @@ def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--db", default=DEFAULT_DB, metavar="FILE", help=f"run log (default {DEFAULT_DB})")
     p.add_argument("--seed", type=int, default=0, help="seed of the simulated rig's imperfections (default 0)")
     p.add_argument("--note", default=None, help="operator note kept with the run")
+    p.add_argument("--rig", metavar="FILE", default=None, help="rig file describing the setup (kept with the run)")
+    p.add_argument("--plot", metavar="PNG", default=None, help="also write the trial's figure (as miura log plot)")
     p.add_argument("--record", metavar="FILE.mcap", default=argparse.SUPPRESS,
                    help="record the link's traffic here (default beside the database: DB-runN.mcap)")
     p.add_argument("--no-record", action="store_true", help="no MCAP recording")
