@@ -18,12 +18,11 @@ from pathlib import Path
 from typing import Any
 
 from miura.cli.common import UsageError, add_json_flag, emit
-from miura.runlog import RunLog, RunLogError, SchemaTooNew
+from miura.runlog import DEFAULT_PATH, RunLog, RunLogError, SchemaTooNew
 from miura.runlog import export as rexport
 from miura.trials.kind import kind
 from miura.trials.runner import summarize
 
-DEFAULT_DB = "miura-runs.sqlite"
 
 
 def _open(args: argparse.Namespace) -> RunLog:
@@ -150,7 +149,7 @@ def _traffic(args: argparse.Namespace) -> int:
 
 
 def _db(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--db", default=DEFAULT_DB, metavar="FILE", help=f"run log (default {DEFAULT_DB})")
+    p.add_argument("--db", default=DEFAULT_PATH, metavar="FILE", help=f"run log (default {DEFAULT_PATH})")
     add_json_flag(p)
 
 
@@ -169,7 +168,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
     q.add_argument("--csv", metavar="FILE", help="write CSV (columns: index, t_start, t_end, measured keys, "
                    "target_* keys, status; every cell after index a JSON value)")
     q.add_argument("--json", dest="json_out", metavar="FILE", help="write JSON {run, samples}")
-    q.add_argument("--db", default=DEFAULT_DB, metavar="FILE", help=f"run log (default {DEFAULT_DB})")
+    q.add_argument("--db", default=DEFAULT_PATH, metavar="FILE", help=f"run log (default {DEFAULT_PATH})")
     q.set_defaults(func=_export)
     q = sub.add_parser("plot", help="the trial's figure as PNG")
     q.add_argument("run", type=int)

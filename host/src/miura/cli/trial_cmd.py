@@ -21,14 +21,13 @@ from typing import Callable
 
 from miura.cli.common import UsageError, add_json_flag, wants_json
 from miura.client import ClientError
-from miura.runlog import RunLog, RunLogError, SchemaTooNew
+from miura.runlog import DEFAULT_PATH, RunLog, RunLogError, SchemaTooNew
 from miura.trials import session
 from miura.trials.kind import kinds
 from miura.transport import TransportError
 
 EXIT_ABORTED = 1
 EXIT_LINK = 3
-DEFAULT_DB = "miura-runs.sqlite"
 
 
 def link_url(args: argparse.Namespace) -> str:
@@ -123,7 +122,7 @@ def _telemetry_ms(text: str) -> int:
 
 
 def _common(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--db", default=DEFAULT_DB, metavar="FILE", help=f"run log (default {DEFAULT_DB})")
+    p.add_argument("--db", default=DEFAULT_PATH, metavar="FILE", help=f"run log (default {DEFAULT_PATH})")
     p.add_argument("--seed", type=int, default=0, help="seed of the simulated rig's imperfections (default 0)")
     p.add_argument("--note", default=None, help="operator note kept with the run")
     p.add_argument("--rig", metavar="FILE", default=None, help="rig file describing the setup (kept with the run)")

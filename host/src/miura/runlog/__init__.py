@@ -4,7 +4,7 @@ Public API (stable; extend, do not rename)::
 
     from miura.runlog import RunLog, SchemaTooNew, RunLogError
 
-    with RunLog("miura-runs.sqlite") as log:          # creates or migrates; refuses a newer schema
+    with RunLog(DEFAULT_PATH) as log:                  # "miura-runs.sqlite", the CLI's default          # creates or migrates; refuses a newer schema
         run_id = log.create_run("repeatability", {"runs": 30, ...}, link="sim:continuum",
                                 hello=hello_reply, design_text=toml_text, seed=1, tip_source="sim",
                                 note="first try", record_path="miura-runs-1.mcap")
@@ -29,6 +29,6 @@ version raises ``SchemaTooNew`` and is not touched. Export to CSV/JSON is in exp
 from __future__ import annotations
 
 from miura.runlog.schema import VERSION, SchemaTooNew
-from miura.runlog.store import Resume, Run, RunLog, RunLogError, Sample
+from miura.runlog.store import DEFAULT_PATH, Resume, Run, RunLog, RunLogError, Sample
 
-__all__ = ["VERSION", "Resume", "Run", "RunLog", "RunLogError", "Sample", "SchemaTooNew"]
+__all__ = ["DEFAULT_PATH", "VERSION", "Resume", "Run", "RunLog", "RunLogError", "Sample", "SchemaTooNew"]

@@ -26,6 +26,7 @@ import miura
 from miura.runlog.schema import migrate, refuse_newer
 
 STATUSES = ("running", "done", "aborted")
+DEFAULT_PATH = "miura-runs.sqlite"  # in the current directory
 BUSY_TIMEOUT_MS = 30_000
 
 
