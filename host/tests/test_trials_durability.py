@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import os
 import random
+import select
 import signal
 import sqlite3
 import subprocess
@@ -70,3 +71,53 @@ def test_sigkill_at_random_points_then_resume(tmp_path: Path, seed: int) -> None
         assert [r.from_index for r in log.resumes(run_id)] == [len(kept)]
         assert log.integrity() == "ok"
     assert result.summary["runs"] == RUNS
+
+
+def test_sigkill_of_a_real_time_trial_against_miura_sim(tmp_path: Path) -> None:
+    """The same on the wall clock: the native controller program (`miura sim`, real time, over a
+    pty), the trial in another process with the controller's own tip estimate."""
+    runs = 8
+    db = tmp_path / "rt.sqlite"
+    sim = subprocess.Popen([sys.executable, "-m", "miura", "sim", "--rig", "continuum", "--time", "real"],
+                           stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    try:
+        assert sim.stdout is not None
+        ready, _, _ = select.select([sim.stdout], [], [], 60)
+        first = sim.stdout.readline().strip() if ready else ""
+        assert first.startswith("port: "), first
+        port = first[len("port: "):]
+        child = subprocess.Popen([sys.executable, "-m", "miura", "--port", port, "trial", "repeatability", "--runs",
+                                  str(runs), "--ms", "150", "--settle-s", "0", "--tip", "status", "--db", str(db)],
+                                 stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+        try:
+            assert child.stdout is not None
+            line = child.stdout.readline()
+            assert line.startswith("run: "), line
+            run_id = int(line.split()[1])
+            deadline = time.monotonic() + 120
+            while _count(db, run_id) < 3 and time.monotonic() < deadline:
+                time.sleep(0.01)
+            time.sleep(random.Random(7).uniform(0.0, 0.3))  # somewhere inside the next sample's motions
+            seen = _count(db, run_id)
+            os.kill(child.pid, signal.SIGKILL)
+            child.wait(timeout=30)
+        finally:
+            if child.poll() is None:
+                child.kill()
+                child.wait()
+        with RunLog(db) as log:
+            assert log.integrity() == "ok"
+            kept = [s.index for s in log.samples(run_id)]
+        assert kept == list(range(len(kept))) and seen <= len(kept) < runs
+        result = session.resume(run_id, session.Setup(db=db, url=port))
+        assert result.outcome.status == "done", result.text
+        with RunLog(db) as log:
+            assert [s.index for s in log.samples(run_id)] == list(range(runs))
+            assert log.resumes(run_id)[0].from_index == len(kept)
+    finally:
+        sim.send_signal(signal.SIGINT)
+        try:
+            sim.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            sim.kill()
+            sim.wait()
