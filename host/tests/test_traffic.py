@@ -51,6 +51,9 @@ def test_errors_are_counted_and_global_record_on_commands(tmp_path: Path) -> Non
     assert s["errors"] == 1 and s["error_codes"] == ["unreachable: 1"]
     text = miura("log", "traffic", str(rec)).stdout
     assert "errors: 1" in text and "/link/request" in text
+    lines = [json.loads(x) for x in miura("log", "traffic", str(rec), "--messages", "--json").stdout.splitlines()]
+    assert [m["topic"] for m in lines] == ["/link/request", "/link/reply", "/link/request", "/link/reply"]
+    assert lines[2]["msg"]["cmd"] == "beta" and lines[3]["msg"]["error"] == "unreachable"
 
 
 def test_verbosity_levels() -> None:

@@ -134,11 +134,20 @@ def _compare(args: argparse.Namespace) -> int:
 
 
 def _traffic(args: argparse.Namespace) -> int:
-    from miura.traffic.summary import summarize_file
+    from miura.traffic.summary import messages, summarize_file
 
     path = Path(args.file)
     if not path.exists():
         raise UsageError(f"no such recording: {path}")
+    if args.messages:
+        start = None
+        for t, topic, body in messages(path):
+            start = t if start is None else start
+            if getattr(args, "json", False):
+                sys.stdout.write(json.dumps({"t_ns": t, "topic": topic, "msg": body}) + "\n")
+            else:
+                sys.stdout.write(f"{(t - start) / 1e9:10.6f}  {topic:<15} {json.dumps(body)}\n")
+        return 0
     summary = summarize_file(path)
     lines = [f"{path}: {summary['messages']} messages over {summary['span_s']:.3f} s"]
     for ch in summary["channels"]:
@@ -179,7 +188,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:  # type: ignore[ty
     q.add_argument("runs", type=int, nargs="+")
     _db(q)
     q.set_defaults(func=_compare)
-    q = sub.add_parser("traffic", help="print a summary of an MCAP recording (--record)")
+    q = sub.add_parser("traffic", help="summarize an MCAP recording (--record), or print its messages")
     q.add_argument("file")
+    q.add_argument("--messages", action="store_true", help="print every message (seconds from the first, topic, "
+                   "body; with --json one object a line)")
     add_json_flag(q)
     q.set_defaults(func=_traffic)

@@ -9,6 +9,6 @@ timestamps, and the controller's status stream, on JSON-schema'd channels that F
 from __future__ import annotations
 
 from miura.traffic.recorder import CHANNELS, Recorder, attach
-from miura.traffic.summary import summarize_file
+from miura.traffic.summary import messages, summarize_file
 
-__all__ = ["CHANNELS", "Recorder", "attach", "summarize_file"]
+__all__ = ["CHANNELS", "Recorder", "attach", "messages", "summarize_file"]
