@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import math
 from enum import IntEnum
-from typing import Generic, NamedTuple, TypeVar, overload
+from typing import Generic, NamedTuple, Protocol, TypeVar, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -41,6 +41,16 @@ T = TypeVar("T", float, FloatArray)
 
 # fk_xy_into needs this many float64 scratch rows of the output's shape.
 FK_SCRATCH_ROWS = 2
+
+
+class ArcGeometry(Protocol):
+    """What forward kinematics reads of a segment: a Design, or an as-built rig (model/as_built.py)."""
+
+    @property
+    def mh(self) -> float: ...
+
+    @property
+    def r_d(self) -> float: ...
 
 
 class IkStatus(IntEnum):
@@ -86,7 +96,7 @@ def _sinc_into(sin_u: FloatArray, u: FloatArray, out: FloatArray) -> None:
 
 
 def fk_xy_into(
-    design: Design,
+    design: ArcGeometry,
     beta1: FloatArray,
     beta2: FloatArray,
     x_out: FloatArray,
@@ -120,7 +130,7 @@ def fk_xy_into(
     np.multiply(x_out, b, out=x_out)
 
 
-def arc(design: Design, beta1: T, beta2: T) -> tuple[T, T]:
+def arc(design: ArcGeometry, beta1: T, beta2: T) -> tuple[T, T]:
     """Arc parameters (s, Theta) of the folding angles (the paper's f2)."""
     s1 = np.sin(np.multiply(beta1, 0.5))
     s2 = np.sin(np.multiply(beta2, 0.5))
@@ -130,14 +140,14 @@ def arc(design: Design, beta1: T, beta2: T) -> tuple[T, T]:
 
 
 @overload
-def fk(design: Design, beta1: float, beta2: float) -> FK[float]: ...
+def fk(design: ArcGeometry, beta1: float, beta2: float) -> FK[float]: ...
 
 
 @overload
-def fk(design: Design, beta1: FloatArray, beta2: FloatArray) -> FK[FloatArray]: ...
+def fk(design: ArcGeometry, beta1: FloatArray, beta2: FloatArray) -> FK[FloatArray]: ...
 
 
-def fk(design: Design, beta1: float | FloatArray, beta2: float | FloatArray) -> FK[float] | FK[FloatArray]:
+def fk(design: ArcGeometry, beta1: float | FloatArray, beta2: float | FloatArray) -> FK[float] | FK[FloatArray]:
     """Tip and arc parameters of folding angles (rad); arrays broadcast, floats give floats."""
     b1, b2 = np.broadcast_arrays(np.asarray(beta1, dtype=np.float64), np.asarray(beta2, dtype=np.float64))
     x = np.empty(b1.shape)

@@ -19,12 +19,19 @@ tolerance, raises ``TendonError``; within the tolerance it is clamped onto the l
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, TypeVar
+
+import numpy as np
+import numpy.typing as npt
 
 from miura.constants import BOUNDARY_TOL_RAD
 
 if TYPE_CHECKING:
     from miura.model.design import Design, ServoSpec
+    from miura.model.kinematics import ArcGeometry
+
+FloatArray = npt.NDArray[np.float64]
+T = TypeVar("T", float, FloatArray)
 
 TENDON_LIMITS = ("slack", "beyond_fold", "bend_range")
 
@@ -50,6 +57,21 @@ def rest_length(design: Design) -> float:
 def unchecked_beta(design: Design, length: float) -> float:
     """beta with L(beta) = length, the argument clipped to asin's domain; no range check."""
     return 2.0 * math.asin(min(max(length / (2.0 * design.mh), -1.0), 1.0))
+
+
+def unchecked_betas(geometry: ArcGeometry, lengths: FloatArray) -> FloatArray:
+    """unchecked_beta of many lengths, for any geometry with an m*h (a Design or an as-built rig)."""
+    return 2.0 * np.arcsin(np.clip(lengths / (2.0 * geometry.mh), -1.0, 1.0))
+
+
+def wound(q_deg: T, zero_deg: T | float, sign: T | float, pulley_radius: T | float) -> T:
+    """Tendon wound onto a pulley (mm) at servo angle q_deg: sign * (q - q0) * r_p, q in degrees.
+
+    Floats or arrays (per-servo zeros, signs and radii broadcast); L = L0 - wound for a side.
+    """
+    if isinstance(q_deg, np.ndarray):
+        return np.asarray(sign * np.radians(q_deg - zero_deg) * pulley_radius, dtype=np.float64)
+    return float(sign) * math.radians(q_deg - float(zero_deg)) * float(pulley_radius)  # type: ignore[return-value]
 
 
 def beta_from_length(design: Design, length: float) -> float:
@@ -82,7 +104,7 @@ def servo_angle_deg(design: Design, servo: ServoSpec, beta: float) -> float:
 
 def beta_from_servo_deg(design: Design, servo: ServoSpec, q_deg: float) -> float:
     """Folding angle of the servo's side from its angle; valid only while the tendon is taut."""
-    length = rest_length(design) - servo.sign * math.radians(q_deg - servo.zero_deg) * design.pulley_radius
+    length = rest_length(design) - wound(q_deg, servo.zero_deg, servo.sign, design.pulley_radius)
     return beta_from_length(design, length)
 
 

@@ -1,0 +1,1 @@
+"""Model calibration from measured tips: the parameters, the samples, the fit, the calibrated design."""
