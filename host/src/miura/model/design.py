@@ -382,6 +382,9 @@ _SCHEMA: dict[str, dict[str, str]] = {
     },
     "finger": {"routing": "routing", "beta_rest_deg": "beta_rest"},
 }
+# A calibrated design's record of how it was fitted (miura.calibration.design_file); the design
+# itself is the ordinary sections, so the table is carried along and not read here.
+CALIBRATION_TABLE = "calibration"
 _SERVO_KEYS = tuple(f.name for f in dataclasses.fields(ServoSpec))
 # Real-valued keys, by how the controller rounds them (everything else is an int or a string).
 _LENGTH_FIELDS = ("a0", "b0", "a1", "b1", "base_radius", "pulley_radius")
@@ -425,9 +428,11 @@ def design_from_dict(doc: dict[str, Any]) -> Design:
 
     Reals may be floats or, as load_design parses them, exact Decimals (rounded from the literal).
     """
-    top = set(doc) - {"name", "servo", *_SCHEMA}
+    top = set(doc) - {"name", "servo", CALIBRATION_TABLE, *_SCHEMA}
     if top:
         raise DesignError(sorted(top)[0], "unknown top-level key")
+    if not isinstance(doc.get(CALIBRATION_TABLE, {}), dict):
+        raise DesignError(CALIBRATION_TABLE, f"[{CALIBRATION_TABLE}] must be a table")
     fields: dict[str, Any] = {"name": doc.get("name")}
     for name, keys in _SCHEMA.items():
         sec = _section(doc, name)

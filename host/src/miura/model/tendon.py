@@ -71,7 +71,7 @@ def wound(q_deg: T, zero_deg: T | float, sign: T | float, pulley_radius: T | flo
     """
     if isinstance(q_deg, np.ndarray):
         return np.asarray(sign * np.radians(q_deg - zero_deg) * pulley_radius, dtype=np.float64)
-    return float(sign) * math.radians(q_deg - float(zero_deg)) * float(pulley_radius)  # type: ignore[return-value]
+    return float(sign) * math.radians(q_deg - float(zero_deg)) * float(pulley_radius)
 
 
 def beta_from_length(design: Design, length: float) -> float:

@@ -14,7 +14,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from miura.model import gripper, kinematics, tendon
+from miura.model import as_built, gripper, kinematics, tendon
+from miura.model.as_built import AsBuilt
 from miura.model.design import Design, ServoSpec
 from miura.model.tendon import TendonError
 from miura.sim.contact import ContactMap
@@ -65,6 +66,8 @@ class Plant:
     obj: SimObject | None = None
     payload: Payload | None = None
     compliance_deg: float = 2.0  # servo travel from first touch to a full stall
+    # The rig as built, when it differs from the design (sim/as_built.py); None = as designed.
+    as_built: AsBuilt | None = None
 
     def __post_init__(self) -> None:
         self._rng = random.Random(self.imperfections.seed)
@@ -159,7 +162,16 @@ class Plant:
                     self._update_segment(seg, st)
         return self._segs
 
+    def _update_as_built(self, seg: int, st: SegmentState, rig: AsBuilt) -> None:
+        q = np.array([[self._effective(d, d.pulley) for d in self._drives.values()]])
+        b1, b2 = as_built.segment_betas(self.design, rig, seg, q)
+        fk = kinematics.fk(rig, float(b1[0]), float(b2[0]))
+        st.beta, st.tip, st.theta = (float(b1[0]), float(b2[0])), (fk.x, fk.y), fk.theta
+
     def _update_finger(self, seg: int, st: SegmentState) -> None:
+        if self.as_built is not None:
+            self._update_as_built(seg, st, self.as_built)
+            return
         d = self._drives[self.design.servo(seg, 0).id]
         q_eff = self._effective(d, d.pulley)
         try:
@@ -186,6 +198,9 @@ class Plant:
             st.penetration = min(1.0, max(0.0, pen))
 
     def _update_segment(self, seg: int, st: SegmentState) -> None:
+        if self.as_built is not None:
+            self._update_as_built(seg, st, self.as_built)
+            return
         betas = []
         for side in (1, 2):
             d = self._drives[self.design.servo(seg, side).id]
@@ -208,6 +223,8 @@ class Plant:
     def measure_tip(self, seg: int) -> tuple[float, float]:
         """The tip as a measuring system sees it: true tip plus seeded noise."""
         x, y = self.segs[seg].tip
+        if self.as_built is not None:
+            x, y = (float(v) for v in as_built.to_measuring_frame(self.as_built, np.array([[x, y]]))[0])
         n = self.imperfections.noise_mm
         if n:
             x, y = x + self._rng.gauss(0.0, n), y + self._rng.gauss(0.0, n)

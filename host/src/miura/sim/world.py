@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from miura.model.as_built import AsBuilt
 from miura.model.design import Design, load_design
 from miura.sim.bus import ServoBus
 from miura.sim.objects import SimObject, make_object
@@ -36,6 +37,7 @@ class WorldConfig:
     payload_g: float | None = None
     latency_s: float | None = None  # servo reply latency; None = the family's default
     seed: int = 0
+    as_built: AsBuilt | None = None  # the plant as built, when it differs from the design
 
     def design(self) -> Design:
         if self.rig not in RIGS:
@@ -62,7 +64,8 @@ class World:
         if cfg.obj and self.design.kind == "gripper":
             self.obj = make_object(cfg.obj)
         self.payload = Payload(cfg.payload_g) if cfg.payload_g else None
-        self.plant = Plant(self.design, self.bus.servos, cfg.imperfections, self.obj, self.payload)
+        self.plant = Plant(self.design, self.bus.servos, cfg.imperfections, self.obj, self.payload,
+                           as_built=cfg.as_built)
         self.now = 0.0
 
     def step(self, now: float) -> None:
