@@ -63,7 +63,7 @@ class World:
         self.obj: SimObject | None = None
         if cfg.obj and self.design.kind == "gripper":
             self.obj = make_object(cfg.obj)
-        self.payload = Payload(cfg.payload_g) if cfg.payload_g else None
+        self.payload = Payload.calibrated(self.design, cfg.payload_g) if cfg.payload_g else None
         self.plant = Plant(self.design, self.bus.servos, cfg.imperfections, self.obj, self.payload,
                            as_built=cfg.as_built)
         self.now = 0.0
