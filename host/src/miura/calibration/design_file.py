@@ -113,7 +113,11 @@ def design_toml(design: Design, calibration: dict[str, Any] | None = None) -> st
     for s in design.servos:
         lines += ["", "[[servo]]"] + [f"{f.name} = {_value(getattr(s, f.name))}" for f in dataclasses.fields(s)]
     if calibration:
-        lines += ["", f"[{CALIBRATION_TABLE}]"] + [f"{k} = {_value(v)}" for k, v in calibration.items()]
+        flat = {k: v for k, v in calibration.items() if not isinstance(v, dict)}
+        lines += ["", f"[{CALIBRATION_TABLE}]"] + [f"{k} = {_value(v)}" for k, v in flat.items()]
+        for k, table in calibration.items():
+            if isinstance(table, dict):
+                lines += ["", f"[{CALIBRATION_TABLE}.{k}]"] + [f"{json.dumps(n)} = {_value(v)}" for n, v in table.items()]
     return "\n".join(lines) + "\n"
 
 

@@ -46,3 +46,20 @@ def error_figure(target: FloatArray, before: FloatArray, after: FloatArray, out:
     hx.legend(fontsize=8)
     fig.suptitle(title)
     fig.savefig(out, dpi=110)
+
+
+def sweep_figure(predicted: FloatArray, measured: FloatArray, out: Path, magnify: float = 10.0) -> None:
+    """A calibration sweep: each pose's predicted tip and the measured one's error (magnified)."""
+    err = np.hypot(*(measured - predicted).T)
+    fig = Figure(figsize=(6.5, 5.0), constrained_layout=True)
+    ax = fig.subplots()
+    d = (measured - predicted) * magnify
+    ax.plot(predicted[:, 0], predicted[:, 1], "k.", ms=4, label="predicted by the design")
+    ax.quiver(predicted[:, 0], predicted[:, 1], d[:, 0], d[:, 1], angles="xy", scale_units="xy", scale=1.0,
+              color="C3", width=0.003, label=f"measured - predicted (x{magnify:g})")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (mm)")
+    ax.set_ylabel("y (mm)")
+    ax.set_title(f"calibration sweep: {len(err)} poses, RMS error {_rms(err):.2f} mm")
+    ax.legend(fontsize=8, loc="lower left")
+    fig.savefig(out, dpi=110)

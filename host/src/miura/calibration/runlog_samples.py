@@ -1,8 +1,9 @@
 """Fit data from the run log (miura.runlog): the SampleReader of logged trials.
 
 Any tip trial serves (calibration-sweep, repeatability, line): each sample's ``target`` holds
-the commanded folding angles ``command`` [beta1, beta2] in deg (a finger's bend is recovered from
-them) and, or else the run's parameters, its ``seg``; ``measured`` holds ``x_mm`` and ``y_mm``.
+the commanded folding angles [beta1, beta2] in deg (``beta_deg``, or ``command`` as repeatability
+logs them), a finger's bend ``bend_deg`` (else recovered from the angles), and its ``seg`` (else
+the run's parameters say it); ``measured`` holds ``x_mm`` and ``y_mm``.
 The design is the run's own (``design_text``), the one the controller ran. A run whose tips are
 the controller's own estimate (tip source ``status``) measured nothing and is refused.
 """
@@ -49,13 +50,15 @@ class RunLogReader:
         design = design_from_dict(tomllib.loads(row.design_text, parse_float=Decimal))
         seg, q, tip = [], [], []
         for s in stored:
-            cmd, meas = s.target.get("command"), s.measured
+            cmd, meas = s.target.get("beta_deg", s.target.get("command")), s.measured
             if not isinstance(cmd, list) or len(cmd) != 2 or "x_mm" not in meas or "y_mm" not in meas:
                 continue
             j = int(s.target.get("seg", row.params.get("seg", 0)))
             b1, b2 = math.radians(float(cmd[0])), math.radians(float(cmd[1]))
             if design.kind == "gripper":
-                q.append(servo_angles(design, j, theta=float(kinematics.arc(design, b1, b2)[1])))
+                bend = s.target.get("bend_deg")
+                theta = math.radians(float(bend)) if bend is not None else float(kinematics.arc(design, b1, b2)[1])
+                q.append(servo_angles(design, j, theta=theta))
             else:
                 q.append(servo_angles(design, j, beta=(b1, b2)))
             seg.append(j)

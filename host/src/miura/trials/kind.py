@@ -21,7 +21,7 @@ from miura.trials.judges import Judge
 from miura.trials.link import Link
 from miura.trials.tips import TipSource
 
-KIND_MODULES = ("repeatability", "load", "grasp", "line")
+KIND_MODULES = ("repeatability", "load", "grasp", "line", "calibration_sweep")
 
 
 @dataclass
