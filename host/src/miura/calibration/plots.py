@@ -8,6 +8,7 @@ the distribution of the tip errors, before and after, with their RMS.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -18,6 +19,16 @@ FloatArray = npt.NDArray[np.float64]
 
 def _rms(err: FloatArray) -> float:
     return float(np.sqrt(np.mean(err**2)))
+
+
+def _fit_limits(ax: Any, parts: list[FloatArray]) -> None:
+    """Equal axes that hold every point and arrow end (quiver arrows do not autoscale)."""
+    pts = np.concatenate(parts)
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    pad = 0.06 * float(max(hi - lo))
+    ax.set_xlim(lo[0] - pad, hi[0] + pad)
+    ax.set_ylim(lo[1] - pad, hi[1] + pad)
+    ax.set_aspect("equal")
 
 
 def error_figure(target: FloatArray, before: FloatArray, after: FloatArray, out: Path, title: str,
@@ -32,11 +43,11 @@ def error_figure(target: FloatArray, before: FloatArray, after: FloatArray, out:
         d = (pts - target) * magnify
         ax.quiver(target[:, 0], target[:, 1], d[:, 0], d[:, 1], angles="xy", scale_units="xy", scale=1.0,
                   color=colour, width=0.003, label=f"error {label} (x{magnify:g})")
-    ax.set_aspect("equal")
+    _fit_limits(ax, [target, target + (before - target) * magnify, target + (after - target) * magnify])
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
     ax.set_title("tip error on the validation poses")
-    ax.legend(fontsize=8, loc="lower left")
+    ax.legend(fontsize=8, loc="best")
     bins = np.linspace(0.0, max(float(e0.max()), float(e1.max())) * 1.05, 25)
     hx.hist(e0, bins=bins, color="C3", alpha=0.6, label=f"before: RMS {_rms(e0):.2f} mm")
     hx.hist(e1, bins=bins, color="C2", alpha=0.6, label=f"after: RMS {_rms(e1):.2f} mm")
@@ -57,7 +68,7 @@ def sweep_figure(predicted: FloatArray, measured: FloatArray, out: Path, magnify
     ax.plot(predicted[:, 0], predicted[:, 1], "k.", ms=4, label="predicted by the design")
     ax.quiver(predicted[:, 0], predicted[:, 1], d[:, 0], d[:, 1], angles="xy", scale_units="xy", scale=1.0,
               color="C3", width=0.003, label=f"measured - predicted (x{magnify:g})")
-    ax.set_aspect("equal")
+    _fit_limits(ax, [predicted, predicted + d])
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
     ax.set_title(f"calibration sweep: {len(err)} poses, RMS error {_rms(err):.2f} mm")
