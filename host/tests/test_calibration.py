@@ -215,3 +215,34 @@ def test_sweep_poses_cover_the_range(method: str) -> None:
     assert len({tuple(r) for r in p.tolist()}) == 25
     g = load_design(kind="gripper")
     assert poses.sweep(g, 7, method).shape == (7, 1)
+
+
+def test_the_simulated_plant_runs_the_as_built_rig() -> None:
+    from miura.sim.plant import Imperfections
+    from miura.sim.world import World, WorldConfig
+
+    d = load_design(kind="continuum")
+    rig = seeded(d, seed=4)
+    world = World(WorldConfig(rig="continuum", as_built=rig, imperfections=Imperfections(noise_mm=0.0)))
+    q = servo_angles(d, 0, beta=(math.radians(45), math.radians(95)))
+    for s, angle in zip(d.servos, q):
+        world.bus.servos[s.id].angle = float(angle)
+    world.plant.update()
+    true_tip = as_built.tips(d, rig, np.array([0]), q[None, :], measured=False)[0]
+    assert world.plant.tip(0) == pytest.approx(tuple(true_tip), abs=1e-9)
+    assert world.plant.measure_tip(0) == pytest.approx(tuple(as_built.tips(d, rig, np.array([0]), q[None, :])[0]))
+    # Not the design's own tip: the rig is off by millimetres.
+    nominal = kinematics.fk(d, math.radians(45), math.radians(95))
+    assert math.hypot(true_tip[0] - nominal.x, true_tip[1] - nominal.y) > 0.5
+
+
+def test_a_calibration_entry_must_be_a_table(tmp_path: object) -> None:
+    from pathlib import Path
+
+    from miura.model.design import DesignError, default_design_text
+
+    path = Path(str(tmp_path)) / "bad.toml"
+    path.write_text("calibration = 3\n" + default_design_text("continuum"))
+    with pytest.raises(DesignError) as e:
+        load_design(path)
+    assert e.value.param == "calibration"

@@ -45,8 +45,13 @@ def residuals(samples: Samples, rig: AsBuilt) -> FloatArray:
     return np.asarray(np.hypot(d[:, 0], d[:, 1]))
 
 
+def rms(err: FloatArray) -> float:
+    """Root mean square of tip errors."""
+    return float(np.sqrt(np.mean(np.square(err))))
+
+
 def _stats(err: FloatArray) -> dict[str, float]:
-    return {"rms_mm": float(np.sqrt(np.mean(err**2))), "max_mm": float(np.max(err))}
+    return {"rms_mm": rms(err), "max_mm": float(np.max(err))}
 
 
 @dataclass(frozen=True)

@@ -14,11 +14,9 @@ import numpy as np
 import numpy.typing as npt
 from matplotlib.figure import Figure
 
+from miura.calibration.fit import rms
+
 FloatArray = npt.NDArray[np.float64]
-
-
-def _rms(err: FloatArray) -> float:
-    return float(np.sqrt(np.mean(err**2)))
 
 
 def _fit_limits(ax: Any, parts: list[FloatArray]) -> None:
@@ -49,11 +47,11 @@ def error_figure(target: FloatArray, before: FloatArray, after: FloatArray, out:
     ax.set_title("tip error on the validation poses")
     ax.legend(fontsize=8, loc="best")
     bins = np.linspace(0.0, max(float(e0.max()), float(e1.max())) * 1.05, 25)
-    hx.hist(e0, bins=bins, color="C3", alpha=0.6, label=f"before: RMS {_rms(e0):.2f} mm")
-    hx.hist(e1, bins=bins, color="C2", alpha=0.6, label=f"after: RMS {_rms(e1):.2f} mm")
+    hx.hist(e0, bins=bins, color="C3", alpha=0.6, label=f"before: RMS {rms(e0):.2f} mm")
+    hx.hist(e1, bins=bins, color="C2", alpha=0.6, label=f"after: RMS {rms(e1):.2f} mm")
     hx.set_xlabel("tip error (mm)")
     hx.set_ylabel("poses")
-    hx.set_title(f"after / before RMS = {_rms(e1) / _rms(e0):.3f}")
+    hx.set_title(f"after / before RMS = {rms(e1) / rms(e0):.3f}")
     hx.legend(fontsize=8)
     fig.suptitle(title)
     fig.savefig(out, dpi=110)
@@ -71,6 +69,6 @@ def sweep_figure(predicted: FloatArray, measured: FloatArray, out: Path, magnify
     _fit_limits(ax, [predicted, predicted + d])
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
-    ax.set_title(f"calibration sweep: {len(err)} poses, RMS error {_rms(err):.2f} mm")
+    ax.set_title(f"calibration sweep: {len(err)} poses, RMS error {rms(err):.2f} mm")
     ax.legend(fontsize=8, loc="lower left")
     fig.savefig(out, dpi=110)

@@ -23,7 +23,7 @@ import numpy as np
 import numpy.typing as npt
 
 from miura.calibration import design_file, params, poses, truth, validation
-from miura.calibration.fit import FitResult, fit
+from miura.calibration.fit import FitResult, fit, rms
 from miura.calibration.runlog_samples import RunLogReader
 from miura.client import Client
 from miura.config_sync import push_design
@@ -61,11 +61,11 @@ class Proof:
 
     @property
     def rms_before(self) -> float:
-        return validation.rms(np.hypot(*(self.before - self.targets).T))
+        return rms(np.hypot(*(self.before - self.targets).T))
 
     @property
     def rms_after(self) -> float:
-        return validation.rms(np.hypot(*(self.after - self.targets).T))
+        return rms(np.hypot(*(self.after - self.targets).T))
 
     @property
     def ratio(self) -> float:

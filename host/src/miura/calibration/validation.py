@@ -9,8 +9,6 @@ is the controller's alone, the same way before and after a calibration.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import numpy.typing as npt
 
@@ -44,7 +42,3 @@ def measure_targets(client: Client, tip: TipSource, seg: int, goal: FloatArray, 
         m = tip.measure(TipRequest(seg=seg, predicted=(float(x), float(y)), index=k, status=client.status(), sim=sim))
         out[k] = as_built.from_measuring_frame(frame, np.array([m], dtype=np.float64))[0]
     return out
-
-
-def rms(err: FloatArray) -> float:
-    return math.sqrt(float(np.mean(err**2)))

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from miura.calibration import poses
+from miura.calibration.fit import rms
 from miura.model import gripper, kinematics
 from miura.model.design import Design
 from miura.runlog import Sample
@@ -93,7 +94,7 @@ class CalibrationSweep(TrialKind):
         p = np.array([[s.target["x_mm"], s.target["y_mm"]] for s in samples], dtype=np.float64).reshape(-1, 2)
         out = st.tracking(m, p)
         err = np.asarray(out["error_mm"], dtype=np.float64)
-        out["rms_error_mm"] = float(np.sqrt(np.mean(err**2))) if err.size else None
+        out["rms_error_mm"] = rms(err) if err.size else None
         return out
 
     def text(self, params: dict[str, Any], stats: dict[str, Any]) -> str:
