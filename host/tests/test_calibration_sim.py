@@ -95,7 +95,7 @@ def test_sweep_trial_from_the_command_line(tmp_path: Path, capsys: pytest.Captur
     assert code == 2 and "--poses" in err
 
 
-def test_calibrate_zeros_takes_the_held_pose_as_rest(tmp_path: Path) -> None:
+def test_calibrate_zeros_takes_the_held_pose_as_rest(capsys: pytest.CaptureFixture[str]) -> None:
     proc = subprocess.Popen([sys.executable, "-m", "miura", "sim", "--rig", "continuum", "--time", "lockstep"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
@@ -103,21 +103,21 @@ def test_calibrate_zeros_takes_the_held_pose_as_rest(tmp_path: Path) -> None:
         ready, _, _ = select.select([proc.stdout], [], [], 60)
         first = proc.stdout.readline().strip() if ready else ""
         assert first.startswith("port: "), first
-        cli = [sys.executable, "-m", "miura", "--port", "lockstep:" + first[len("port: "):], "--json"]
-        assert subprocess.run([*cli, "enable"], capture_output=True, timeout=30).returncode == 0
-        r = subprocess.run([*cli, "beta", "0", "64", "62", "--ms", "300", "--wait"], capture_output=True, text=True,
-                           timeout=30)
-        assert r.returncode == 0, r.stderr
-        pos = {s["id"]: s["pos"] for s in json.loads(r.stdout)["status"]["servos"]}
+        cli = ["--port", "lockstep:" + first[len("port: "):], "--json"]
+        assert _run(capsys, *cli, "enable")[0] == 0
+        code, out, err = _run(capsys, *cli, "beta", "0", "64", "62", "--ms", "300", "--wait")
+        assert code == 0, err
+        pos = {s["id"]: s["pos"] for s in json.loads(out)["status"]["servos"]}
         assert all(abs(p) > 3 for p in pos.values())  # away from the design's zeros (0 deg)
-        r = subprocess.run([*cli, "calibrate", "zeros", "--seg", "0"], capture_output=True, text=True, timeout=30)
-        assert r.returncode == 0, r.stderr
-        zeros = {z["servo_id"]: z["q0"] for z in json.loads(r.stdout)["zeros"]}
+        code, out, err = _run(capsys, *cli, "calibrate", "zeros", "--seg", "0")
+        assert code == 0, err
+        zeros = {z["servo_id"]: z["q0"] for z in json.loads(out)["zeros"]}
         assert zeros.keys() == pos.keys()
         for sid, q in pos.items():
             assert math.isclose(zeros[sid], q, abs_tol=0.2), (zeros, pos)
-        r = subprocess.run([*cli, "calibrate", "zeros", "--seg", "5"], capture_output=True, text=True, timeout=30)
-        assert r.returncode == 2
+        code, out, _ = _run(capsys, *cli, "status")
+        assert json.loads(out)["segs"][0]["beta"] == pytest.approx([60.0, 60.0], abs=0.01)  # now the rest pose
+        assert _run(capsys, *cli, "calibrate", "zeros", "--seg", "5")[0] == 2
     finally:
         proc.send_signal(signal.SIGINT)
         proc.wait(timeout=10)

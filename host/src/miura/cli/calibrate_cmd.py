@@ -21,19 +21,14 @@ from typing import Any
 
 from miura.calibration import design_file, params
 from miura.calibration.fit import LOSSES, FitError, FitResult, fit
-from miura.calibration.samples import SampleError, SampleReader, concat
+from miura.calibration.runlog_samples import RunLogReader
+from miura.calibration.samples import SampleError, concat
 from miura.cli.common import UsageError, add_json_flag, emit
 from miura.cli.remote_cmd import _reply, _run
+from miura.cli.trial_cmd import DEFAULT_DB
 from miura.client import Client
 
-DEFAULT_DB = "miura-runs.sqlite"
 SHOWN_PAIRS = 5
-
-
-def reader(args: argparse.Namespace) -> SampleReader:
-    from miura.calibration.runlog_samples import RunLogReader
-
-    return RunLogReader(args.db)
 
 
 def _fit_text(result: FitResult, runs: list[str], out: str | None, record: frozenset[str]) -> str:
@@ -55,7 +50,7 @@ def _fit_text(result: FitResult, runs: list[str], out: str | None, record: froze
 
 def _fit(args: argparse.Namespace) -> int:
     try:
-        src = reader(args)
+        src = RunLogReader(args.db)
         samples = concat([src.read(r) for r in args.runs])
         names = params.parse(samples.design, args.params)
         record = frozenset(params.parse(samples.design, args.record)) if args.record else frozenset()
