@@ -26,8 +26,11 @@ def proof(tmp_path_factory: pytest.TempPathFactory) -> sim_proof.Proof:
 
 
 def test_calibration_halves_the_tip_error_and_finds_the_plant(proof: sim_proof.Proof) -> None:
-    assert proof.rms_before > 1.0  # the seeded rig is visibly off its design
-    assert proof.ratio <= 0.5, (proof.rms_before, proof.rms_after)
+    assert proof.before.rms > 1.0  # the seeded rig is visibly off its design
+    assert proof.ratio <= 0.5, (proof.before.rms, proof.after.rms)
+    assert len(proof.before.target) == len(proof.after.target) == 16
+    # The same fresh poses: the targets move only as much as the calibrated model moves them.
+    assert np.abs(proof.after.target - proof.before.target).max() < 10.0
     assert np.all(np.abs(proof.z) < 3.0), dict(zip(proof.fit.names, proof.z))
     # The controller now holds the fitted values: r_d in its crease, the zeros, one pulley radius.
     assert proof.calibrated.r_d == pytest.approx(float(proof.fit.rig.r_d), abs=1e-4)

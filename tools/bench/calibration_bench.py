@@ -54,17 +54,17 @@ def main() -> int:
         print(f"  {n:<10} {v:12.5f} {s:9.5f} {t:12.5f} {z:+6.2f}  {params.unit(n)}")
     print(f"fit residuals: RMS {f.before['rms_mm']:.3f} -> {f.after['rms_mm']:.3f} mm, "
           f"max {f.before['max_mm']:.3f} -> {f.after['max_mm']:.3f} mm")
-    print(f"validation: {len(p.targets)} fresh poses through the controller's IK: RMS tip error "
-          f"{p.rms_before:.3f} mm (design) -> {p.rms_after:.3f} mm (calibrated)")
+    print(f"validation: runs {p.before.run} and {p.after.run}, {len(p.before.target)} fresh poses through the "
+          f"controller's IK: RMS tip error {p.before.rms:.3f} mm (design) -> {p.after.rms:.3f} mm (calibrated)")
     args.plot.parent.mkdir(parents=True, exist_ok=True)
-    error_figure(p.targets, p.before, p.after, args.plot,
+    error_figure((p.before.target, p.before.measured), (p.after.target, p.after.measured), args.plot,
                  f"{p.design.name}: validation before and after calibration (seed {args.seed})")
     print(f"figure: {args.plot}  ({elapsed:.1f} s)")
     worst = float(max(abs(p.z)))
     ok = p.ratio <= GOAL_RATIO and worst < GOAL_SIGMAS
     if args.json:
-        print(json.dumps({"seed": args.seed, "ratio": p.ratio, "rms_before_mm": p.rms_before,
-                          "rms_after_mm": p.rms_after, "max_abs_z": worst, "fit": f.as_dict(),
+        print(json.dumps({"seed": args.seed, "ratio": p.ratio, "rms_before_mm": p.before.rms,
+                          "rms_after_mm": p.after.rms, "max_abs_z": worst, "fit": f.as_dict(),
                           "truth": dict(zip(f.names, map(float, p.truth_values))), "seconds": elapsed}))
     print(f"goals: ratio <= {GOAL_RATIO}: {'met' if p.ratio <= GOAL_RATIO else 'MISSED'}; "
           f"max |z| {worst:.2f} < {GOAL_SIGMAS:g}: {'met' if worst < GOAL_SIGMAS else 'MISSED'}")

@@ -1,7 +1,7 @@
 """The before/after figure of a calibration: where the tips were against where they should be.
 
-Left: every pose's target and the tip measured before (nominal model) and after (calibrated),
-with the error vectors magnified so that millimetres show on a workspace of decimetres. Right:
+Left: every validation target and the measured tip's error before (nominal model) and after
+(calibrated; the same poses, so nearly the same targets), the error vectors magnified so that millimetres show on a workspace of decimetres. Right:
 the distribution of the tip errors, before and after, with their RMS.
 """
 
@@ -29,29 +29,30 @@ def _fit_limits(ax: Any, parts: list[FloatArray]) -> None:
     ax.set_aspect("equal")
 
 
-def error_figure(target: FloatArray, before: FloatArray, after: FloatArray, out: Path, title: str,
-                 magnify: float = 10.0) -> None:
-    """target, before, after: (N, 2) tips in mm; writes a PNG."""
-    e0 = np.hypot(*(before - target).T)
-    e1 = np.hypot(*(after - target).T)
+def error_figure(before: tuple[FloatArray, FloatArray], after: tuple[FloatArray, FloatArray], out: Path,
+                 title: str, magnify: float = 10.0) -> None:
+    """before, after: (targets, measured tips), each (N, 2) mm; writes a PNG."""
+    err = [np.hypot(*(m - t).T) for t, m in (before, after)]
     fig = Figure(figsize=(11.0, 4.8), constrained_layout=True)
     ax, hx = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1.4, 1.0]})
-    ax.plot(target[:, 0], target[:, 1], "k.", ms=4, label="target")
-    for pts, colour, label in ((before, "C3", "before"), (after, "C2", "after")):
-        d = (pts - target) * magnify
-        ax.quiver(target[:, 0], target[:, 1], d[:, 0], d[:, 1], angles="xy", scale_units="xy", scale=1.0,
-                  color=colour, width=0.003, label=f"error {label} (x{magnify:g})")
-    _fit_limits(ax, [target, target + (before - target) * magnify, target + (after - target) * magnify])
+    ends = []
+    for (t, m), colour, label in ((before, "C3", "before"), (after, "C2", "after")):
+        d = (m - t) * magnify
+        ax.plot(t[:, 0], t[:, 1], ".", color=colour, ms=4)
+        ax.quiver(t[:, 0], t[:, 1], d[:, 0], d[:, 1], angles="xy", scale_units="xy", scale=1.0,
+                  color=colour, width=0.003, label=f"target and error {label} (x{magnify:g})")
+        ends += [t, t + d]
+    _fit_limits(ax, ends)
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
     ax.set_title("tip error on the validation poses")
     ax.legend(fontsize=8, loc="best")
-    bins = np.linspace(0.0, max(float(e0.max()), float(e1.max())) * 1.05, 25)
-    hx.hist(e0, bins=bins, color="C3", alpha=0.6, label=f"before: RMS {rms(e0):.2f} mm")
-    hx.hist(e1, bins=bins, color="C2", alpha=0.6, label=f"after: RMS {rms(e1):.2f} mm")
+    bins = np.linspace(0.0, max(float(e.max()) for e in err) * 1.05, 25)
+    hx.hist(err[0], bins=bins, color="C3", alpha=0.6, label=f"before: RMS {rms(err[0]):.2f} mm")
+    hx.hist(err[1], bins=bins, color="C2", alpha=0.6, label=f"after: RMS {rms(err[1]):.2f} mm")
     hx.set_xlabel("tip error (mm)")
     hx.set_ylabel("poses")
-    hx.set_title(f"after / before RMS = {rms(e1) / rms(e0):.3f}")
+    hx.set_title(f"after / before RMS = {rms(err[1]) / rms(err[0]):.3f}")
     hx.legend(fontsize=8)
     fig.suptitle(title)
     fig.savefig(out, dpi=110)

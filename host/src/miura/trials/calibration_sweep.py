@@ -3,8 +3,11 @@
 Poses are drawn in folding angles (a finger's in its bend) by miura.calibration.poses: a Latin
 hypercube (``--method lhs``, default, seeded by ``--pose-seed``) or a grid, ``--poses N`` of
 them, spread over the segments (``--seg S`` for one only), each commanded as ``beta`` (``bend``
-on a finger) with the run's tip source measuring it. The statistics are the nominal model's
-error on the sweep (what a calibration starts from).
+on a finger) with the run's tip source measuring it. ``--via move`` sends each pose's tip, by
+the run's design, as a ``move`` target instead, so that the controller's own IK turns it into
+servo angles: run it with fresh poses (another ``--pose-seed``) before and after pushing a
+calibrated design, and it validates what the controller runs. The statistics are the error
+against the design's model (what a calibration starts from, or what it achieved).
 """
 
 from __future__ import annotations
@@ -26,6 +29,8 @@ from miura.trials.kind import SampleResult, TrialContext, TrialKind, register
 from miura.trials.repeatability import command, measure
 
 MAX_POSES = 100_000
+VIA = ("beta", "move")
+IDLE_TIMEOUT_S = 20.0
 
 
 class CalibrationSweep(TrialKind):
@@ -41,6 +46,9 @@ class CalibrationSweep(TrialKind):
         p.add_argument("--pose-seed", type=int, default=0, help="seed of the Latin hypercube (default 0)")
         p.add_argument("--margin", type=float, default=poses.MARGIN,
                        help=f"fraction of the folding range kept from its limits (default {poses.MARGIN})")
+        p.add_argument("--via", choices=VIA, default="beta",
+                       help="beta: command folding angles (bend on a finger; default); move: command the tip through "
+                            "the controller's IK")
         p.add_argument("--seg", type=int, default=None, help="only this segment / finger (default: all, in turn)")
         p.add_argument("--settle-s", type=float, default=0.3, help="wait after idle before measuring (default 0.3 s)")
         p.add_argument("--ms", type=int, default=400, help="duration of each motion (default 400 ms)")
@@ -54,6 +62,8 @@ class CalibrationSweep(TrialKind):
             raise ValueError(f"--seg {args.seg}: design {design.name!r} has segments 0..{design.segments - 1}")
         if not (math.isfinite(args.settle_s) and 0 <= args.settle_s <= 600) or not 1 <= args.ms <= 60_000:
             raise ValueError("--settle-s must be 0..600 s and --ms 1..60000")
+        if args.via == "move" and design.kind == "gripper":
+            raise ValueError("--via move needs a continuum design: a one-servo finger is commanded by its bend")
         segs = [args.seg] if args.seg is not None else list(range(design.segments))
         pts = poses.sweep(design, args.poses, args.method, seed=args.pose_seed, margin=args.margin)
         finger = design.kind == "gripper"
@@ -68,7 +78,8 @@ class CalibrationSweep(TrialKind):
             seg_of.append(segs[k % len(segs)])
             betas.append([math.degrees(b1), math.degrees(b2)])
             predicted.append([float(tip.x), float(tip.y)])
-        return {"poses": args.poses, "method": args.method, "pose_seed": args.pose_seed, "margin": args.margin,
+        return {"poses": args.poses, "method": args.method, "via": args.via, "pose_seed": args.pose_seed,
+                "margin": args.margin,
                 "segs": seg_of, "beta_deg": betas, "bend_deg": bends if finger else None,
                 "predicted_mm": predicted, "settle_s": args.settle_s, "ms": args.ms}
 
@@ -79,13 +90,17 @@ class CalibrationSweep(TrialKind):
         p = ctx.params
         seg, beta = int(p["segs"][index]), p["beta_deg"][index]
         target: dict[str, Any] = {"seg": seg, "beta_deg": beta}
-        if p["bend_deg"] is not None:
+        pred = (float(p["predicted_mm"][index][0]), float(p["predicted_mm"][index][1]))
+        if p.get("via") == "move":
+            ctx.link.client.move(seg, pred[0], pred[1], ms=p["ms"])
+            ctx.link.client.wait_idle(timeout=IDLE_TIMEOUT_S + p["ms"] / 1000.0, poll=0.05)
+            target["via"] = "move"
+        elif p["bend_deg"] is not None:
             bend = float(p["bend_deg"][index])
             command(ctx, "bend", seg, [bend], beta, p["ms"])
             target["bend_deg"] = bend
         else:
             command(ctx, "beta", seg, beta, beta, p["ms"])
-        pred = (float(p["predicted_mm"][index][0]), float(p["predicted_mm"][index][1]))
         (x, y), status = measure(ctx, seg, pred, index, p["settle_s"])
         return SampleResult({**target, "x_mm": pred[0], "y_mm": pred[1]}, {"x_mm": x, "y_mm": y}, status)
 
@@ -101,7 +116,8 @@ class CalibrationSweep(TrialKind):
         if not stats["points"]:
             return "calibration-sweep: no samples"
         return "\n".join([
-            f"calibration-sweep: {stats['points']} of {params['poses']} poses ({params['method']}) measured",
+            f"calibration-sweep: {stats['points']} of {params['poses']} poses ({params['method']}, "
+            f"via {params.get('via', 'beta')}) measured",
             f"  tip against the design's model: RMS {stats['rms_error_mm']:.3f} mm, max {stats['max_error_mm']:.3f} mm",
             "  fit the model to it: miura calibrate fit RUN [--params LIST] [--out DESIGN.toml]",
         ])
