@@ -96,6 +96,9 @@ def test_sweep_trial_from_the_command_line(tmp_path: Path, capsys: pytest.Captur
     code, _, err = _run(capsys, "--port", "sim:gripper", "trial", "calibration-sweep", "--poses", "0",
                         "--db", str(db))
     assert code == 2 and "--poses" in err
+    code, _, err = _run(capsys, "--port", "sim:gripper", "trial", "calibration-sweep", "--via", "move",
+                        "--db", str(db))
+    assert code == 2 and "bend" in err
 
 
 def test_calibrate_zeros_takes_the_held_pose_as_rest(capsys: pytest.CaptureFixture[str]) -> None:
