@@ -3,7 +3,9 @@
 Every formula comes from miura.model; this module only adds what a real rig adds on top of the
 model: backlash between shaft and pulley, tendon stretch, a hidden per-move settling error, tip
 measurement noise (all seeded, so a repeatability trial is reproducible and still scatters), the
-tube's elastic return when the servo goes limp, and objects that stop the fingers.
+tube's elastic return when the servo goes limp, and objects that stop the fingers. A rig built off
+its design (``as_built``: model/as_built.py, seeded by sim/as_built.py) replaces the design's own
+servo -> tip map and adds its measuring frame.
 """
 
 from __future__ import annotations
