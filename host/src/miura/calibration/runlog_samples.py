@@ -20,7 +20,7 @@ import numpy as np
 from miura.calibration.samples import SampleError, Samples, servo_angles
 from miura.model import kinematics
 from miura.model.design import design_from_dict
-from miura.runlog import RunLog
+from miura.runlog import RunLog, RunLogError, SchemaTooNew
 
 
 class RunLogReader:
@@ -36,12 +36,12 @@ class RunLogReader:
             run_id = int(run)
         except ValueError:
             raise SampleError(f"run {run!r}: a run is given by its id in the run log") from None
-        with RunLog(self.db) as log:
-            try:
+        try:
+            with RunLog(self.db) as log:
                 row = log.run(run_id)
-            except Exception as exc:  # the run log names the missing run
-                raise SampleError(f"run {run_id}: {exc}") from exc
-            stored = log.samples(run_id)
+                stored = log.samples(run_id)
+        except (RunLogError, SchemaTooNew) as exc:  # the run log names the missing run or its version
+            raise SampleError(f"run {run_id}: {exc}") from exc
         if row.tip_source == "status":
             raise SampleError(f"run {run_id} ({row.kind}) took its tips from the controller's own estimate: "
                               "nothing was measured, there is nothing to calibrate against")
