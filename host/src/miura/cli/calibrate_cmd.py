@@ -25,8 +25,8 @@ from miura.calibration.runlog_samples import RunLogReader
 from miura.calibration.samples import SampleError, concat
 from miura.cli.common import UsageError, add_json_flag, emit
 from miura.cli.remote_cmd import _reply, _run
-from miura.cli.trial_cmd import DEFAULT_DB
 from miura.client import Client
+from miura.runlog import DEFAULT_PATH
 
 SHOWN_PAIRS = 5
 
@@ -97,7 +97,7 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     f = sub.add_parser("fit", help="fit model parameters to the measured tips of logged runs")
     add_json_flag(f)
     f.add_argument("runs", nargs="+", metavar="RUN", help="run ids in the run log")
-    f.add_argument("--db", default=DEFAULT_DB, metavar="FILE", help=f"run log (default {DEFAULT_DB})")
+    f.add_argument("--db", default=DEFAULT_PATH, metavar="FILE", help=f"run log (default {DEFAULT_PATH})")
     f.add_argument("--params", metavar="LIST",
                    help="comma-separated: mh, r_d, zero (every servo) or zero:ID, scale or scale:ID, pulley, "
                         f"stretch, frame or frame_x/frame_y/frame_rot (default {params.DEFAULTS['continuum']} "

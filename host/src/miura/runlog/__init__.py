@@ -4,7 +4,7 @@ Public API (stable; extend, do not rename)::
 
     from miura.runlog import RunLog, SchemaTooNew, RunLogError
 
-    with RunLog("miura-runs.sqlite") as log:          # creates or migrates; refuses a newer schema
+    with RunLog(DEFAULT_PATH) as log:                  # "miura-runs.sqlite", the CLI's default          # creates or migrates; refuses a newer schema
         run_id = log.create_run("repeatability", {"runs": 30, ...}, link="sim:continuum",
                                 hello=hello_reply, design_text=toml_text, seed=1, tip_source="sim",
                                 note="first try", record_path="miura-runs-1.mcap")
@@ -16,7 +16,8 @@ Public API (stable; extend, do not rename)::
         log.runs()             # newest first
         log.finish(run_id, "done" | "aborted")
         log.reopen(run_id, link=..., hello=...)   # resume: back to 'running', returns the next index
-        log.resumes(run_id)
+        log.resumes(run_id)    # [Resume(at, from_index, link, hello, pid, record_path)]
+        log.set_record_path(run_id, "runs-run1.mcap")   # the run's (or its latest resume's) MCAP
 
 ``target``, ``measured`` and ``status`` are JSON objects whose keys belong to the trial kind
 (miura.trials); sample indices are unique per run (a duplicate raises RunLogError).
@@ -28,6 +29,6 @@ version raises ``SchemaTooNew`` and is not touched. Export to CSV/JSON is in exp
 from __future__ import annotations
 
 from miura.runlog.schema import VERSION, SchemaTooNew
-from miura.runlog.store import Resume, Run, RunLog, RunLogError, Sample
+from miura.runlog.store import DEFAULT_PATH, Resume, Run, RunLog, RunLogError, Sample
 
-__all__ = ["VERSION", "Resume", "Run", "RunLog", "RunLogError", "Sample", "SchemaTooNew"]
+__all__ = ["DEFAULT_PATH", "VERSION", "Resume", "Run", "RunLog", "RunLogError", "Sample", "SchemaTooNew"]

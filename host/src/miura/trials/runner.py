@@ -66,14 +66,17 @@ def execute(runlog: RunLog, run_id: int, trial: TrialKind, ctx: TrialContext, st
             t0 = time.time()
             res = trial.sample(ctx, index)
             runlog.add_sample(run_id, index, res.target, res.measured, status=res.status, t_start=t0, t_end=time.time())
-            log.debug("run %d sample %d: %s", run_id, index, res.measured)
+            log.info("run %d sample %d: %s", run_id, index, res.measured)
             bar.update(1)
         trial.end(ctx)
     except ABORTS as exc:
         reason = "interrupted" if isinstance(exc, KeyboardInterrupt) else f"{type(exc).__name__}: {exc}"
         runlog.finish(run_id, "aborted")
-        log.warning("run %d aborted: %s", run_id, reason)
+        log.info("run %d aborted: %s", run_id, reason)
         return Outcome(run_id, "aborted", reason)
+    except BaseException:
+        runlog.finish(run_id, "aborted")  # a bug, not the operator or the link: keep the samples, then fail
+        raise
     finally:
         bar.close()
     runlog.finish(run_id, "done")
@@ -83,7 +86,7 @@ def execute(runlog: RunLog, run_id: int, trial: TrialKind, ctx: TrialContext, st
 def summarize(run: Run, samples: list[Sample]) -> dict[str, Any]:
     """The run's statistics recomputed from its samples (what a trial prints and `log show` shows)."""
     return {"run": run.id, "kind": run.kind, "status": run.status, "samples": len(samples),
-            **kind(run.kind).stats(run.params, samples)}
+            "source": run.tip_source, **kind(run.kind).stats(run.params, samples)}
 
 
 def _source(ctx: TrialContext) -> str | None:
