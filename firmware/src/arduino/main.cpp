@@ -20,9 +20,7 @@ using BoardCanPort = miura::Stm32BxCanPort;
 #include "can/can_map.h"
 #endif
 
-#ifndef MIURA_FW_VERSION
-#define MIURA_FW_VERSION "0.1.0-arduino"
-#endif
+#include "build_info.h"
 #ifndef MIURA_BUS_DIR_PIN
 #define MIURA_BUS_DIR_PIN 2  // DE/RE of the bus transceiver; -1 for a plain single wire
 #endif
@@ -78,7 +76,7 @@ void setup() {
     g_ok = g_ctl.begin(g_clock, g_bus, g_storage, g_events);
 #endif
     g_bus.begin(g_ctl.config().bus_baud);
-    miura::proto_init(g_proto, g_ctl, MIURA_FW_VERSION);
+    miura::proto_init(g_proto, g_ctl, MIURA_FW_VERSION, MIURA_BUILD_ID);
     miura::proto_stream_init(g_stream, g_proto, g_sink);
 #if defined(MIURA_HAS_CAN)
     if (g_can_port.begin()) g_can_link.begin(g_proto, g_can_port, MIURA_CAN_NODE);

@@ -11,9 +11,7 @@
 #include "node.h"
 #include "sil_hal.h"
 
-#ifndef MIURA_FW_VERSION
-#define MIURA_FW_VERSION "0.1.0-sil"
-#endif
+#include "build_info.h"
 
 using namespace miura;
 
@@ -62,7 +60,7 @@ bool g_used[SIL_MAX_INSTANCES];
 // what it finds, as a board finds its EEPROM at power-on.
 void start(sil_t* s) {
     const NodeDefaults d{s->rig, s->bus_kind, static_cast<uint16_t>(s->reply_timeout_us)};
-    if (!s->node.begin(s->clock, s->bus, s->storage, s->sink, &s->can_link, d, MIURA_FW_VERSION)) return;
+    if (!s->node.begin(s->clock, s->bus, s->storage, s->sink, &s->can_link, d, MIURA_FW_VERSION, MIURA_BUILD_ID)) return;
     const uint32_t baud = s->node.controller().config().bus_baud;
     s->bus.byte_us = baud ? (10000000u + baud - 1) / baud : 87;
     s->can_link.begin(s->node.proto(), s->can_port, kCanNode);

@@ -14,9 +14,7 @@
 #include "qemu_hal.h"
 #include "systick.h"
 
-#ifndef MIURA_FW_VERSION
-#define MIURA_FW_VERSION "0.1.0-qemu"
-#endif
+#include "build_info.h"
 
 extern "C" const uint32_t __host_input[];
 
@@ -57,7 +55,7 @@ int main() {
     qemu::uart0_init(115200u);
     qemu::uart1_init(115200u);  // QEMU does not model the baud rate; the divider is for a board
     qemu::systick_start_ms();
-    if (!g_node.begin(g_clock, g_bus, g_storage, g_sink, nullptr, boot_defaults(), MIURA_FW_VERSION)) {
+    if (!g_node.begin(g_clock, g_bus, g_storage, g_sink, nullptr, boot_defaults(), MIURA_FW_VERSION, MIURA_BUILD_ID)) {
         qemu::uart0_write("miura qemu_m3: the controller did not start\r\n");
         return 1;
     }

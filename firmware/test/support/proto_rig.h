@@ -44,7 +44,7 @@ struct ProtoRig {
         clock.us = 1000000;
         evw.attach(&events);
         began = ctl.begin(clock, bus, storage, evw);
-        miura::proto_init(proto, ctl, "test-fw");
+        miura::proto_init(proto, ctl, "test-fw", "test-build");
         run_ms(300);  // servos answer their first reads
     }
 

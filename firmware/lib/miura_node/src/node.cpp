@@ -3,7 +3,7 @@
 namespace miura {
 
 bool Node::begin(Clock& clock, HalfDuplex& bus, Storage& storage, ProtoSink& sink, EventSink* also,
-                 const NodeDefaults& d, const char* fw_version) {
+                 const NodeDefaults& d, const char* fw_version, const char* build_id) {
     events_.attach(&sink);
     fan_.a = &events_;
     fan_.b = also;
@@ -19,7 +19,7 @@ bool Node::begin(Clock& clock, HalfDuplex& bus, Storage& storage, ProtoSink& sin
         // Defaults of a known rig always validate; a refusal would leave the firmware default.
         ctl_.config_set(c);
     }
-    proto_init(proto_, ctl_, fw_version);
+    proto_init(proto_, ctl_, fw_version, build_id);
     proto_stream_init(stream_, proto_, sink);
     return true;
 }

@@ -29,7 +29,7 @@ public:
     // controller event as well (the CAN bridge). False when the controller could not start;
     // nothing then answers on the link.
     bool begin(Clock& clock, HalfDuplex& bus, Storage& storage, ProtoSink& sink, EventSink* also,
-               const NodeDefaults& d, const char* fw_version);
+               const NodeDefaults& d, const char* fw_version, const char* build_id);
 
     // Bytes received on the command link; replies go to the sink.
     void feed(const uint8_t* data, size_t len, uint32_t now_ms) {

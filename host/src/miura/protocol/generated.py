@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 PROTO_MAJOR: int = 1
-PROTO_MINOR: int = 1
+PROTO_MINOR: int = 2
 PROTO_MAX_LINE: int = 256
 PROTO_MAX_REPLY: int = 1280
 PROTO_MAX_TOKENS: int = 130
@@ -75,6 +75,10 @@ COMMANDS: dict[str, dict[str, Any]] = {
    },
    {
     "name": "fw",
+    "type": "str"
+   },
+   {
+    "name": "build",
     "type": "str"
    }
   ]

@@ -26,6 +26,7 @@ protected:
 struct ProtoCtx {
     Controller* ctl;
     const char* fw;
+    const char* build;  // build id (tools/build_id.py)
     uint32_t now_ms;
 };
 
@@ -49,7 +50,7 @@ struct Proto {
     ProtoCtx ctx;
 };
 
-void proto_init(Proto& p, Controller& ctl, const char* fw);
+void proto_init(Proto& p, Controller& ctl, const char* fw, const char* build);
 
 // Handles one line (without its newline; a trailing '\r' is ignored) and writes the reply line,
 // newline included, into reply[0..cap). Returns the reply length; 0 for an empty or whitespace

@@ -219,9 +219,10 @@ int64_t find_id(const ProtoJson& j, int* cmd_tok, bool* dup_cmd) {
 
 }  // namespace
 
-void proto_init(Proto& p, Controller& ctl, const char* fw) {
+void proto_init(Proto& p, Controller& ctl, const char* fw, const char* build) {
     p.ctx.ctl = &ctl;
     p.ctx.fw = fw;
+    p.ctx.build = build;
     p.ctx.now_ms = 0;
 }
 

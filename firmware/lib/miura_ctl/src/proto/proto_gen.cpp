@@ -25,6 +25,7 @@ static const char proto_str_beta2_below_min[] MIURA_ROM = "beta2_below_min";
 static const char proto_str_beta_max[] MIURA_ROM = "beta_max";
 static const char proto_str_beta_min[] MIURA_ROM = "beta_min";
 static const char proto_str_beta_rest[] MIURA_ROM = "beta_rest";
+static const char proto_str_build[] MIURA_ROM = "build";
 static const char proto_str_bus[] MIURA_ROM = "bus";
 static const char proto_str_bus_baud[] MIURA_ROM = "bus_baud";
 static const char proto_str_bus_echo[] MIURA_ROM = "bus_echo";
@@ -245,6 +246,7 @@ static const ProtoFieldSpec proto_reply_hello[] MIURA_ROM = {
     {{proto_str_max_line}, ProtoType::int_, 2, false, nullptr, 0},
     {{proto_str_kind}, ProtoType::enum_, 1, false, nullptr, 0},
     {{proto_str_fw}, ProtoType::str_, 0, false, nullptr, 0},
+    {{proto_str_build}, ProtoType::str_, 0, false, nullptr, 0},
 };
 static const ProtoFieldSpec proto_reply_ik[] MIURA_ROM = {
     {{proto_str_beta}, ProtoType::deg2, 3, true, nullptr, 0},
@@ -393,7 +395,7 @@ static const ProtoFieldSpec proto_evtf_status[] MIURA_ROM = {
 };
 
 const ProtoCmdSpec proto_cmd_specs[PROTO_CMD_COUNT] MIURA_ROM = {
-    {{proto_str_hello}, 0x01, 0, nullptr, 6, proto_reply_hello, false},
+    {{proto_str_hello}, 0x01, 0, nullptr, 7, proto_reply_hello, false},
     {{proto_str_ik}, 0x02, 3, proto_args_ik, 1, proto_reply_ik, false},
     {{proto_str_fk}, 0x03, 2, proto_args_fk, 4, proto_reply_fk, false},
     {{proto_str_enable}, 0x04, 0, nullptr, 0, nullptr, false},
