@@ -1,8 +1,11 @@
 #!/usr/bin/env bash
-# Compile-and-link check of the Arduino composition root (firmware/src/arduino/) for the
-# Mega 2560 against Debian's Arduino AVR core (arduino-core-avr, gcc-avr, avr-libc; see
-# tools/apt-packages.txt). No PlatformIO registry needed. Prints the image's flash and RAM use
-# and fails when it does not build or does not fit.
+# The offline Mega 2560 build of the Arduino composition root (firmware/src/arduino/) against
+# Debian's Arduino AVR core (arduino-core-avr, gcc-avr, avr-libc; see tools/apt-packages.txt),
+# and its check. No PlatformIO registry needed. Writes, in out_dir:
+#   miura_mega2560.elf, miura_mega2560.hex (what avrdude uploads), build_id.json (the image's
+#   build id, tools/build_id.py, for environment megaatmega2560; hello reports the same id)
+# Prints the image's flash and RAM use and fails when it does not build or does not fit.
+# The version is $MIURA_FW_VERSION, else firmware/VERSION.
 # Usage: tools/avr_compile_check.sh [out_dir]   (exit 0 = ok)
 set -euo pipefail
 ROOT="$(cd "$(dirname "$0")/.." && pwd)"
@@ -12,7 +15,7 @@ FW="$ROOT/firmware"
 CORE_SRC="${MIURA_CORE_SRC:-$FW/lib/miura_core/src}"
 JOBS="${AVR_JOBS:-2}"
 
-for tool in avr-gcc avr-g++ avr-ar avr-size avr-nm; do
+for tool in avr-gcc avr-g++ avr-ar avr-size avr-nm avr-objcopy; do
   command -v "$tool" >/dev/null || { echo "avr_compile_check: $tool missing (apt: gcc-avr avr-libc)" >&2; exit 1; }
 done
 [ -d "$CORE/cores/arduino" ] || { echo "avr_compile_check: $CORE missing (apt: arduino-core-avr)" >&2; exit 1; }
@@ -29,11 +32,21 @@ DEFS="-DF_CPU=16000000L -DARDUINO=10807 -DARDUINO_AVR_MEGA2560 -DARDUINO_ARCH_AV
       -D__STDC_LIMIT_MACROS -D__STDC_CONSTANT_MACROS"
 INC="-I$CORE/cores/arduino -I$CORE/variants/mega -I$CORE/libraries/EEPROM/src -I$OUT/inc \
      -I$CORE_SRC -I$FW/lib/miura_hal/src -I$FW/lib/miura_ctl/src -I$FW/lib/miura_node/src -I$FW/src/arduino"
-COMMON="$MCU $DEFS -Os -g -ffunction-sections -fdata-sections -Wall"
+# The code generation flags of every object and of the link: change the image (size, speed) here.
+AVR_BUILD_FLAGS="-Os -g -ffunction-sections -fdata-sections"
+COMMON="$MCU $DEFS $AVR_BUILD_FLAGS -Wall"
 CXXFLAGS="$COMMON -std=gnu++1z -fno-exceptions -fno-threadsafe-statics -fno-rtti"
 # -fstack-usage: per-function frames (*.su beside the objects), to check the stack budget below.
 OURFLAGS="$CXXFLAGS -Wextra -Werror -fstack-usage"
 CFLAGS="$COMMON -std=gnu11"
+LINKFLAGS="$MCU $AVR_BUILD_FLAGS -Wl,--gc-sections"
+# The build id covers every flag above (and the sources, version and environment), so it is
+# computed before the id itself joins our objects' flags.
+ENV_NAME=megaatmega2560
+VERSION="$(python3 -c 'import sys; sys.path.insert(0, sys.argv[1]); import build_id; print(build_id.default_version())' "$ROOT/tools")"
+BUILD_ID="$(python3 "$ROOT/tools/build_id.py" --env "$ENV_NAME" --version "$VERSION" \
+            --flags="$CFLAGS | $CXXFLAGS | $OURFLAGS | $LINKFLAGS")"
+OURFLAGS="$OURFLAGS -DMIURA_BUILD_ID=\"$BUILD_ID\" -DMIURA_FW_VERSION=\"$VERSION\""
 
 list="$OUT/list"; : > "$list"
 for f in "$CORE"/cores/arduino/*.c; do echo "c $f core" >> "$list"; done
@@ -74,12 +87,12 @@ avr-ar rcs "$OUT/core.a" "$OUT"/obj/usr_share_arduino_*.o
 ours=$(ls "$OUT"/obj/*.o | grep -v '/obj/usr_share_arduino_')
 fits=1
 # shellcheck disable=SC2086
-if ! avr-g++ $MCU -Os -Wl,--gc-sections -o "$OUT/miura_mega2560.elf" $ours "$OUT/core.a" -lm 2> "$OUT/link.log"; then
+if ! avr-g++ $LINKFLAGS -o "$OUT/miura_mega2560.elf" $ours "$OUT/core.a" -lm 2> "$OUT/link.log"; then
   grep -q "not within region" "$OUT/link.log" || { cat "$OUT/link.log" >&2; echo "avr_compile_check: link FAILED" >&2; exit 1; }
   # Out of RAM: link again with room to spare, only to measure by how much.
   fits=0
   # shellcheck disable=SC2086
-  avr-g++ $MCU -Os -Wl,--gc-sections -Wl,--defsym=__DATA_REGION_LENGTH__=0xff00 \
+  avr-g++ $LINKFLAGS -Wl,--defsym=__DATA_REGION_LENGTH__=0xff00 \
     -o "$OUT/miura_mega2560.elf" $ours "$OUT/core.a" -lm || { echo "avr_compile_check: link FAILED" >&2; exit 1; }
 fi
 avr-size -A "$OUT/miura_mega2560.elf" > "$OUT/size.txt"
@@ -103,4 +116,9 @@ if [ "$fits" = 0 ] || [ $((text + data)) -gt 253952 ] || [ "$ram" -gt "$limit" ]
   avr-nm -S --size-sort -C "$OUT/miura_mega2560.elf" | awk '$3 ~ /^[bBdD]$/' | tail -8 | sed 's/^/    /' >&2
   exit 1
 fi
-echo "avr_compile_check: ok ($OUT/miura_mega2560.elf)"
+avr-objcopy -O ihex -R .eeprom "$OUT/miura_mega2560.elf" "$OUT/miura_mega2560.hex"
+# The artifact only once the image exists: the host trusts build_id.json to name the .hex beside it.
+python3 -c 'import sys, pathlib; sys.path.insert(0, sys.argv[1]); import build_id
+build_id.write_artifact(pathlib.Path(sys.argv[2]), *sys.argv[3:])' "$ROOT/tools" "$OUT" "$BUILD_ID" "$VERSION" "$ENV_NAME"
+echo "avr_compile_check: build $BUILD_ID (version $VERSION)"
+echo "avr_compile_check: ok ($OUT/miura_mega2560.hex)"
