@@ -56,6 +56,7 @@ class Hello:
     segments: int
     max_line: int
     raw: dict[str, Any]
+    build: str = ""  # the running image's build id (protocol minor 2; "" from older controllers)
 
 
 class Client:
@@ -156,7 +157,8 @@ class Client:
         proto = r.get("proto")
         if proto != PROTO_MAJOR:
             raise VersionMismatch(f"controller speaks protocol {proto!r}, this host speaks {PROTO_MAJOR}")
-        self.hello_info = Hello(int(proto), str(r.get("fw", "")), int(r.get("segments", 0)), int(r.get("max_line", 0)), r)
+        self.hello_info = Hello(int(proto), str(r.get("fw", "")), int(r.get("segments", 0)), int(r.get("max_line", 0)), r,
+                                str(r.get("build", "")))
         return self.hello_info
 
     def ik(self, seg: int, x: float, y: float) -> tuple[float, float]:

@@ -11,6 +11,10 @@ then it serves until SIGINT or SIGTERM.
 miura.sim.link_server: each request runs until its reply, {"sim":"advance","ms":N} lets N ms pass).
 --target qemu: processor in the loop, the qemu_m3 firmware image on an emulated Cortex-M3
 (qemu-system-arm, mps2-an385) in place of miura_sil; its link is QEMU's TCP port (miura.sim.emulated).
+--target avr: the Mega 2560 image on an ATmega2560 in simavr, booting through its stk500v2
+bootloader (miura.sim.avr, tools/avr_sim); its link is a pty that `miura flash --board
+megaatmega2560 --port PTY` uploads through; --board-file FILE keeps its flash and EEPROM.
+With --target avr the port is printed once every servo is online (enable would be accepted).
 
     miura --design my.toml sim --time lockstep
 
@@ -84,15 +88,50 @@ def _configure(client: Client, design: Design) -> None:
         client.t.close()
 
 
+def _online(url: str) -> bool:
+    """Waits until the board has heard from every servo, as enable requires (the Mega takes a
+    while: the bootloader, then the servo scan)."""
+    from miura.sim.emulated import wait_online
+    from miura.transport import TransportError, open_transport
+
+    try:
+        client = Client(open_transport(url), timeout=2.0)
+    except (TransportError, OSError) as exc:
+        sys.stderr.write(f"miura sim: cannot open {url}: {exc}\n")
+        return False
+    try:
+        client.connect()
+        wait_online(client, timeout_s=20.0)
+        return True
+    except ClientError as exc:
+        sys.stderr.write(f"miura sim: the simulated board did not come online: {exc}\n")
+        return False
+    finally:
+        client.t.close()
+
+
 def _serve(args: argparse.Namespace) -> int:
     cfg = world_config(args)
     stop = threading.Event()
+    if args.board_file and args.target != "avr":
+        raise UsageError("--board-file is for --target avr (the others: --storage FILE)")
 
     def on_signal(signum: int, frame: FrameType | None) -> None:
         stop.set()
 
     try:
-        if args.target == "qemu":
+        if args.target == "avr":
+            from miura.sim.avr import AvrSim
+
+            if args.time != "real" or args.can or args.storage:
+                raise UsageError("--target avr runs in real time, without --can or --storage (its EEPROM is in --board-file)")
+            if args.link not in (None, "pty"):
+                raise UsageError("--target avr serves its link on a pty")
+            avs = AvrSim(cfg, board_file=Path(args.board_file) if args.board_file else None)
+            url = avs.start()
+            can_url = ""
+            server_stop, serve, close = avs.stop, avs.serve, avs.close
+        elif args.target == "qemu":
             from miura.sim.emulated import QemuSim
 
             if args.time != "real" or args.can or args.storage:
@@ -139,6 +178,11 @@ def _serve(args: argparse.Namespace) -> int:
         return 1
     worker = threading.Thread(target=serve, daemon=True)
     worker.start()
+    if args.target == "avr" and not _online(url):
+        server_stop()
+        worker.join(timeout=2)
+        close()
+        return 1
     if cfg.custom_design is not None and args.time == "real":
         # The native program and the emulated board start from the packaged defaults: configure
         # them over their own link, before anyone else is told the port.
@@ -187,9 +231,12 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
                    help="servo family on the bus (default: the servo_bus of --design FILE, else zp)")
     p.add_argument("--time", choices=("real", "lockstep"), default="real", help="wall clock, or the client's clock")
     p.add_argument("--object", type=_object, help="sphere|prism|irregular[:SIZE_MM] (gripper; default sphere)")
-    p.add_argument("--target", choices=("native", "qemu"), default="native",
+    p.add_argument("--target", choices=("native", "qemu", "avr"), default="native",
                    help="native: the firmware built for this host (miura_sil, default); qemu: the Cortex-M3 "
-                        "image in qemu-system-arm (processor in the loop)")
+                        "image in qemu-system-arm (processor in the loop); avr: the Mega 2560 image in simavr, "
+                        "through its bootloader")
+    p.add_argument("--board-file", metavar="FILE",
+                   help="--target avr: the board's flash and EEPROM, kept in FILE across runs (default: a new board)")
     p.add_argument("--link", default=None,
                    help="pty (default; qemu: tcp) or tcp[:PORT] for socket://127.0.0.1:PORT")
     p.add_argument("--can", nargs="?", const="pty", choices=("pty", "tcp"),

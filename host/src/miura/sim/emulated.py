@@ -6,16 +6,23 @@ first -serial, is the command link, served by QEMU itself on a TCP port (`socket
 UART1, the second, is the servo bus, a TCP connection from QEMU to the bus server here, which
 runs the same simulated servos and plant as `--time real` (RealtimeSim.serve) on the wall clock.
 The guest's SysTick follows the host's clock (no -icount) and the guest sleeps in wfi when idle.
+
+QEMU's gdb stub is the board's debug probe (`miura flash --board qemu_m3 --port URL` loads an
+image through it, miura.flash.gdb_load): its address is kept in a probe file named after the
+link's URL (probe_path) while the board runs.
 """
 
 from __future__ import annotations
 
 import ctypes
+import json
+import os
 import shutil
 import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 from typing import Any
@@ -60,7 +67,24 @@ def _free_port() -> int:
         return port
 
 
-def qemu_command(image: Path, link_port: int, bus_port: int, rig: str, servo: str) -> list[str]:
+def probe_path(url: str) -> Path:
+    """Where the gdb stub address of the emulated board serving `url` is kept."""
+    name = "".join(ch if ch.isalnum() else "_" for ch in url)
+    return Path(tempfile.gettempdir()) / f"miura-probe-{os.getuid()}" / f"{name}.json"
+
+
+def read_probe(url: str) -> str | None:
+    """The gdb stub (HOST:PORT) of the running emulated board behind `url`, or None."""
+    try:
+        data = json.loads(probe_path(url).read_text())
+        pid, gdb = int(data["pid"]), str(data["gdb"])
+        os.kill(pid, 0)  # the board is gone when its QEMU is
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+    return gdb
+
+
+def qemu_command(image: Path, link_port: int, bus_port: int, rig: str, servo: str, gdb_port: int = 0) -> list[str]:
     exe = qemu_path() or QEMU
     boot = RIG_CODE[rig] | BUS_CODE[servo] << 8 | REPLY_TIMEOUT_US << 16
     return [
@@ -73,7 +97,7 @@ def qemu_command(image: Path, link_port: int, bus_port: int, rig: str, servo: st
         "-device", f"loader,addr={HOST_INPUT:#x},data={BOOT_MAGIC:#x},data-len=4",
         "-device", f"loader,addr={HOST_INPUT + 4:#x},data={boot:#x},data-len=4",
         "-kernel", str(image),
-    ]
+    ] + (["-gdb", f"tcp:127.0.0.1:{gdb_port}"] if gdb_port else [])
 
 
 class QemuSim(RealtimeSim):
@@ -83,6 +107,7 @@ class QemuSim(RealtimeSim):
         super().__init__(cfg, link="tcp")
         self.image = image
         self.link_port = link_port
+        self.gdb_port = 0
 
     def start(self) -> str:
         if qemu_path() is None:
@@ -100,8 +125,20 @@ class QemuSim(RealtimeSim):
         self._bus.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         self._bus.setblocking(False)
         self.port_url = f"socket://127.0.0.1:{link_port}"
+        self._write_probe()
         self._t0 = time.monotonic()
         return self.port_url
+
+    def _write_probe(self) -> None:
+        path = probe_path(self.port_url)
+        path.parent.mkdir(mode=0o700, parents=True, exist_ok=True)
+        assert self.proc is not None
+        path.write_text(json.dumps({"gdb": f"127.0.0.1:{self.gdb_port}", "pid": self.proc.pid}))
+
+    def stop(self) -> None:
+        if self.port_url:
+            probe_path(self.port_url).unlink(missing_ok=True)
+        super().stop()
 
     def _stderr(self) -> str:
         if self.proc is None or self.proc.stderr is None or self.proc.poll() is None:
@@ -122,7 +159,8 @@ class QemuSim(RealtimeSim):
             server.bind(("127.0.0.1", 0))
             server.listen(1)
             server.settimeout(0.1)
-            cmd = qemu_command(image, link_port, server.getsockname()[1], self.cfg.rig, self.cfg.servo)
+            self.gdb_port = _free_port()
+            cmd = qemu_command(image, link_port, server.getsockname()[1], self.cfg.rig, self.cfg.servo, self.gdb_port)
             self.proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                                          stderr=subprocess.PIPE, preexec_fn=_die_with_parent)
             deadline = time.monotonic() + START_TIMEOUT_S

@@ -1,0 +1,114 @@
+"""The Mega 2560: the offline build (tools/avr_compile_check.sh against Debian's Arduino core)
+and the upload through its stk500v2 bootloader with Debian's avrdude.
+
+The avrdude arguments are those PlatformIO's atmelavr platform uses for board megaatmega2560
+(upload.protocol wiring, 115200 baud, -D: the bootloader erases each page as it writes it).
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import time
+from pathlib import Path
+
+import serial
+
+from miura.flash.artifact import ArtifactError, Build, current_version, read_build
+from miura.flash.errors import BuildFailed, UploadFailed
+from miura.sim.native import repo_root
+
+ENV = "megaatmega2560"
+IMAGE = "miura_mega2560.hex"
+AVRDUDE = "avrdude"
+AVRDUDE_ARGS = ("-p", "atmega2560", "-c", "wiring", "-b", "115200", "-D")
+UPLOAD_TIMEOUT_S = 300.0
+TOUCH_BAUD = 1200
+TOUCH_HOLD_S = 0.1   # the simulated board looks at its port's speed about every millisecond
+AFTER_TOUCH_S = 0.05  # the bootloader is up at once; avrdude's own retries cover the rest
+
+
+def default_out() -> Path:
+    """Where the offline build writes (the same folder the compile check of make test uses)."""
+    return repo_root() / "build" / "avr-mega2560"
+
+
+def _newest_source() -> float:
+    root = repo_root()
+    newest = max((root / p).stat().st_mtime for p in ("tools/avr_compile_check.sh", "tools/build_id.py", "firmware/VERSION"))
+    for top in (root / "firmware" / "lib", root / "firmware" / "src"):
+        for dirpath, _, files in os.walk(top):
+            for f in files:
+                newest = max(newest, os.stat(os.path.join(dirpath, f)).st_mtime)
+    return newest
+
+
+def stale(out: Path) -> bool:
+    image = out / IMAGE
+    try:
+        b = read_build(image)
+    except ArtifactError:
+        return True
+    return b.version != current_version() or image.stat().st_mtime < _newest_source()
+
+
+def build(out: Path | None = None, force: bool = False) -> Build:
+    """The Mega image in `out` (default_out()), built when stale or when forced."""
+    out = out or default_out()
+    if force or stale(out):
+        script = repo_root() / "tools" / "avr_compile_check.sh"
+        r = subprocess.run([str(script), str(out)], capture_output=True, text=True)
+        if r.returncode != 0:
+            raise BuildFailed(f"the Mega build failed ({script.name}, exit {r.returncode})", r.stdout + r.stderr)
+    return existing(out)
+
+
+def existing(out: Path | None = None) -> Build:
+    """The image already built in `out` (default_out()), without building."""
+    try:
+        return read_build((out or default_out()) / IMAGE)
+    except ArtifactError as exc:
+        raise BuildFailed(str(exc)) from exc
+
+
+def touch_reset(port: str) -> None:
+    """The 1200 baud touch: resets a board without DTR (the simulated Mega) into its bootloader.
+    Back to 115200 before closing: avrdude restores the speed it found when it closes."""
+    try:
+        with serial.Serial(port, TOUCH_BAUD) as s:
+            time.sleep(TOUCH_HOLD_S)
+            s.baudrate = 115200
+    except (serial.SerialException, OSError) as exc:
+        raise UploadFailed(f"cannot open {port} to reset the board: {exc}") from exc
+    time.sleep(AFTER_TOUCH_S)
+
+
+def avrdude_command(port: str, image: Path) -> list[str]:
+    return [shutil.which(AVRDUDE) or AVRDUDE, *AVRDUDE_ARGS, "-P", port, "-U", f"flash:w:{image}:i"]
+
+
+def upload(port: str, image: Path) -> str:
+    """Resets the board into its bootloader and writes and verifies `image`; returns avrdude's
+    output, UploadFailed (with that output) when avrdude fails."""
+    if shutil.which(AVRDUDE) is None:
+        raise UploadFailed("avrdude is not installed (apt: avrdude)")
+    touch_reset(port)
+    try:
+        r = subprocess.run(avrdude_command(port, image), capture_output=True, text=True, timeout=UPLOAD_TIMEOUT_S)
+    except subprocess.TimeoutExpired as exc:
+        out = (exc.stdout or b"").decode(errors="replace") if isinstance(exc.stdout, bytes) else str(exc.stdout or "")
+        raise UploadFailed(f"avrdude did not finish in {UPLOAD_TIMEOUT_S:.0f} s", out) from exc
+    output = r.stdout + r.stderr
+    if r.returncode != 0:
+        raise UploadFailed(f"avrdude failed (exit {r.returncode})", output)
+    return output
+
+
+def hex_bytes(image: Path) -> int:
+    """Data bytes of an Intel HEX image (what is written to the flash)."""
+    n = 0
+    for line in image.read_text().splitlines():
+        if line.startswith(":") and len(line) >= 11 and line[7:9] == "00":
+            n += int(line[1:3], 16)
+    return n
