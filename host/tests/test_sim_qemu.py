@@ -9,7 +9,9 @@ from collections.abc import Iterator
 import pytest
 
 from miura.client import Client
+from miura.flash.artifact import read_build
 from miura.sim.emulated import QemuSim, qemu_path, wait_online
+from miura.sim.native import locate
 from miura.sim.world import WorldConfig
 from miura.transport import open_transport
 from miura.transport.inproc import InprocTransport
@@ -33,7 +35,9 @@ def test_emulated_board_boots_solves_and_moves(board: tuple[QemuSim, Client]) ->
     sim, c = board
     h = c.connect()
     assert h.segments == 1 and h.raw.get("kind") == "continuum"  # the boot block's rig, not the default
-    assert h.fw.endswith("-qemu")
+    # It runs the image just built: the build id of the build's artifact, and its version.
+    built = read_build(locate("qemu"))
+    assert (h.build, h.fw) == (built.build, built.version) and built.env == "qemu_m3"
 
     # The Cortex-M3 build and the host build of the same fixed-point code agree to the digit.
     native = Client(InprocTransport(cfg=WorldConfig(rig="continuum")))

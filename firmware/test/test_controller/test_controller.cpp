@@ -85,6 +85,18 @@ TEST_CASE("controller: config_set refuses an invalid configuration and changes n
     CHECK(r.ctl.config().watchdog_ms == 500);
 }
 
+TEST_CASE("controller: config_save is refused while enabled, and writes nothing") {
+    Rig r;
+    REQUIRE(r.enable() == Err::ok);
+    const size_t writes = r.storage.writes;
+    CHECK(r.ctl.config_save() == Err::busy);
+    CHECK(r.storage.writes == writes);
+    CHECK(r.st().config_defaulted);
+    REQUIRE(r.ctl.disable() == Err::ok);
+    CHECK(r.ctl.config_save() == Err::ok);
+    CHECK_FALSE(r.st().config_defaulted);
+}
+
 TEST_CASE("controller: config_load of a corrupt image applies the defaults and says so") {
     Rig r;
     Config c = r.ctl.config();

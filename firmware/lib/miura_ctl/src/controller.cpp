@@ -124,6 +124,9 @@ Err Controller::config_set(const Config& c) {
 
 Err Controller::config_save() {
     if (!began_) return Err::fault;
+    // Writing the settings can take the loop away for long (an AVR EEPROM byte takes 3.4 ms, a
+    // settings image hundreds of them): never while the servos are driven.
+    if (safety_.enabled()) return Err::busy;
     if (!settings_save(*storage_, cfg_)) return Err::storage;
     defaulted_ = false;
     return Err::ok;
