@@ -6,6 +6,15 @@
 #include <avr/io.h>
 #endif
 
+#if defined(ARDUINO_ARCH_ESP32)
+#ifndef MIURA_BUS_RX_PIN
+#define MIURA_BUS_RX_PIN 16
+#endif
+#ifndef MIURA_BUS_TX_PIN
+#define MIURA_BUS_TX_PIN 17
+#endif
+#endif
+
 namespace miura {
 
 void UartHalfDuplex::begin(uint32_t baud) {
@@ -15,7 +24,13 @@ void UartHalfDuplex::begin(uint32_t baud) {
         digitalWrite(dir_pin_, LOW);  // receive until there is something to send
     }
     if (baud_ != 0) port_.end();
+#if defined(ARDUINO_ARCH_ESP32)
+    // The ESP32 core's default Serial1 pins (GPIO 9/10) are the module's SPI flash lines on the
+    // WROOM-32 of an esp32dev: name free ones (README, "Boards").
+    port_.begin(baud, SERIAL_8N1, MIURA_BUS_RX_PIN, MIURA_BUS_TX_PIN);
+#else
     port_.begin(baud);
+#endif
     baud_ = baud;
 }
 
@@ -60,6 +75,18 @@ bool UartHalfDuplex::tx_done() {
     return true;
 }
 
+#ifndef MIURA_EEPROM_BYTES
+#define MIURA_EEPROM_BYTES 1024  // the ESP32's emulated EEPROM; the settings image fits easily
+#endif
+
+bool EepromStorage::begin() {
+#if defined(ARDUINO_ARCH_ESP32)
+    return EEPROM.begin(MIURA_EEPROM_BYTES);
+#else
+    return true;
+#endif
+}
+
 size_t EepromStorage::size() { return EEPROM.length(); }
 
 bool EepromStorage::read(size_t off, uint8_t* buf, size_t len) {
@@ -70,9 +97,16 @@ bool EepromStorage::read(size_t off, uint8_t* buf, size_t len) {
 
 bool EepromStorage::write(size_t off, const uint8_t* buf, size_t len) {
     if (off + len > size() || off + len < off) return false;
+#if defined(ARDUINO_ARCH_ESP32)
+    // write() changes the RAM copy (and marks it dirty only where a byte differs); commit()
+    // erases and writes the flash sector once for the whole settings image.
+    for (size_t i = 0; i < len; ++i) EEPROM.write(static_cast<int>(off + i), buf[i]);
+    return EEPROM.commit();
+#else
     // update() skips bytes that already hold the value: EEPROM cells wear with each write.
     for (size_t i = 0; i < len; ++i) EEPROM.update(static_cast<int>(off + i), buf[i]);
     return true;
+#endif
 }
 
 void SerialLineSink::write(const char* line, size_t len) {

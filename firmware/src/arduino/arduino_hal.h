@@ -46,6 +46,10 @@ private:
 // The configuration image in the on-chip EEPROM.
 class EepromStorage final : public Storage {
 public:
+    // Before the first use, at start-up: the ESP32 core's EEPROM is a RAM copy of a flash
+    // partition that begin() allocates and fills (until then its length is 0, so settings
+    // neither load nor save); every write is committed back to the flash.
+    bool begin();
     size_t size() override;
     bool read(size_t off, uint8_t* buf, size_t len) override;
     bool write(size_t off, const uint8_t* buf, size_t len) override;

@@ -67,6 +67,9 @@ FanOut g_fan;
 
 void setup() {
     Serial.begin(MIURA_CMD_BAUD);
+    // Before the controller reads its settings; a board whose EEPROM does not start runs on the
+    // defaults, and config_save then answers storage.
+    g_storage.begin();
     g_events.attach(&g_sink);
 #if defined(MIURA_HAS_CAN)
     g_fan.a = &g_events;
