@@ -2,12 +2,15 @@
 
     pytest hil_tests                                   # --target sil (default): lockstep, in-process
     pytest hil_tests --target qemu                     # the firmware image on an emulated Cortex-M3
+    pytest hil_tests --target avr                      # the Mega 2560 image in simavr, via its bootloader
     pytest hil_tests --target serial:/dev/ttyUSB0 --rig hil_tests/rigs/bench_gripper.toml
     pytest hil_tests --target can:slcan:/dev/ttyACM0 --rig hil_tests/rigs/bench_continuum.toml
 
 Under sil every test gets a fresh simulated controller of the rig it asks for; under qemu a fresh
 emulated board (qemu-system-arm) with the servos and plant simulated in real time behind its
-servo UART, seen, as hardware is, only through its command link. On hardware the
+servo UART, seen, as hardware is, only through its command link; under avr likewise a fresh
+simulated Mega 2560 (miura.sim.avr), configured to the rig's design over its link when the rig
+is not the image's default. On hardware the
 rig file says what is connected; a test for another rig kind, or one that needs the simulator's
 internals (fault injection, the true tip), is skipped with the reason.
 """
@@ -21,7 +24,10 @@ from typing import Any
 import pytest
 
 from miura.client import Client, ControllerError
+from miura.config_sync import push_design
+from miura.sim.avr import AvrSim
 from miura.sim.emulated import QemuSim, qemu_path, wait_online
+from miura.sim.realtime import RealtimeSim
 from miura.sim.plant import Imperfections
 from miura.sim.world import WorldConfig
 from miura.transport import Transport, open_transport
@@ -32,10 +38,11 @@ from rig import RIG_DIR, Rig, Session, load_rig
 ARTIFACTS = Path(__file__).resolve().parents[1] / "build" / "hil-artifacts"
 
 Opener = Callable[..., Session]
+SIMULATED = ("sil", "qemu", "avr")
 
 
 def pytest_addoption(parser: pytest.Parser) -> None:
-    parser.addoption("--target", default="sil", help="sil (default) | qemu | serial:URL | can:INTERFACE:CHANNEL")
+    parser.addoption("--target", default="sil", help="sil (default) | qemu | avr | serial:URL | can:INTERFACE:CHANNEL")
     parser.addoption("--rig", default=None, help="rig file of the connected hardware (hil_tests/rigs/*.toml)")
 
 
@@ -49,8 +56,8 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
 @pytest.fixture(scope="session")
 def target(request: pytest.FixtureRequest) -> str:
     t = str(request.config.getoption("--target"))
-    if t not in ("sil", "qemu") and not t.startswith(("serial:", "can:")):
-        raise pytest.UsageError(f"--target must be sil, qemu, serial:URL or can:IF:CH, not {t!r}")
+    if t not in SIMULATED and not t.startswith(("serial:", "can:")):
+        raise pytest.UsageError(f"--target must be sil, qemu, avr, serial:URL or can:IF:CH, not {t!r}")
     if t == "qemu" and qemu_path() is None:
         pytest.skip("--target qemu needs qemu-system-arm (apt: qemu-system-arm)")
     return t
@@ -58,7 +65,7 @@ def target(request: pytest.FixtureRequest) -> str:
 
 @pytest.fixture(scope="session")
 def hardware_rig(request: pytest.FixtureRequest, target: str) -> Rig | None:
-    if target in ("sil", "qemu"):
+    if target in SIMULATED:
         return None  # the rig is whatever each test asks for
     path = request.config.getoption("--rig")
     if not path:
@@ -76,7 +83,7 @@ def artifacts() -> Path:
 def open_rig(target: str, hardware_rig: Rig | None) -> Iterator[Opener]:
     """open_rig(kind, obj=None, imperfections=None, servo=None, payload_g=None) -> Session."""
     opened: list[Session] = []
-    boards: list[QemuSim] = []
+    boards: list[RealtimeSim] = []
 
     def opener(kind: str, obj: str | None = None, imperfections: Imperfections | None = None,
                servo: str | None = None, payload_g: float | None = None, timeout: float = 1.0) -> Session:
@@ -87,6 +94,15 @@ def open_rig(target: str, hardware_rig: Rig | None) -> Iterator[Opener]:
             boards.append(board)
             transport: Transport = open_transport(board.start_background())
             sim: Any = None  # its world runs in this process, but the suite sees the link only
+        elif target == "avr":
+            rig = load_rig(RIG_DIR / f"avr_{kind}.toml")
+            if servo is not None and servo != rig.servo:
+                pytest.skip(f"the Mega image's rig files have {rig.servo} servos")
+            mega = AvrSim(WorldConfig(rig=kind, servo=rig.servo, obj=obj,
+                                      imperfections=imperfections or Imperfections(), payload_g=payload_g))
+            boards.append(mega)
+            transport = open_transport(mega.start_background())
+            sim = None
         elif hardware_rig is None:
             rig = load_rig(RIG_DIR / f"sil_{kind}.toml")
             cfg = WorldConfig(rig=kind, servo=servo or rig.servo, obj=obj,
@@ -108,7 +124,9 @@ def open_rig(target: str, hardware_rig: Rig | None) -> Iterator[Opener]:
             sim = None
         client = Client(transport, timeout=timeout)
         client.connect()
-        if target == "qemu":
+        if target == "avr" and client.hello_info is not None and client.hello_info.raw.get("kind") != kind:
+            push_design(client, rig.load_design())  # the Mega boots as its default rig
+        if target in ("qemu", "avr"):
             wait_online(client)  # a board just powered up: enable is refused until then
         if sim is None:
             # Real hardware keeps its state between tests: start each from disabled, no fault.

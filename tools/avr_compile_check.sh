@@ -7,6 +7,7 @@
 # Prints the image's flash and RAM use and fails when it does not build or does not fit.
 # The version is $MIURA_FW_VERSION, else firmware/VERSION.
 # Usage: tools/avr_compile_check.sh [out_dir]   (exit 0 = ok)
+#        AVR_PRINT_BUILD_ID=1 tools/avr_compile_check.sh   prints the id the build would have
 set -euo pipefail
 ROOT="$(cd "$(dirname "$0")/.." && pwd)"
 OUT="${1:-${TMPDIR:-/tmp}/miura_avr_check}"
@@ -20,10 +21,6 @@ for tool in avr-gcc avr-g++ avr-ar avr-size avr-nm avr-objcopy; do
 done
 [ -d "$CORE/cores/arduino" ] || { echo "avr_compile_check: $CORE missing (apt: arduino-core-avr)" >&2; exit 1; }
 
-rm -rf "$OUT"; mkdir -p "$OUT/obj" "$OUT/inc"
-# jsmn (libjsmn-dev) is the one system header the command layer uses; give avr-g++ just it,
-# not the host's /usr/include.
-[ -f /usr/include/jsmn.h ] && ln -s /usr/include/jsmn.h "$OUT/inc/jsmn.h"
 
 MCU="-mmcu=atmega2560"
 # DECIMAL_DIG: Debian's core does not build without it (platform-notes.md). The limit macros:
@@ -47,6 +44,13 @@ VERSION="$(python3 -c 'import sys; sys.path.insert(0, sys.argv[1]); import build
 BUILD_ID="$(python3 "$ROOT/tools/build_id.py" --env "$ENV_NAME" --version "$VERSION" \
             --flags="$CFLAGS | $CXXFLAGS | $OURFLAGS | $LINKFLAGS")"
 OURFLAGS="$OURFLAGS -DMIURA_BUILD_ID=\"$BUILD_ID\" -DMIURA_FW_VERSION=\"$VERSION\""
+# AVR_PRINT_BUILD_ID=1: only say which id a build would have now (the host's staleness check).
+if [ "${AVR_PRINT_BUILD_ID:-}" = 1 ]; then echo "$BUILD_ID"; exit 0; fi
+
+rm -rf "$OUT"; mkdir -p "$OUT/obj" "$OUT/inc"
+# jsmn (libjsmn-dev) is the one system header the command layer uses; give avr-g++ just it,
+# not the host's /usr/include.
+[ -f /usr/include/jsmn.h ] && ln -s /usr/include/jsmn.h "$OUT/inc/jsmn.h"
 
 list="$OUT/list"; : > "$list"
 for f in "$CORE"/cores/arduino/*.c; do echo "c $f core" >> "$list"; done

@@ -9,6 +9,7 @@
 // as sil_config does for the simulated board; without them it is the firmware's default rig.
 #include <stdint.h>
 
+#include "board_storage.h"
 #include "cmsdk_uart.h"
 #include "node.h"
 #include "qemu_hal.h"
@@ -45,16 +46,24 @@ miura::NodeDefaults boot_defaults() {
 qemu::SysTickClock g_clock;
 qemu::Uart0Stream g_link;
 qemu::Uart1Bus g_bus;
-miura::RamStorage<1024> g_storage;
+using BoardStorage = qemu::BoardFileStorage<1024>;
+BoardStorage g_storage;
 Uart0LineSink g_sink;
 miura::Node g_node;
 
 }  // namespace
 
+// The board file's name, when the host gave one after the boot block (board_storage.h).
+static const char* board_file_name() {
+    if (__host_input[0] != kBootMagic) return nullptr;
+    return reinterpret_cast<const char*>(__host_input) + BoardStorage::kPathOffset;
+}
+
 int main() {
     qemu::uart0_init(115200u);
     qemu::uart1_init(115200u);  // QEMU does not model the baud rate; the divider is for a board
     qemu::systick_start_ms();
+    if (!g_storage.begin(board_file_name())) qemu::uart0_write("miura qemu_m3: the board file is unreadable; erased\r\n");
     if (!g_node.begin(g_clock, g_bus, g_storage, g_sink, nullptr, boot_defaults(), MIURA_FW_VERSION, MIURA_BUILD_ID)) {
         qemu::uart0_write("miura qemu_m3: the controller did not start\r\n");
         return 1;

@@ -113,8 +113,8 @@ def _online(url: str) -> bool:
 def _serve(args: argparse.Namespace) -> int:
     cfg = world_config(args)
     stop = threading.Event()
-    if args.board_file and args.target != "avr":
-        raise UsageError("--board-file is for --target avr (the others: --storage FILE)")
+    if args.board_file and args.target == "native":
+        raise UsageError("--board-file is for --target avr and qemu (native: --storage FILE)")
 
     def on_signal(signum: int, frame: FrameType | None) -> None:
         stop.set()
@@ -135,11 +135,12 @@ def _serve(args: argparse.Namespace) -> int:
             from miura.sim.emulated import QemuSim
 
             if args.time != "real" or args.can or args.storage:
-                raise UsageError("--target qemu runs in real time, without --can or --storage (its settings live in RAM)")
+                raise UsageError("--target qemu runs in real time, without --can or --storage (its settings: --board-file)")
             link = args.link or "tcp"
             if link != "tcp" and not link.startswith("tcp:"):
                 raise UsageError("--target qemu serves its link on TCP (--link tcp[:PORT])")
-            qs = QemuSim(cfg, link_port=int(link.partition(":")[2] or 0))
+            qs = QemuSim(cfg, link_port=int(link.partition(":")[2] or 0),
+                         board_file=Path(args.board_file) if args.board_file else None)
             url = qs.start()
             can_url = ""
             server_stop, serve, close = qs.stop, qs.serve, qs.stop
@@ -236,7 +237,8 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
                         "image in qemu-system-arm (processor in the loop); avr: the Mega 2560 image in simavr, "
                         "through its bootloader")
     p.add_argument("--board-file", metavar="FILE",
-                   help="--target avr: the board's flash and EEPROM, kept in FILE across runs (default: a new board)")
+                   help="--target avr: the board's flash and EEPROM; --target qemu: its settings memory; kept in FILE "
+                        "across runs (default: a new board)")
     p.add_argument("--link", default=None,
                    help="pty (default; qemu: tcp) or tcp[:PORT] for socket://127.0.0.1:PORT")
     p.add_argument("--can", nargs="?", const="pty", choices=("pty", "tcp"),

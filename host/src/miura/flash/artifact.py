@@ -48,7 +48,3 @@ def build_id_tool() -> ModuleType:
     spec.loader.exec_module(mod)
     return mod
 
-
-def current_version() -> str:
-    """The version the next build gets ($MIURA_FW_VERSION, else firmware/VERSION)."""
-    return str(build_id_tool().default_version())

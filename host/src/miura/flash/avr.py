@@ -15,7 +15,7 @@ from pathlib import Path
 
 import serial
 
-from miura.flash.artifact import ArtifactError, Build, current_version, read_build
+from miura.flash.artifact import ArtifactError, Build, read_build
 from miura.flash.errors import BuildFailed, UploadFailed
 from miura.sim.native import repo_root
 
@@ -34,23 +34,21 @@ def default_out() -> Path:
     return repo_root() / "build" / "avr-mega2560"
 
 
-def _newest_source() -> float:
-    root = repo_root()
-    newest = max((root / p).stat().st_mtime for p in ("tools/avr_compile_check.sh", "tools/build_id.py", "firmware/VERSION"))
-    for top in (root / "firmware" / "lib", root / "firmware" / "src"):
-        for dirpath, _, files in os.walk(top):
-            for f in files:
-                newest = max(newest, os.stat(os.path.join(dirpath, f)).st_mtime)
-    return newest
+def expected_id() -> str:
+    """The id a build of the current sources, flags and version would have (the script says)."""
+    script = repo_root() / "tools" / "avr_compile_check.sh"
+    r = subprocess.run([str(script)], capture_output=True, text=True, env={**os.environ, "AVR_PRINT_BUILD_ID": "1"})
+    if r.returncode != 0:
+        raise BuildFailed(f"{script.name} cannot compute the build id", r.stdout + r.stderr)
+    return r.stdout.strip()
 
 
 def stale(out: Path) -> bool:
-    image = out / IMAGE
+    """Stale unless the image there has the id a build would give it now (time plays no part)."""
     try:
-        b = read_build(image)
+        return read_build(out / IMAGE).build != expected_id()
     except ArtifactError:
         return True
-    return b.version != current_version() or image.stat().st_mtime < _newest_source()
 
 
 def build(out: Path | None = None, force: bool = False) -> Build:

@@ -38,7 +38,9 @@ def _run(args: list[str]) -> subprocess.CompletedProcess[str]:
 
 
 def build_dir(env: str) -> Path:
-    return repo_root() / "firmware" / ".pio" / "build" / env
+    """Where `pio run -e ENV` leaves its image (PLATFORMIO_BUILD_DIR moves it, as for pio)."""
+    top = os.environ.get("PLATFORMIO_BUILD_DIR")
+    return (Path(top) if top else repo_root() / "firmware" / ".pio" / "build") / env
 
 
 def build(env: str) -> Build:

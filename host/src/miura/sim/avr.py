@@ -54,6 +54,7 @@ class AvrSim(RealtimeSim):
         self.image = image
         self._tmp: tempfile.TemporaryDirectory[str] | None = None
         self._log: Path | None = None
+        self._last_log = ""
 
     def start(self) -> str:
         if not BOOTLOADER.is_file():
@@ -107,10 +108,11 @@ class AvrSim(RealtimeSim):
         return self.proc.stdout.readline().decode().strip() if ready else ""
 
     def log_text(self) -> str:
+        """What the harness wrote to stderr (its reports, its statistics lines)."""
         try:
-            return self._log.read_text().strip() if self._log else ""
+            return self._log.read_text().strip() if self._log else self._last_log
         except OSError:
-            return ""
+            return self._last_log
 
     def stats(self, timeout: float = 2.0) -> dict[str, int]:
         """The board's statistics since its last reset: peak_stack and untouched_ram (bytes),
@@ -127,13 +129,14 @@ class AvrSim(RealtimeSim):
             raise SimStartError("the simulated Mega reported no statistics")
         return {k: int(v) for k, v in found[-1].groupdict().items() if k != "why"}
 
-    def close(self) -> None:
-        """stop() (SIGTERM: the harness writes the board file and its last statistics), then
-        remove the temporary folder (its log, the board file when none was given)."""
-        self.stop()
+    def stop(self) -> None:
+        """SIGTERM: the harness writes the board file and its last statistics (kept for stats());
+        then the temporary folder goes (its log, and the board file when none was given)."""
+        super().stop()
         if self._tmp is not None:
+            self._last_log = self.log_text()
             self._tmp.cleanup()
             self._tmp = None
+            self._log = None
 
-    def __exit__(self, *exc: object) -> None:
-        self.close()
+    close = stop

@@ -43,6 +43,9 @@ BUS_CODE = {"zp": 0, "sts": 1}  # miura::BusKind
 # As miura_sil's: the servos answer from another process through TCP, and on a loaded host that
 # process is sometimes later than a servo on a wire ever is.
 REPLY_TIMEOUT_US = 25000
+# Where the board file's name goes (qemu::BoardFileStorage::kPathOffset, firmware/src/qemu/board_storage.h).
+BOARD_FILE_NAME = HOST_INPUT + 0x100
+BOARD_FILE_NAME_MAX = 255
 PORT_TRIES = 3
 
 
@@ -84,7 +87,9 @@ def read_probe(url: str) -> str | None:
     return gdb
 
 
-def qemu_command(image: Path, link_port: int, bus_port: int, rig: str, servo: str, gdb_port: int = 0) -> list[str]:
+def qemu_command(image: Path, link_port: int, bus_port: int, rig: str, servo: str, gdb_port: int = 0,
+                 board_name: Path | None = None) -> list[str]:
+    """board_name: a file holding the board file's name (NUL-terminated), loaded after the boot block."""
     exe = qemu_path() or QEMU
     boot = RIG_CODE[rig] | BUS_CODE[servo] << 8 | REPLY_TIMEOUT_US << 16
     return [
@@ -97,14 +102,19 @@ def qemu_command(image: Path, link_port: int, bus_port: int, rig: str, servo: st
         "-device", f"loader,addr={HOST_INPUT:#x},data={BOOT_MAGIC:#x},data-len=4",
         "-device", f"loader,addr={HOST_INPUT + 4:#x},data={boot:#x},data-len=4",
         "-kernel", str(image),
-    ] + (["-gdb", f"tcp:127.0.0.1:{gdb_port}"] if gdb_port else [])
+    ] + (["-gdb", f"tcp:127.0.0.1:{gdb_port}"] if gdb_port else []) + (
+        ["-device", f"loader,file={board_name},addr={BOARD_FILE_NAME:#x},force-raw=on"] if board_name else [])
 
 
 class QemuSim(RealtimeSim):
     """RealtimeSim with the emulated board in place of the miura_sil program."""
 
-    def __init__(self, cfg: WorldConfig | None = None, image: Path | None = None, link_port: int = 0) -> None:
+    def __init__(self, cfg: WorldConfig | None = None, image: Path | None = None, link_port: int = 0,
+                 board_file: Path | None = None) -> None:
+        """board_file: the board's settings memory, kept there across runs (else in RAM only)."""
         super().__init__(cfg, link="tcp")
+        self.board_file = board_file
+        self._name_file: Path | None = None
         self.image = image
         self.link_port = link_port
         self.gdb_port = 0
@@ -113,6 +123,14 @@ class QemuSim(RealtimeSim):
         if qemu_path() is None:
             raise SimStartError(f"{QEMU} is not installed (apt: qemu-system-arm)")
         image = self.image or locate("qemu")
+        if self.board_file is not None:
+            name = str(self.board_file.resolve()).encode()
+            if len(name) >= BOARD_FILE_NAME_MAX:
+                raise SimStartError(f"the board file's path is longer than {BOARD_FILE_NAME_MAX - 1} bytes")
+            fd, tmp = tempfile.mkstemp(prefix="miura-board-name-")
+            os.write(fd, name + b"\0")
+            os.close(fd)
+            self._name_file = Path(tmp)
         for attempt in range(PORT_TRIES):
             link_port = self.link_port or _free_port()
             if self._launch(image, link_port):
@@ -139,6 +157,9 @@ class QemuSim(RealtimeSim):
         if self.port_url:
             probe_path(self.port_url).unlink(missing_ok=True)
         super().stop()
+        if self._name_file is not None:
+            self._name_file.unlink(missing_ok=True)
+            self._name_file = None
 
     def _stderr(self) -> str:
         if self.proc is None or self.proc.stderr is None or self.proc.poll() is None:
@@ -160,7 +181,8 @@ class QemuSim(RealtimeSim):
             server.listen(1)
             server.settimeout(0.1)
             self.gdb_port = _free_port()
-            cmd = qemu_command(image, link_port, server.getsockname()[1], self.cfg.rig, self.cfg.servo, self.gdb_port)
+            cmd = qemu_command(image, link_port, server.getsockname()[1], self.cfg.rig, self.cfg.servo, self.gdb_port,
+                               self._name_file)
             self.proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                                          stderr=subprocess.PIPE, preexec_fn=_die_with_parent)
             deadline = time.monotonic() + START_TIMEOUT_S

@@ -1,0 +1,76 @@
+"""`miura flash --board qemu_m3` against a running emulated board (`miura sim --target qemu`):
+gdb-multiarch loads the new image through QEMU's gdb stub, the board then reports its build id,
+and the settings live in the board file (semihosting) across the load and a restart. About 30 s
+(one qemu_m3 build of another version into a temporary build folder)."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+
+from miura.cli.main import main
+from miura.client import Client
+from miura.flash.artifact import read_build
+from miura.sim.emulated import QemuSim, qemu_path
+from miura.sim.native import locate
+from miura.sim.world import WorldConfig
+from miura.transport import open_transport
+
+pytestmark = pytest.mark.skipif(qemu_path() is None or shutil.which("gdb-multiarch") is None,
+                                reason="qemu-system-arm or gdb-multiarch is not installed (tools/apt-packages.txt)")
+
+
+def _client(url: str) -> Client:
+    c = Client(open_transport(url), timeout=2.0)
+    c.connect()
+    return c
+
+
+@pytest.mark.timeout(300)
+def test_gdb_load_runs_the_new_build_and_the_board_file_keeps_settings(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
+    board_file = tmp_path / "m3-board.bin"
+    a = read_build(locate("qemu"))
+    sim = QemuSim(WorldConfig(rig="continuum"), board_file=board_file)
+    url = sim.start_background()
+    try:
+        c = _client(url)
+        try:
+            assert c.hello_info is not None and c.hello_info.build == a.build
+            c.request("config_set", watchdog_ms=2345)
+            c.request("config_save")
+        finally:
+            c.t.close()
+        assert board_file.stat().st_size == 1024
+
+        monkeypatch.setenv("MIURA_FW_VERSION", "0.0.0-gdb-load-test")
+        monkeypatch.setenv("PLATFORMIO_BUILD_DIR", str(tmp_path / "pio-build"))  # the shared build stays as it is
+        code = main(["--json", "flash", "--board", "qemu_m3", "--port", url])
+        res = json.loads(capsys.readouterr().out)
+        assert code == 0, res
+        assert res["verified"] is True and res["build"] == res["reported_build"] != a.build
+        assert res["fw"] == "0.0.0-gdb-load-test"
+
+        c = _client(url)  # the new image started from its reset vector and read the board file
+        try:
+            assert c.request("config_get")["watchdog_ms"] == 2345
+        finally:
+            c.t.close()
+    finally:
+        sim.stop()
+
+    again = QemuSim(WorldConfig(rig="continuum"), board_file=board_file)
+    url = again.start_background()
+    try:
+        c = _client(url)
+        try:
+            assert c.hello_info is not None and c.hello_info.build == a.build  # booted from -kernel again
+            assert c.status()["config_defaulted"] is False
+            assert c.request("config_get")["watchdog_ms"] == 2345
+        finally:
+            c.t.close()
+    finally:
+        again.stop()
