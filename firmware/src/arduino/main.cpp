@@ -65,6 +65,24 @@ FanOut g_fan;
 
 }  // namespace
 
+namespace {
+
+// Feeds at most `max` received bytes to the command stream.
+constexpr int kChunk = 32;
+void feed_serial(int max, uint32_t now) {
+    uint8_t chunk[kChunk];
+    while (max > 0 && Serial.available() > 0) {
+        size_t n = 0;
+        while (n < sizeof chunk && max > 0 && Serial.available() > 0) {
+            chunk[n++] = static_cast<uint8_t>(Serial.read());
+            --max;
+        }
+        miura::proto_stream_feed(g_stream, chunk, n, now);
+    }
+}
+
+}  // namespace
+
 void setup() {
     Serial.begin(MIURA_CMD_BAUD);
     // Before the controller reads its settings; a board whose EEPROM does not start runs on the
@@ -88,14 +106,19 @@ void setup() {
 
 void loop() {
     const uint32_t now = millis();
-    uint8_t chunk[32];
-    size_t n = 0;
-    // Bounded: at most a few chunks per pass, so a flood of input cannot starve the servo loop.
-    for (int k = 0; k < 4 && Serial.available() > 0; ++k) {
-        n = 0;
-        while (n < sizeof chunk && Serial.available() > 0) chunk[n++] = static_cast<uint8_t>(Serial.read());
-        miura::proto_stream_feed(g_stream, chunk, n, now);
+#if defined(SERIAL_RX_BUFFER_SIZE)
+    // The core's receive ring holds SERIAL_RX_BUFFER_SIZE - 1 bytes and drops what comes while
+    // it is full, silently: bytes after a full ring may be lost, so the line they belonged to
+    // is answered as overrun, never run with a hole in it. The bytes that were in the ring come
+    // before the hole; those that arrive while they are read come after it.
+    const int held = Serial.available();
+    if (held >= SERIAL_RX_BUFFER_SIZE - 1) {
+        feed_serial(held, now);
+        miura::proto_stream_overrun(g_stream);
     }
+#endif
+    // Bounded: at most a few chunks per pass, so a flood of input cannot starve the servo loop.
+    feed_serial(4 * kChunk, now);
     if (g_ok) {
         g_ctl.tick(now);
         // A config_set may have changed the bus speed.

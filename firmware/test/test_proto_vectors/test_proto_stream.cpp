@@ -30,6 +30,30 @@ TEST_CASE("a stream gets one reply per non-empty line, in order, whatever the ch
     CHECK(out.lines[3] == "{\"id\":3,\"ok\":true}\n");
 }
 
+TEST_CASE("a line that lost bytes to an overrun is answered as overrun and never runs") {
+    testrig::ProtoRig rig("gripper");
+    testrig::LineSink out;
+    ProtoStream s;
+    proto_stream_init(s, rig.proto, out);
+    auto feed = [&](const std::string& t) {
+        proto_stream_feed(s, reinterpret_cast<const uint8_t*>(t.data()), t.size(), rig.clock.now_ms());
+    };
+    const uint32_t wd = rig.ctl.config().watchdog_ms;
+    // The bytes lost after `{"id":1,"cmd":"config_set","watch` would still leave a valid line.
+    feed("{\"id\":1,\"cmd\":\"config_set\",\"watch");
+    proto_stream_overrun(s);
+    feed("dog_ms\":900}\n{\"id\":2,\"cmd\":\"heartbeat\"}\n");
+    REQUIRE(out.lines.size() == 2);
+    CHECK(out.lines[0] == "{\"ok\":false,\"error\":\"overrun\",\"msg\":\"receive buffer overflowed; line discarded\"}\n");
+    CHECK(rig.ctl.config().watchdog_ms == wd);
+    CHECK(out.lines[1].find("\"id\":2,\"ok\":true") == 1);  // the next line is whole again
+    // An overrun between lines spoils the next line, whose start was lost.
+    proto_stream_overrun(s);
+    feed("\"cmd\":\"stop\"}\n");
+    REQUIRE(out.lines.size() == 3);
+    CHECK(out.lines[2].find("\"error\":\"overrun\"") != std::string::npos);
+}
+
 TEST_CASE("every controller event has a JSON form that fits its schema's shape") {
     testrig::ProtoRig rig("gripper");
     Status st;

@@ -57,6 +57,9 @@ class Hello:
     max_line: int
     raw: dict[str, Any]
     build: str = ""  # the running image's build id (protocol minor 2; "" from older controllers)
+    # Request lines the controller takes before answering the first (minor 2; 1 on the Mega
+    # 2560). This client never exceeds it: each request waits for its reply before the next.
+    window: int = 1
 
 
 class Client:
@@ -158,7 +161,7 @@ class Client:
         if proto != PROTO_MAJOR:
             raise VersionMismatch(f"controller speaks protocol {proto!r}, this host speaks {PROTO_MAJOR}")
         self.hello_info = Hello(int(proto), str(r.get("fw", "")), int(r.get("segments", 0)), int(r.get("max_line", 0)), r,
-                                str(r.get("build", "")))
+                                str(r.get("build", "")), int(r.get("window", 1)))
         return self.hello_info
 
     def ik(self, seg: int, x: float, y: float) -> tuple[float, float]:

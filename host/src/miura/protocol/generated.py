@@ -35,6 +35,7 @@ ERRORS: dict[str, int] = {
     "busy": 7,
     "fault": 8,
     "storage": 9,
+    "overrun": 11,
     "internal": 10
 }
 
@@ -80,6 +81,10 @@ COMMANDS: dict[str, dict[str, Any]] = {
    {
     "name": "build",
     "type": "str"
+   },
+   {
+    "name": "window",
+    "type": "int"
    }
   ]
  },

@@ -63,11 +63,15 @@ struct ProtoStream {
     Proto* proto;
     ProtoSink* sink;
     ProtoLine line;
+    bool overrun;  // bytes of the line in progress were lost: answer overrun, run nothing
     char reply[MIURA_PROTO_REPLY_CAP];
 };
 
 void proto_stream_init(ProtoStream& s, Proto& p, ProtoSink& sink);
 // Feeds received bytes; returns the number of replies sent.
 size_t proto_stream_feed(ProtoStream& s, const uint8_t* data, size_t len, uint32_t now_ms);
+// The link lost bytes after those fed so far (its receive buffer was full): the line in
+// progress is answered with overrun once its newline comes, and none of it is executed.
+void proto_stream_overrun(ProtoStream& s);
 
 }  // namespace miura

@@ -23,8 +23,19 @@
 #endif
 #endif
 
+#if defined(__AVR__) && !defined(MIURA_PROTO_WINDOW)
+// The Arduino core's 64-byte receive ring holds less than one max_line request: a second line
+// sent while the first is handled can overflow it (answered as overrun, proto_stream_overrun).
+#define MIURA_PROTO_WINDOW 1
+#endif
+
 #ifndef MIURA_PROTO_REPLY_CAP
 #define MIURA_PROTO_REPLY_CAP PROTO_MAX_REPLY
+#endif
+// Request lines a host may have outstanding (hello's window): the links of the other targets
+// buffer several max_line lines.
+#ifndef MIURA_PROTO_WINDOW
+#define MIURA_PROTO_WINDOW 8
 #endif
 #ifndef MIURA_PROTO_TOKENS
 #define MIURA_PROTO_TOKENS PROTO_MAX_TOKENS

@@ -41,6 +41,7 @@ static ProtoErr cmd_hello(ProtoCtx& ctx, const ProtoArgs&, ProtoOut& out) {
     out.put_enum("kind", proto_enum_hello_kind, PROTO_ENUM_HELLO_KIND_COUNT, static_cast<uint8_t>(c.kind));
     out.put_str("fw", ctx.fw);
     out.put_str("build", ctx.build);
+    out.put_int("window", MIURA_PROTO_WINDOW);
     return ProtoErr::ok;
 }
 PROTO_DECL_COMMAND(hello, cmd_hello)

@@ -86,6 +86,7 @@ static const char proto_str_online[] MIURA_ROM = "online";
 static const char proto_str_open[] MIURA_ROM = "open";
 static const char proto_str_origin[] MIURA_ROM = "origin";
 static const char proto_str_out_of_range[] MIURA_ROM = "out_of_range";
+static const char proto_str_overrun[] MIURA_ROM = "overrun";
 static const char proto_str_overruns[] MIURA_ROM = "overruns";
 static const char proto_str_parse_error[] MIURA_ROM = "parse_error";
 static const char proto_str_phase[] MIURA_ROM = "phase";
@@ -145,6 +146,7 @@ static const char proto_str_uptime_ms[] MIURA_ROM = "uptime_ms";
 static const char proto_str_vel_max[] MIURA_ROM = "vel_max";
 static const char proto_str_watchdog[] MIURA_ROM = "watchdog";
 static const char proto_str_watchdog_ms[] MIURA_ROM = "watchdog_ms";
+static const char proto_str_window[] MIURA_ROM = "window";
 static const char proto_str_x[] MIURA_ROM = "x";
 static const char proto_str_y[] MIURA_ROM = "y";
 static const char proto_str_zp[] MIURA_ROM = "zp";
@@ -247,6 +249,7 @@ static const ProtoFieldSpec proto_reply_hello[] MIURA_ROM = {
     {{proto_str_kind}, ProtoType::enum_, 1, false, nullptr, 0},
     {{proto_str_fw}, ProtoType::str_, 0, false, nullptr, 0},
     {{proto_str_build}, ProtoType::str_, 0, false, nullptr, 0},
+    {{proto_str_window}, ProtoType::int_, 2, false, nullptr, 0},
 };
 static const ProtoFieldSpec proto_reply_ik[] MIURA_ROM = {
     {{proto_str_beta}, ProtoType::deg2, 3, true, nullptr, 0},
@@ -395,7 +398,7 @@ static const ProtoFieldSpec proto_evtf_status[] MIURA_ROM = {
 };
 
 const ProtoCmdSpec proto_cmd_specs[PROTO_CMD_COUNT] MIURA_ROM = {
-    {{proto_str_hello}, 0x01, 0, nullptr, 7, proto_reply_hello, false},
+    {{proto_str_hello}, 0x01, 0, nullptr, 8, proto_reply_hello, false},
     {{proto_str_ik}, 0x02, 3, proto_args_ik, 1, proto_reply_ik, false},
     {{proto_str_fk}, 0x03, 2, proto_args_fk, 4, proto_reply_fk, false},
     {{proto_str_enable}, 0x04, 0, nullptr, 0, nullptr, false},
@@ -441,6 +444,7 @@ const RomStr proto_err_names[PROTO_ERR_MAX + 1] MIURA_ROM = {
     {proto_str_fault},
     {proto_str_storage},
     {proto_str_internal},
+    {proto_str_overrun},
 };
 
 const RomStr proto_limit_names[PROTO_LIMIT_COUNT] MIURA_ROM = {{proto_str_origin}, {proto_str_behind_base}, {proto_str_theta_max}, {proto_str_s1_below_0}, {proto_str_s1_above_1}, {proto_str_s2_below_0}, {proto_str_s2_above_1}, {proto_str_beta1_below_min}, {proto_str_beta1_above_max}, {proto_str_beta2_below_min}, {proto_str_beta2_above_max}};

@@ -61,9 +61,10 @@ enum class ProtoErr : uint8_t {
     busy = 7,
     fault = 8,
     storage = 9,
+    overrun = 11,
     internal = 10,
 };
-#define PROTO_ERR_MAX 10
+#define PROTO_ERR_MAX 11
 
 enum class ProtoEvt : uint8_t {
     grasp,

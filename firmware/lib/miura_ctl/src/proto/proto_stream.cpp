@@ -7,15 +7,22 @@ namespace miura {
 void proto_stream_init(ProtoStream& s, Proto& p, ProtoSink& sink) {
     s.proto = &p;
     s.sink = &sink;
+    s.overrun = false;
     proto_line_reset(s.line);
 }
+
+void proto_stream_overrun(ProtoStream& s) { s.overrun = true; }
 
 size_t proto_stream_feed(ProtoStream& s, const uint8_t* data, size_t len, uint32_t now_ms) {
     size_t replies = 0;
     for (size_t i = 0; i < len; ++i) {
         const ProtoLineEvent ev = proto_line_put(s.line, data[i]);
         size_t n = 0;
-        if (ev == ProtoLineEvent::too_long) {
+        if (ev != ProtoLineEvent::none && s.overrun) {
+            s.overrun = false;
+            ProtoJsonOut out(s.reply, sizeof s.reply);
+            n = out.error_line(-1, ProtoErr::overrun, MIURA_STR("receive buffer overflowed; line discarded"));
+        } else if (ev == ProtoLineEvent::too_long) {
             ProtoJsonOut out(s.reply, sizeof s.reply);
             n = out.error_line(-1, ProtoErr::line_too_long, MIURA_STR("line longer than max_line"));
         } else if (ev == ProtoLineEvent::line) {
