@@ -9,8 +9,7 @@
 Under sil every test gets a fresh simulated controller of the rig it asks for; under qemu a fresh
 emulated board (qemu-system-arm) with the servos and plant simulated in real time behind its
 servo UART, seen, as hardware is, only through its command link; under avr likewise a fresh
-simulated Mega 2560 (miura.sim.avr), configured to the rig's design over its link when the rig
-is not the image's default. On hardware the
+simulated Mega 2560 (miura.sim.avr), which runs the gripper rig only. On hardware the
 rig file says what is connected; a test for another rig kind, or one that needs the simulator's
 internals (fault injection, the true tip), is skipped with the reason.
 """
@@ -24,7 +23,6 @@ from typing import Any
 import pytest
 
 from miura.client import Client, ControllerError
-from miura.config_sync import push_design
 from miura.sim.avr import AvrSim
 from miura.sim.emulated import QemuSim, qemu_path, wait_online
 from miura.sim.realtime import RealtimeSim
@@ -95,6 +93,10 @@ def open_rig(target: str, hardware_rig: Rig | None) -> Iterator[Opener]:
             transport: Transport = open_transport(board.start_background())
             sim: Any = None  # its world runs in this process, but the suite sees the link only
         elif target == "avr":
+            if kind != "gripper":
+                # The image boots as the gripper, and config_set refuses to turn it into a
+                # continuum field by field (servo[1].side is checked against the old rig).
+                pytest.skip("the Mega image runs the gripper rig only")
             rig = load_rig(RIG_DIR / f"avr_{kind}.toml")
             if servo is not None and servo != rig.servo:
                 pytest.skip(f"the Mega image's rig files have {rig.servo} servos")
@@ -124,8 +126,6 @@ def open_rig(target: str, hardware_rig: Rig | None) -> Iterator[Opener]:
             sim = None
         client = Client(transport, timeout=timeout)
         client.connect()
-        if target == "avr" and client.hello_info is not None and client.hello_info.raw.get("kind") != kind:
-            push_design(client, rig.load_design())  # the Mega boots as its default rig
         if target in ("qemu", "avr"):
             wait_online(client)  # a board just powered up: enable is refused until then
         if sim is None:

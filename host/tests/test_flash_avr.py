@@ -66,13 +66,13 @@ def test_flash_b_then_a_and_hello_reports_each(mega: AvrSim, capsys: pytest.Capt
 
     monkeypatch.setenv("MIURA_FW_VERSION", VERSION_B)
     code, b = _flash(capsys, mega.port_url)
-    assert code == 0, b
+    assert code == 0, json.dumps(b)[-4000:]
     assert b["verified"] is True and b["reported_build"] == b["build"] != a.build
     assert b["version"] == b["fw"] == VERSION_B and b["image_bytes"] == avr.hex_bytes(Path(str(b["image"])))
 
     monkeypatch.delenv("MIURA_FW_VERSION")
     code, back = _flash(capsys, mega.port_url)
-    assert code == 0, back
+    assert code == 0, json.dumps(back)[-4000:]
     assert back["build"] == back["reported_build"] == a.build and back["verified"] is True
     st = mega.stats()
     assert st["bus_dir_errors"] == 0  # never sent on the servo bus with the transceiver receiving

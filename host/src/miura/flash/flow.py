@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import struct
 import time
 from dataclasses import asdict, dataclass
+from pathlib import Path
 from typing import Any
 
 from miura.client import Client, ClientError
@@ -58,7 +60,27 @@ def upload(board: Board, port: str, b: Build) -> str:
 
 
 def _image_bytes(b: Build) -> int:
-    return avr.hex_bytes(b.image) if b.image.suffix == ".hex" else b.image.stat().st_size
+    """What the upload writes to the board: the data of a .hex, the loaded segments of an ELF."""
+    if b.image.suffix == ".hex":
+        return avr.hex_bytes(b.image)
+    if b.image.suffix == ".elf":
+        return elf_load_bytes(b.image)
+    return b.image.stat().st_size
+
+
+def elf_load_bytes(path: Path) -> int:
+    """Bytes of an ELF32 little-endian image's PT_LOAD segments in the file (text and data)."""
+    raw = path.read_bytes()
+    if raw[:4] != b"\x7fELF" or raw[4] != 1 or raw[5] != 1:
+        raise ValueError(f"{path} is not a 32-bit little-endian ELF")
+    phoff, = struct.unpack_from("<I", raw, 28)
+    phentsize, phnum = struct.unpack_from("<HH", raw, 42)
+    total = 0
+    for i in range(phnum):
+        p_type, _, _, _, p_filesz = struct.unpack_from("<IIIII", raw, phoff + i * phentsize)
+        if p_type == 1:
+            total += p_filesz
+    return total
 
 
 def _push(port: str, design: Design, save: bool) -> None:

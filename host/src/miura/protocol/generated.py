@@ -84,7 +84,8 @@ COMMANDS: dict[str, dict[str, Any]] = {
    },
    {
     "name": "window",
-    "type": "int"
+    "type": "int",
+    "can": "none"
    }
   ]
  },

@@ -249,7 +249,7 @@ static const ProtoFieldSpec proto_reply_hello[] MIURA_ROM = {
     {{proto_str_kind}, ProtoType::enum_, 1, false, nullptr, 0},
     {{proto_str_fw}, ProtoType::str_, 0, false, nullptr, 0},
     {{proto_str_build}, ProtoType::str_, 0, false, nullptr, 0},
-    {{proto_str_window}, ProtoType::int_, 2, false, nullptr, 0},
+    {{proto_str_window}, ProtoType::int_, 0, false, nullptr, 0},
 };
 static const ProtoFieldSpec proto_reply_ik[] MIURA_ROM = {
     {{proto_str_beta}, ProtoType::deg2, 3, true, nullptr, 0},
