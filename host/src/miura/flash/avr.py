@@ -91,6 +91,7 @@ def upload(port: str, image: Path) -> str:
     output, UploadFailed (with that output) when avrdude fails."""
     if shutil.which(AVRDUDE) is None:
         raise UploadFailed("avrdude is not installed (apt: avrdude)")
+    check_hex(image)
     touch_reset(port)
     try:
         r = subprocess.run(avrdude_command(port, image), capture_output=True, text=True, timeout=UPLOAD_TIMEOUT_S)
@@ -101,6 +102,18 @@ def upload(port: str, image: Path) -> str:
     if r.returncode != 0:
         raise UploadFailed(f"avrdude failed (exit {r.returncode})", output)
     return output
+
+
+def check_hex(image: Path) -> None:
+    """UploadFailed unless `image` is whole: avrdude writes a file that stops at a record
+    boundary without its end record as if it were complete (and reports a mid-record cut
+    itself). -D leaves the rest of the flash as it was, so such a half image would run."""
+    try:
+        lines = [ln.strip() for ln in image.read_text().splitlines() if ln.strip()]
+    except (OSError, UnicodeDecodeError) as exc:
+        raise UploadFailed(f"cannot read {image}: {exc}") from exc
+    if not lines or lines[-1] != ":00000001FF":
+        raise UploadFailed(f"{image} has no end-of-file record as its last line: truncated, not uploaded")
 
 
 def hex_bytes(image: Path) -> int:
