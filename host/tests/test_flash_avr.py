@@ -97,7 +97,7 @@ def test_truncated_image_fails_with_avrdudes_message_and_the_old_image_runs(
     if cut == "mid-record":  # avrdude's own refusal, with its output
         assert "avrdude error: invalid record" in str(res["output"]) and "avrdude failed" in str(res["error"])
     else:  # avrdude would write it as if whole: refused before it runs
-        assert "no end-of-file record" in str(res["error"])
+        assert "without its end-of-file record" in str(res["error"])
     with pytest.raises(UploadFailed):
         avr.upload(mega.port_url, out / good.image.name)
     assert _running_build(mega.port_url) == before

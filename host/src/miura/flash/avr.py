@@ -105,15 +105,25 @@ def upload(port: str, image: Path) -> str:
 
 
 def check_hex(image: Path) -> None:
-    """UploadFailed unless `image` is whole: avrdude writes a file that stops at a record
-    boundary without its end record as if it were complete (and reports a mid-record cut
-    itself). -D leaves the rest of the flash as it was, so such a half image would run."""
+    """UploadFailed when `image` ends on a whole record that is not its end record: avrdude
+    writes such a file as if it were complete (-D leaves the rest of the flash as it was, so a
+    half image would run). A cut inside a record avrdude reports itself, with its message."""
     try:
         lines = [ln.strip() for ln in image.read_text().splitlines() if ln.strip()]
     except (OSError, UnicodeDecodeError) as exc:
         raise UploadFailed(f"cannot read {image}: {exc}") from exc
-    if not lines or lines[-1] != ":00000001FF":
-        raise UploadFailed(f"{image} has no end-of-file record as its last line: truncated, not uploaded")
+    last = lines[-1] if lines else ""
+    if last == ":00000001FF" or not _whole_record(last):
+        return
+    raise UploadFailed(f"{image} ends without its end-of-file record: truncated, not uploaded")
+
+
+def _whole_record(line: str) -> bool:
+    try:
+        raw = bytes.fromhex(line[1:])
+    except ValueError:
+        return False
+    return line.startswith(":") and len(raw) >= 5 and len(raw) == raw[0] + 5 and sum(raw) % 256 == 0
 
 
 def hex_bytes(image: Path) -> int:
