@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import shutil
+import subprocess
 import threading
 from collections.abc import Iterator
 from pathlib import Path
@@ -76,6 +77,12 @@ def test_flash_b_then_a_and_hello_reports_each(mega: AvrSim, capsys: pytest.Capt
     assert back["build"] == back["reported_build"] == a.build and back["verified"] is True
     st = mega.stats()
     assert st["bus_dir_errors"] == 0  # never sent on the servo bus with the transceiver receiving
+    # The RAM measure of the simulated board agrees with the linker's: .data + .bss of the image.
+    size = subprocess.run(["avr-size", "-A", str(a.image.with_suffix(".elf"))], capture_output=True, text=True,
+                          check=True).stdout
+    sections = {p[0]: int(p[1]) for p in (ln.split() for ln in size.splitlines()) if len(p) >= 2 and p[1].isdigit()}
+    assert st["static_ram"] == sections[".data"] + sections[".bss"]
+    assert 0 < st["peak_stack"] <= st["ram"] - st["static_ram"]
 
 
 @pytest.mark.timeout(200)

@@ -27,8 +27,9 @@
  *   direction error, and a byte arriving while it is high (the transceiver's receiver is off)
  *   is held until it is low again and counted.
  * - Simulated time never runs ahead of the wall clock (the host's servos run on it).
- * - SRAM is filled with a pattern at every reset; the statistics line gives the peak stack
- *   (deepest byte written below RAMEND) and the bytes never written since the reset.
+ * - SRAM is filled with a pattern at every reset; the statistics line gives the static RAM (up
+ *   to the first untouched run), the peak stack (RAMEND down to the deepest byte written above
+ *   the static RAM) and the bytes never written since the reset.
  */
 #define _GNU_SOURCE
 #include <errno.h>
@@ -246,22 +247,32 @@ static void ram_fill(void) {
     memset(g_avr->data + RAM_START, STACK_PATTERN, (size_t)g_avr->ramend + 1 - RAM_START);
 }
 
+/* The start-up code writes all of .data and .bss, and the image allocates nothing on a heap:
+   the first run of untouched bytes above RAMSTART is the end of the static data, and the
+   lowest written byte above it is the deepest the stack went (frames may hold untouched holes,
+   so the stack is measured from below, not from RAMEND down). */
 static void stats_print(const char *why) {
-    int top = g_avr->ramend, lo = top, run = 0;
+    int top = g_avr->ramend, gap = top + 1, lo = top + 1, run = 0;
     unsigned untouched = 0;
-    for (int a = top; a >= (int)RAM_START; --a) {
-        if (g_avr->data[a] == STACK_PATTERN) {
-            if (++run == UNTOUCHED_RUN) break;
-        } else {
-            run = 0;
+    for (int a = RAM_START; a <= top; ++a) {
+        run = g_avr->data[a] == STACK_PATTERN ? run + 1 : 0;
+        if (run == UNTOUCHED_RUN) {
+            gap = a + 1 - UNTOUCHED_RUN;
+            break;
+        }
+    }
+    for (int a = gap; a <= top; ++a) {
+        if (g_avr->data[a] != STACK_PATTERN) {
             lo = a;
+            break;
         }
     }
     for (int a = RAM_START; a <= top; ++a) untouched += g_avr->data[a] == STACK_PATTERN;
     fprintf(stderr,
-            "avr_sim: %s: peak_stack %d B, untouched_ram %u of %d B, resets %lu, bus_dir_errors %lu, "
+            "avr_sim: %s: peak_stack %d B, untouched_ram %u of %d B, static_ram %d B, resets %lu, bus_dir_errors %lu, "
             "bus_rx_while_tx %lu, dropped %lu/%lu, cycles %llu\n",
-            why, top + 1 - lo, untouched, top + 1 - (int)RAM_START, g_resets, g_dir_errors, g_rx_while_tx,
+            why, top + 1 - lo, untouched, top + 1 - (int)RAM_START, gap - (int)RAM_START, g_resets, g_dir_errors,
+            g_rx_while_tx,
             g_u0.dropped, g_u1.dropped, (unsigned long long)g_avr->cycle);
 }
 
@@ -312,6 +323,7 @@ static int pump(int fd, Uart *u, int is_socket) {
     size_t room = BUF_CAP - u->rx.len;
     ssize_t n = read(fd, buf, room < sizeof buf ? room : sizeof buf);
     if (n > 0) {
+        if (u == &g_u1 && g_dir_high) g_rx_while_tx += (unsigned long)n; /* receiver off on a board */
         for (ssize_t i = 0; i < n; ++i) fifo_put(&u->rx, buf[i]);
     } else if (n == 0 && is_socket) {
         return 0;
@@ -432,7 +444,6 @@ int main(int argc, char **argv) {
             fprintf(stderr, "avr_sim: the servo bus closed\n");
             break;
         }
-        if (g_u1.rx.len && g_dir_high) g_rx_while_tx++;
         uart_feed(&g_u0, 0);
         uart_feed(&g_u1, g_dir_high);
 

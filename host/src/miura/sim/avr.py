@@ -29,7 +29,7 @@ HARNESS = "miura_avr_sim"
 # The bootloader waits for a programmer before it starts the application.
 BOOT_TIMEOUT_S = 20.0
 STATS = re.compile(r"avr_sim: (?P<why>[^:]+): peak_stack (?P<peak_stack>\d+) B, untouched_ram (?P<untouched_ram>\d+) "
-                   r"of (?P<ram>\d+) B, resets (?P<resets>\d+), bus_dir_errors (?P<bus_dir_errors>\d+), "
+                   r"of (?P<ram>\d+) B, static_ram (?P<static_ram>\d+) B, resets (?P<resets>\d+), bus_dir_errors (?P<bus_dir_errors>\d+), "
                    r"bus_rx_while_tx (?P<bus_rx_while_tx>\d+)")
 
 
@@ -115,8 +115,9 @@ class AvrSim(RealtimeSim):
             return self._last_log
 
     def stats(self, timeout: float = 2.0) -> dict[str, int]:
-        """The board's statistics since its last reset: peak_stack and untouched_ram (bytes),
-        ram, resets, bus_dir_errors, bus_rx_while_tx. From a running board (SIGUSR1) or, once
+        """The board's statistics since its last reset: peak_stack, untouched_ram, static_ram and
+        ram (bytes), resets, bus_dir_errors, bus_rx_while_tx (bytes from the servos that arrived
+        while the transceiver was sending; held until it receives). From a running board (SIGUSR1) or, once
         stopped, its last line."""
         before = len(STATS.findall(self.log_text()))
         if self.proc is not None and self.proc.poll() is None:
