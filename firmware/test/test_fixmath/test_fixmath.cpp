@@ -245,3 +245,37 @@ TEST_CASE("arc polynomials u/sin(u) and sin(u)/u to 1e-8 relative on |u| <= 2") 
     CHECK(fx_u_over_sin_u(INT32_MAX) == fx_u_over_sin_u(FX_ARC_U_MAX));
     CHECK(fx_sinc(INT32_MIN) == fx_sinc(-FX_ARC_U_MAX));
 }
+
+TEST_CASE("fx_arc: the angle of fx_atan2 and the arc length c u / sin(u) to 1e-8 relative") {
+    std::mt19937_64 rng(11);
+    double worst_f = 0;
+    int angle_differs = 0, odd_breaks = 0, undefined_nonzero = 0;
+    for (int i = 0; i < 300000; ++i) {
+        const int32_t x = static_cast<int32_t>(rng()) >> (rng() % 28);
+        const int32_t y = static_cast<int32_t>(rng()) >> (rng() % 28);
+        const FxArc a = fx_arc(x, y);
+        angle_differs += a.u != fx_atan2(x, y);
+        const FxArc m = fx_arc(-x, y);
+        odd_breaks += (x != 0 && m.u != -a.u) || m.f != a.f || m.den != a.den;  // x = 0: u = 0 or pi
+        const double xd = x, yd = y;
+        CHECK(a.den == static_cast<uint32_t>(std::fmax(std::fabs(xd), std::fabs(yd))));
+        const double u = std::atan2(xd, yd);
+        if (std::fabs(u) >= 3 * kPi / 4) {
+            undefined_nonzero += a.f != 0;
+            continue;
+        }
+        const double c = std::hypot(xd, yd);
+        const double s = u == 0 ? c : c * u / std::sin(u);
+        worst_f = std::fmax(worst_f, std::fabs(a.den * (a.f / 536870912.0) / s - 1));
+    }
+    MESSAGE("fx_arc worst relative length error: " << worst_f);
+    CHECK(angle_differs == 0);
+    CHECK(odd_breaks == 0);
+    CHECK(undefined_nonzero == 0);
+    CHECK(worst_f <= 1e-8);
+    const FxArc zero = fx_arc(0, 0);
+    CHECK((zero.u == 0 && zero.den == 0 && zero.f == 0));
+    // Straight ahead: the arc is the segment itself; sideways (u = pi/2): s = c pi/2.
+    CHECK(fx_arc(0, 5 << 16).f == 1u << 29);
+    CHECK(std::abs(static_cast<double>(fx_arc(5 << 16, 0).f) - kPi / 2 * 536870912.0) <= 1.0);
+}

@@ -39,6 +39,29 @@ q16_t q32_to_q16(int64_t v) {
     return fx_sat32(fx_rshift_round(v, 16));
 }
 
+// DifScale of v = s.mant 2^-s.shift for |Theta| <= lim. Since lim v <= 2^29 (1 + tiny) (the sides
+// differ by at most 1 over the folding range, so the term is at most 1/2), lim << pre >= 2^30
+// gives v 2^-pre < 1: shift is never negative, and a tiny v only drops to a smaller mant.
+bool make_dif_scale(Scale s, qang_t lim, DifScale* out) {
+    if (lim <= 0) return false;
+    int pre = 0;
+    while ((static_cast<int64_t>(lim) << (pre + 1)) < (static_cast<int64_t>(1) << 31)) {
+        ++pre;  // at most 30
+    }
+    uint32_t mant = static_cast<uint32_t>(s.mant) << 1;
+    int shift = s.shift + 1 + pre - 32;
+    if (shift < 0) return false;
+    if (shift > 31) {
+        mant = shift - 31 >= 32 ? 0 : mant >> (shift - 31);
+        shift = 31;
+    }
+    out->mant = mant;
+    out->pre = pre;
+    out->shift = shift;
+    out->bias = static_cast<uint64_t>(1) << (31 + shift);
+    return true;
+}
+
 }  // namespace
 
 DesignError design_init(const DesignParams& p, Design* out) {
@@ -106,6 +129,7 @@ DesignError design_init(const DesignParams& p, Design* out) {
     d.theta_max = bend_range(d.theta_per_ds, p.beta_min, p.beta_max);
     d.theta_lim = bend_range(d.theta_per_ds, d.beta_lo, d.beta_hi);
     if (d.theta_lim > DESIGN_THETA_MAX_LIMIT) return DesignError::theta_max;
+    if (!make_dif_scale(d.rd_over_two_mh, d.theta_lim, &d.ik_dif)) return DesignError::size;
     *out = d;
     return DesignError::ok;
 }

@@ -43,6 +43,17 @@ struct DesignParams {
     qang_t beta_min, beta_max;  // folding range
 };
 
+// The IK's difference term r_d Theta / 2mh (Q1.30) for |Theta| <= theta_lim in 32-bit words:
+// ((|Theta| << pre) * mant + bias) >> 32 >> shift, with Theta's sign; bias = 2^(31 + shift)
+// rounds to nearest. The same factor as Design::rd_over_two_mh, held so that the hot path needs
+// one UMLAL and one 32-bit shift instead of a variable 64-bit shift.
+struct DifScale {
+    uint32_t mant;  // in [2^31, 2^32) unless the factor is below 2^-63
+    int32_t pre;    // theta_lim << pre < 2^31
+    int32_t shift;  // in [0, 31]
+    uint64_t bias;
+};
+
 struct Design {
     DesignParams p;
     q16_t h;      // facet height
@@ -64,6 +75,7 @@ struct Design {
     int32_t len_shift;
     int32_t inv_two_mh_n;  // S (Q1.30) = L (Q16.(16+len_shift)) * inv_two_mh_n / 2^30: 2^60 / 2mh_n
     Scale rd_over_two_mh;  // (r_d Theta / 2mh) (Q1.30) = Theta (Q3.28) * this
+    DifScale ik_dif;       // the same for kin_ik, |Theta| <= theta_lim
     Scale theta_per_ds;    // Theta (Q3.28) = (S2 - S1) (Q1.30) * this, i.e. m h / r_d / 4
     Scale mh_per_s;        // m h S (Q16.16) = S (Q1.30) * this
 };

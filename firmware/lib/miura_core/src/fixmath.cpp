@@ -71,15 +71,50 @@ bool fx_hypot_shifted(int32_t x, int32_t y, int k, uint32_t* out) {
     return true;
 }
 
-qang_t fx_atan2(int32_t y, int32_t x) {
-    const uint32_t ax = x < 0 ? 0u - static_cast<uint32_t>(x) : static_cast<uint32_t>(x);
-    const uint32_t ay = y < 0 ? 0u - static_cast<uint32_t>(y) : static_cast<uint32_t>(y);
-    if (ax == 0 && ay == 0) {
-        return 0;
+namespace {
+
+// 1/sqrt(M) on each sixteenth [i/16, (i+1)/16) of M in [1/4, 1) (entries i = 4..15), as the line
+// y = A_i - B_i (16 M - i): B_i is the drop 1/sqrt(lo) - 1/sqrt(hi) across the segment and A_i is
+// 1/sqrt(lo) less half the chord's largest gap above the convex curve, so the seed is within
+// 0.25 %; two Newton steps then reach 1.3e-10. Q2.30.
+constexpr uint32_t kRsqrtLineA[12] MIURA_ROM = {2142744096, 1917908552, 1751533982, 1622032869,
+                                                1517541484, 1430930195, 1357623213, 1294531690,
+                                                1239485295, 1190908574, 1147626556, 1108742738};
+constexpr uint32_t kRsqrtLineB[12] MIURA_ROM = {226715881, 167354711, 130068006, 104844801,
+                                                86844485,  73467852,  63206549,  55131102,
+                                                48640661,  43331307,  38922506,  35213963};
+
+// sqrt(x / 2) in Q1.30 for x in Q1.30, 0 < x < 2^31, within 2 LSB: the half-angle root of fx_asin,
+// without fx_sqrt_u64's exact 64-bit correction (half the instructions).
+uint32_t root_of_half(uint32_t x) {
+    // x 2^29 = M 2^(61 - lz) with M = (x << lz) / 2^32 in [1/4, 1) and lz odd, so the root is
+    // sqrt(M) 2^((61 - lz) / 2) exactly.
+    const int lz = (fx_clz32(x) - 1) | 1;
+    const uint32_t m = x << lz;
+    const uint32_t i = (m >> 28) - 4;
+    const uint32_t pos = m << 4;  // position within the segment, Q0.32
+    uint32_t y = rom_get(kRsqrtLineA[i]) -
+                 static_cast<uint32_t>((static_cast<uint64_t>(rom_get(kRsqrtLineB[i])) * pos) >> 32);
+    for (int k = 0; k < 2; ++k) {
+        // y <- y (3 - M y^2) / 2
+        const uint32_t my = static_cast<uint32_t>((static_cast<uint64_t>(m) * y) >> 32);
+        const uint32_t myy = static_cast<uint32_t>((static_cast<uint64_t>(my) * y) >> 30);
+        y = static_cast<uint32_t>((static_cast<uint64_t>(y) * (3u * kQ30One - myy)) >> 31);
     }
-    const bool steep = ay > ax;
-    uint32_t num = steep ? ax : ay;
-    uint32_t den = steep ? ay : ax;
+    const uint32_t root = static_cast<uint32_t>((static_cast<uint64_t>(m) * y) >> 32);  // sqrt(M), Q2.30
+    const int sh = (lz - 1) / 2;
+    return sh == 0 ? root : (root + (static_cast<uint32_t>(1) << (sh - 1))) >> sh;
+}
+
+// atan(num / den) for 0 <= num <= den, den > 0, with the pieces fx_arc reuses: r = num / den and
+// t = r^2 (Q2.30), p = atan(r) / r (Q2.30), a = atan(r) (Q2.30, two bits beyond qang_t).
+struct AtanParts {
+    int32_t t;
+    int32_t p;
+    uint32_t a;
+};
+
+AtanParts atan_of_ratio(uint32_t num, uint32_t den) {
     const int sh = fx_clz32(den);
     den <<= sh;  // D = den / 2^32 in [1/2, 1)
     num <<= sh;  // num <= den
@@ -91,17 +126,69 @@ qang_t fx_atan2(int32_t y, int32_t x) {
     if (r > kQ30One) {
         r = kQ30One;
     }
-    const int32_t t = fx_narrow_shift(static_cast<int64_t>(static_cast<uint64_t>(r) * r), 30);
-    const int32_t p = poly::horner(poly::kAtanW, t);
-    // r * p is Q4.60; >> 32 gives Q3.28.
-    qang_t a = static_cast<qang_t>(fx_rshift_round(static_cast<int64_t>(r) * p, 32));
+    AtanParts out;
+    out.t = fx_narrow_shift(static_cast<int64_t>(static_cast<uint64_t>(r) * r), 30);
+    out.p = poly::horner(poly::kAtanW, out.t);
+    // r * p is Q4.60; >> 30 gives Q2.30 (atan(r) <= pi/4).
+    out.a = static_cast<uint32_t>((static_cast<uint64_t>(r) * static_cast<uint32_t>(out.p) + (kQ30One >> 1)) >> 30);
+    return out;
+}
+
+uint32_t magnitude(int32_t v) {
+    return v < 0 ? 0u - static_cast<uint32_t>(v) : static_cast<uint32_t>(v);
+}
+
+constexpr uint32_t kQ30HalfPi = 1686629713u;  // round(pi/2 * 2^30)
+constexpr uint32_t kQ30Pi = 3373259426u;      // round(pi * 2^30)
+
+// |atan2(y, x)| in Q2.30 (unsigned: up to pi) given a = atan(min / max) of the magnitudes.
+uint32_t atan2_magnitude(uint32_t a, bool steep, int32_t x) {
     if (steep) {
-        a = QANG_HALF_PI - a;
+        a = kQ30HalfPi - a;
     }
-    if (x < 0) {
-        a = QANG_PI - a;
-    }
+    return x < 0 ? kQ30Pi - a : a;
+}
+
+// The signed Q3.28 angle of a magnitude from atan2_magnitude.
+qang_t signed_angle(uint32_t mag30, int32_t y) {
+    const qang_t a = static_cast<qang_t>((mag30 + 2u) >> 2);
     return y < 0 ? -a : a;
+}
+
+}  // namespace
+
+qang_t fx_atan2(int32_t y, int32_t x) {
+    const uint32_t ax = magnitude(x);
+    const uint32_t ay = magnitude(y);
+    if (ax == 0 && ay == 0) {
+        return 0;
+    }
+    const bool steep = ay > ax;
+    return signed_angle(atan2_magnitude(atan_of_ratio(steep ? ax : ay, steep ? ay : ax).a, steep, x), y);
+}
+
+FxArc fx_arc(int32_t x, int32_t y) {
+    const uint32_t ax = magnitude(x);
+    const uint32_t ay = magnitude(y);
+    FxArc out{0, 0, 0};
+    if (ax == 0 && ay == 0) {
+        return out;
+    }
+    // Here the angle is measured from +y: atan2(x, y), so "steep" is |x| > |y|.
+    const bool steep = ax > ay;
+    out.den = steep ? ax : ay;
+    const AtanParts at = atan_of_ratio(steep ? ay : ax, out.den);
+    const uint32_t mag = atan2_magnitude(at.a, steep, y);  // |u|, Q2.30
+    out.u = signed_angle(mag, x);
+    const uint32_t one_plus_t = kQ30One + static_cast<uint32_t>(at.t);  // Q2.30, in [1, 2]
+    if (steep) {
+        // (1 + t) |u|: Q2.30 times Q2.30, >> 31 gives Q3.29 (below 2 pi).
+        out.f = static_cast<uint32_t>((static_cast<uint64_t>(one_plus_t) * mag + kQ30One) >> 31);
+    } else if (y > 0) {
+        // (1 + t) atan(r)/r: the same formats.
+        out.f = static_cast<uint32_t>((static_cast<uint64_t>(one_plus_t) * static_cast<uint32_t>(at.p) + kQ30One) >> 31);
+    }
+    return out;
 }
 
 void fx_sincos(qang_t a_in, q30_t* s, q30_t* c) {
@@ -151,9 +238,9 @@ qang_t fx_asin(q30_t s) {
         r = static_cast<qang_t>(fx_rshift_round(static_cast<int64_t>(a) * poly::horner(poly::kAsinW, t), 32));
     } else {
         // asin(a) = pi/2 - 2 asin(w), w = sqrt((1 - a)/2) <= 1/2: keeps the polynomial off the
-        // square-root singularity at 1. w^2 is formed exactly from 1 - a before the root.
+        // square-root singularity at 1. w^2 = (1 - a)/2 is exact; only the root rounds.
         const uint32_t one_minus = kQ30One - a;
-        const int32_t w = static_cast<int32_t>(fx_sqrt_u64(static_cast<uint64_t>(one_minus) << 29));
+        const int32_t w = static_cast<int32_t>(root_of_half(one_minus));
         const int32_t t = static_cast<int32_t>(one_minus >> 1);
         const int64_t aw = static_cast<int64_t>(w) * poly::horner(poly::kAsinW, t);  // Q4.60
         r = QANG_HALF_PI - static_cast<qang_t>(fx_rshift_round(aw, 31));

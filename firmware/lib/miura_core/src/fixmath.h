@@ -1,15 +1,16 @@
 // Fixed-point elementary functions for the kinematics: sqrt/hypot, atan2, sin/cos, asin, and the
 // two even functions of the arc, u/sin(u) and sin(u)/u. No division in any of them except one
-// 32-bit hardware UDIV in fx_atan2 (Cortex-M3 has UDIV; no 64-bit division anywhere here).
+// 32-bit hardware UDIV in fx_atan2 / fx_arc (Cortex-M3 has UDIV; no 64-bit division anywhere here).
 //
 // Method, chosen by measurement: minimax polynomials in t = x^2 (tables in fixmath_poly.h), after
 // range reduction, evaluated by an unrolled Horner rule of one SMLAL and three more instructions
 // a step. On a Cortex-M3 (arm-none-eabi-g++ 12 -O2, QEMU mps2-an385 -icount, tools/bench/ik_cost)
-// the IK spends 105 instructions in fx_atan2 and 109 in fx_hypot_shifted, 214 together; a CORDIC
-// vectoring loop giving both angle and magnitude, built with the same compiler, is 12 instructions
-// a step, about 375 for the 30 steps of the same resolution, and truncates at every step. asin
-// stays a polynomial too (105 instructions a call): CORDIC arcsine needs double iterations and
-// loses accuracy near 1, where beta_max lives. Whole kin_ik: 662 instructions mean (561-792).
+// the IK's arc (fx_arc: angle and length from one atan polynomial) costs 138 instructions where
+// fx_atan2 + fx_hypot_shifted + fx_u_over_sin_u cost 277; a CORDIC vectoring loop giving angle and
+// magnitude is 12 instructions a step, about 375 for the 30 steps of the same resolution. asin is a
+// polynomial too (about 72 instructions a call; its half-angle root for |s| > 1/2 is a line seed
+// and two Newton steps, 2 LSB, not the exact fx_sqrt_u64): CORDIC arcsine needs double iterations
+// and loses accuracy near 1, where beta_max lives. Whole kin_ik: 379 instructions mean (334-415).
 //
 // Error bounds (measured against <cmath> in firmware/test/test_fixmath, asserted there):
 //   fx_sqrt_u64   exact floor(sqrt(v))
@@ -47,6 +48,21 @@ bool fx_hypot_shifted(int32_t x, int32_t y, int k, uint32_t* out);
 // atan2(y, x) with the <cmath> argument order and quadrants, for any two values of the same format;
 // Q3.28 in (-pi, pi]. atan2(0, 0) = 0.
 qang_t fx_atan2(int32_t y, int32_t x);
+
+// The circular arc that leaves the origin along +y and passes through (x, y), as the IK needs it:
+// half its bending angle u = atan2(x, y) (Q3.28, the <cmath> atan2 with x, y swapped) and its length
+// s = den * f, with den = max(|x|, |y|) (the inputs' format) and f (Q3.29, unsigned). With r = min / max of
+// |x|, |y| and t = r^2, the chord is c = den sqrt(1 + t) and sin|u| = r / sqrt(1 + t) (|x| <= |y|)
+// or 1 / sqrt(1 + t) (|x| > |y|), so s = c u / sin(u) = den (1 + t) atan(r)/r, resp.
+// den (1 + t) |u|: the atan polynomial gives the length too, with no square root and no u/sin(u).
+// f is defined for |u| < 3 pi / 4; beyond (|x| <= -y) f = 0. (0, 0) gives all zeros.
+// Error: u is exactly fx_atan2(x, y); f relative <= 1e-8 (test_fixmath), like u/sin(u).
+struct FxArc {
+    qang_t u;
+    uint32_t den;
+    uint32_t f;
+};
+FxArc fx_arc(int32_t x, int32_t y);
 
 // sin and cos of any qang_t (|a| < 8 rad), Q1.30.
 void fx_sincos(qang_t a, q30_t* s, q30_t* c);

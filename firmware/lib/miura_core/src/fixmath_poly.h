@@ -18,10 +18,14 @@
 namespace miura {
 namespace poly {
 
-// atan(r)/r, t = r^2 in [0, 1]; degree 9, |atan error| <= 2.6e-9 rad.
-constexpr int32_t kAtan[] = {1073741824, -357913185, 214722809, -153066861, 117148186, -89010511, 60266103, -31617782, 10764851, -1720579};
-// asin(w)/w, t = w^2 in [0, 1/4]; degree 6, |asin error| <= 4.0e-10 rad.
-constexpr int32_t kAsin[] = {1073741824, 178956827, 80539381, 47746271, 34542525, 14184975, 41970975};
+// atan(r)/r, t = r^2 in [0, 1]; degree 9, |error| <= 3.7e-9, unweighted: fx_arc takes the arc
+// length from this polynomial itself, so its relative error matters, not only r times it (the atan
+// error). Fitted to the atan error instead it gave 2.5e-9 rad but 5.7e-9 relative at r = 0.47;
+// degree 10 would overflow the Horner partial sums.
+constexpr int32_t kAtan[] = {1073741824, -357913603, 214733747, -153171907, 117656082, -90403261, 62528881, -33775310, 11880356, -1961956};
+// asin(w)/w, t = w^2 in [0, 1/4]; degree 5, |asin error| <= 1.8e-9 rad (0.5 LSB of Q3.28; degree
+// 6 gave 4.0e-10 for 4 more instructions a call).
+constexpr int32_t kAsin[] = {1073741824, 178958633, 80456304, 49078363, 24848839, 46990207};
 // sin(r)/r, t = r^2 in [0, (pi/4)^2]; degree 4, |sin error| <= 7.1e-10.
 constexpr int32_t kSin[] = {1073741824, -178956970, 8947843, -213020, 2916};
 // cos(r), t = r^2 in [0, (pi/4)^2]; degree 4, |cos error| <= 9.6e-10.

@@ -45,27 +45,35 @@ IkStatus kin_check_beta(const Design& d, qang_t beta1, qang_t beta2) {
 IkStatus kin_ik(const Design& d, q16_t x, q16_t y, qang_t* beta1, qang_t* beta2) {
     if (x == 0 && y == 0) return IkStatus::origin;
     if (x == 0 && y < 0) return IkStatus::behind_base;
-    // u = Theta / 2 = atan2(x, y); the bound comes before u/sin(u), which blows up at u = pi.
-    const qang_t u = fx_atan2(x, y);
-    const int64_t theta = 2 * static_cast<int64_t>(u);
+    // u = Theta / 2 = atan2(x, y), and the arc length s = den f of the same polynomial (fx_arc).
+    // The bound comes first: f is only defined below |u| = 3 pi / 4, far beyond any theta_lim.
+    const FxArc arc = fx_arc(x, y);
+    const qang_t theta = 2 * arc.u;  // |u| <= pi: fits
     if (theta > d.theta_lim || theta < -d.theta_lim) return IkStatus::theta_max;
 
-    // Lengths from here on are Q16.(16+k), k = d.len_shift, so that 2mh is about 2^30. Any length
+    // Lengths from here on are Q16.(16+k), k = d.len_shift, so that 2mh is about 2^30. A length
     // beyond 2^31 exceeds 2mh + r_d |Theta| (r_d Theta_lim <= m h): both sides are too long, and
-    // side 1 is the first limit crossed, exactly as the full computation would find.
-    uint32_t c;
-    if (!fx_hypot_shifted(x, y, d.len_shift, &c)) return IkStatus::s1_above_1;
-    // s = c u / sin(u): Q16.(16+k) times Q3.29.
-    const uint64_t cf = static_cast<uint64_t>(c) * static_cast<uint32_t>(fx_u_over_sin_u(u));
-    const int64_t s = static_cast<int64_t>((cf + (static_cast<uint64_t>(1) << 28)) >> 29);
+    // side 1 is the first limit crossed. s >= c >= den, so den_n >= 2^31 is such a length.
+    if ((arc.den >> (31 - d.len_shift)) != 0) return IkStatus::s1_above_1;
+    const uint32_t den_n = arc.den << d.len_shift;
+    // s = den_n f: Q16.(16+k) times Q3.29.
+    const uint64_t s = (static_cast<uint64_t>(den_n) * arc.f + (static_cast<uint64_t>(1) << 28)) >> 29;
     if (s > INT32_MAX) return IkStatus::s1_above_1;
 
-    // S_i = s / 2mh -+ r_d Theta / 2mh in Q1.30, kept in 64 bits until range-checked. The
-    // difference term comes straight from Theta so that x > 0 gives S2 > S1 however small x is.
-    const int64_t s_mid = (s * d.inv_two_mh_n + (static_cast<int64_t>(1) << 29)) >> 30;  // s >= 0: plain rounding
-    const int64_t s_dif = fx_scale64(theta, d.rd_over_two_mh);
-    int64_t s1 = s_mid - s_dif;
-    int64_t s2 = s_mid + s_dif;
+    // S_i = s / 2mh -+ r_d Theta / 2mh in Q1.30. The difference term is at most 1/2 in size, so
+    // a mean beyond 1.4999 puts side 1 beyond 1 + tol, and below it every sum fits in 32 bits. The
+    // difference comes straight from Theta so that x > 0 gives S2 >= S1, mirror-symmetric in x.
+    const uint32_t s_mid = static_cast<uint32_t>((static_cast<uint64_t>(s) * static_cast<uint32_t>(d.inv_two_mh_n) +
+                                                  (static_cast<uint64_t>(1) << 29)) >> 30);
+    constexpr uint32_t kMidMax = 0x5FFF0000u;  // 1.4999 in Q1.30
+    if (s_mid > kMidMax) return IkStatus::s1_above_1;
+    const uint32_t th_abs = theta < 0 ? 0u - static_cast<uint32_t>(theta) : static_cast<uint32_t>(theta);
+    const DifScale& k = d.ik_dif;
+    const uint32_t dif_abs = static_cast<uint32_t>(
+        (static_cast<uint64_t>(th_abs << k.pre) * k.mant + k.bias) >> 32) >> k.shift;
+    const int32_t s_dif = theta < 0 ? -static_cast<int32_t>(dif_abs) : static_cast<int32_t>(dif_abs);
+    int32_t s1 = static_cast<int32_t>(s_mid) - s_dif;
+    int32_t s2 = static_cast<int32_t>(s_mid) + s_dif;
     if (s1 < -KIN_S_TOL) return IkStatus::s1_below_0;
     if (s1 > Q30_ONE + KIN_S_TOL) return IkStatus::s1_above_1;
     if (s2 < -KIN_S_TOL) return IkStatus::s2_below_0;
@@ -73,8 +81,8 @@ IkStatus kin_ik(const Design& d, q16_t x, q16_t y, qang_t* beta1, qang_t* beta2)
     s1 = s1 < 0 ? 0 : (s1 > Q30_ONE ? Q30_ONE : s1);
     s2 = s2 < 0 ? 0 : (s2 > Q30_ONE ? Q30_ONE : s2);
 
-    qang_t b1 = design_beta_of_half_sine(static_cast<q30_t>(s1));
-    qang_t b2 = design_beta_of_half_sine(static_cast<q30_t>(s2));
+    qang_t b1 = design_beta_of_half_sine(s1);
+    qang_t b2 = design_beta_of_half_sine(s2);
     IkStatus st = check_one(d, &b1, IkStatus::beta1_below_min, IkStatus::beta1_above_max);
     if (st != IkStatus::ok) return st;
     st = check_one(d, &b2, IkStatus::beta2_below_min, IkStatus::beta2_above_max);

@@ -12,8 +12,8 @@
 // to these fixed-point formats, miura.model.quantize): beta within 2.8e-5 deg of the reference at
 // the requested target (1.9e-6 deg of the host's IK at the Q16.16-rounded target the firmware
 // receives), tip within 2.0e-5 mm, no disagreement about reachability on any of 248,289 cases
-// (200 IK boundary probes among them); test_kinematics checks a sample of the same vectors. Cost on a Cortex-M3: 662 instructions mean,
-// 792 max (tools/bench/ik_cost). Lengths are normalised to the design (Design::len_shift) so S_i carries ~2 LSB of Q1.30 error
+// (200 IK boundary probes among them); test_kinematics checks a sample of the same vectors. Cost on a Cortex-M3: 379 instructions mean,
+// 415 max (tools/bench/ik_cost). Lengths are normalised to the design (Design::len_shift) so S_i carries ~2 LSB of Q1.30 error
 // for every design size; beta = 2 asin(S) amplifies that by 2/cos(beta/2), which only matters for
 // folding ranges reaching toward 180 deg (resolution 2 sqrt(2^-29) = 8.6e-5 rad at beta = pi).
 #ifndef MIURA_KINEMATICS_H

@@ -64,8 +64,8 @@ def main() -> None:
     usin = lambda t: np.where(t > 0, np.sqrt(t) / np.sin(np.sqrt(np.maximum(t, 1e-300))), 1.0)
     # name, f, weight, t range, degree (the chosen one), fraction bits, argument scale
     table = {
-        "atan": ("atan(r)/r, t=r^2 in [0,1]", atan_g, sqrt_w, 1.0, 9, 30, 1),
-        "asin": ("asin(w)/w, t=w^2 in [0,1/4]", asin_g, sqrt_w, 0.25, 6, 30, 1),
+        "atan": ("atan(r)/r, t=r^2 in [0,1]", atan_g, one, 1.0, 9, 30, 1),
+        "asin": ("asin(w)/w, t=w^2 in [0,1/4]", asin_g, sqrt_w, 0.25, 5, 30, 1),
         "sin": ("sin(r)/r, t=r^2 in [0,(pi/4)^2]", sin_g, sqrt_w, (math.pi / 4) ** 2, 4, 30, 1),
         "cos": ("cos(r), t=r^2 in [0,(pi/4)^2]", cos_g, one, (math.pi / 4) ** 2, 4, 30, 1),
         "usin": ("u/sin(u), t=u^2 in [0,4]", usin, lambda t: 1 / usin(t), 4.0, 9, 29, 4),

@@ -39,9 +39,11 @@ void profile_components(uint32_t index, miura::q16_t x, miura::q16_t y, miura::q
     const q30_t s2 = fx_sin(beta2 / 2);
     qemu::uart0_write("P");
     field(index);
-    field(timed([&] { g_sink_i = fx_atan2(x, y); }));
-    field(timed([&] { g_sink_i = static_cast<int32_t>(fx_hypot(x, y)); }));
-    field(timed([&] { g_sink_i = fx_u_over_sin_u(u); }));
+    field(timed([&] {
+        const FxArc a = fx_arc(x, y);
+        g_sink_i = a.u;
+        g_sink_i = static_cast<int32_t>(a.f);
+    }));
     field(timed([&] { g_sink_i = fx_asin(s1); }));
     field(timed([&] { g_sink_i = fx_asin(s2); }));
 

@@ -1,6 +1,6 @@
 // Where the solve time goes: times each elementary function that the two IK solvers call, with
 // the arguments the solvers give it for one target, and prints a "P" line of tick counts:
-//   P i | fixed: atan2 hypot u/sin(u) asin(S1) asin(S2) | double: atan2 sqrt sin asin(S1) asin(S2)
+//   P i | fixed: arc (atan2 and length) asin(S1) asin(S2) | double: atan2 sqrt sin asin(S1) asin(S2)
 #pragma once
 
 #include <stdint.h>
