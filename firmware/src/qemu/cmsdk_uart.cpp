@@ -1,5 +1,7 @@
 #include "cmsdk_uart.h"
 
+#include "decimal.h"
+
 #include "systick.h"
 
 namespace qemu {
@@ -143,33 +145,9 @@ void wait_rx_any() {
     sleep_if([] { return port_available(g_uart0) == 0u && port_available(g_uart1) == 0u; });
 }
 
-void uart0_write_u32(uint32_t v) {
-    char digits[10];
-    int n = 0;
-    do {
-        digits[n++] = static_cast<char>('0' + v % 10u);
-        v /= 10u;
-    } while (v != 0u && n < 10);
-    while (n > 0) {
-        uart0_put(static_cast<uint8_t>(digits[--n]));
-    }
-}
-
-void uart0_write_i32(int32_t v) {
-    if (v < 0) {
-        uart0_put('-');
-        uart0_write_u32(0u - static_cast<uint32_t>(v));
-    } else {
-        uart0_write_u32(static_cast<uint32_t>(v));
-    }
-}
-
-void uart0_write_hex64(uint64_t v) {
-    static const char kHex[] = "0123456789abcdef";
-    for (int shift = 60; shift >= 0; shift -= 4) {
-        uart0_put(static_cast<uint8_t>(kHex[(v >> shift) & 0xFu]));
-    }
-}
+void uart0_write_u32(uint32_t v) { write_u32(uart0_put, v); }
+void uart0_write_i32(int32_t v) { write_i32(uart0_put, v); }
+void uart0_write_hex64(uint64_t v) { write_hex64(uart0_put, v); }
 
 }  // namespace qemu
 

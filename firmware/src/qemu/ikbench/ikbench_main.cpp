@@ -8,7 +8,7 @@
 #include <stdint.h>
 #include <string.h>
 
-#include "cmsdk_uart.h"
+#include "bench_out.h"
 #include "design.h"
 #include "ik_double.h"
 #include "ikbench_input.h"
@@ -27,7 +27,7 @@ extern "C" const uint8_t __host_input[];
 
 namespace {
 
-using qemu::uart0_write;
+using ikbench::out_write;
 
 inline void barrier() { __asm__ volatile("" ::: "memory"); }
 
@@ -81,26 +81,26 @@ __attribute__((always_inline)) inline uint32_t stack_used(uint32_t* sp) {
 }
 
 void write_field(int32_t v) {
-    qemu::uart0_put(' ');
-    qemu::uart0_write_i32(v);
+    ikbench::out_put(' ');
+    ikbench::out_i32(v);
 }
 
 [[maybe_unused]] void write_hex_field(double v) {
     uint64_t bits;
     memcpy(&bits, &v, sizeof bits);
-    qemu::uart0_put(' ');
-    qemu::uart0_write_hex64(bits);
+    ikbench::out_put(' ');
+    ikbench::out_hex64(bits);
 }
 
 }  // namespace
 
 int main() {
-    qemu::uart0_init(115200u);
+    ikbench::out_init();
     qemu::systick_start_cycles();
 
     const auto* in = reinterpret_cast<const ikbench::Input*>(__host_input);
     if (in->magic != ikbench::kMagic || in->count > ikbench::kMaxTargets) {
-        uart0_write("E no bench input at __host_input\r\n");
+        out_write("E no bench input at __host_input\r\n");
         return 2;
     }
 
@@ -108,19 +108,19 @@ int main() {
                           in->design[4], in->design[5], in->design[6], in->design[7]};
     miura::Design design;
     if (miura::design_init(p, &design) != miura::DesignError::ok) {
-        uart0_write("E design_init refused the design\r\n");
+        out_write("E design_init refused the design\r\n");
         return 2;
     }
     [[maybe_unused]] IkdDesign dd{in->ikd[0], in->ikd[1], in->ikd[2], in->ikd[3], in->ikd[4], in->ikd[5]};
 
     // Calibration: ticks per instruction, and the cost of the timing itself.
-    uart0_write("C");
+    out_write("C");
     write_field(static_cast<int32_t>(time_loop(1u)));
     write_field(static_cast<int32_t>(time_loop(100001u)));
     write_field(static_cast<int32_t>(time_nothing()));
     write_field(IKB_WITH_FIXED);
     write_field(IKB_WITH_DOUBLE);
-    uart0_write("\r\n");
+    out_write("\r\n");
 
     const uint32_t count = in->count;
     for (uint32_t i = 0; i < count; ++i) {
@@ -128,7 +128,7 @@ int main() {
         [[maybe_unused]] const miura::q16_t y = in->target[i][1];
         [[maybe_unused]] bool profile_after = false;
         [[maybe_unused]] miura::qang_t pb1 = 0, pb2 = 0;
-        uart0_write("R");
+        out_write("R");
         write_field(static_cast<int32_t>(i));
 #if IKB_WITH_FIXED
         {
@@ -170,7 +170,7 @@ int main() {
             write_field(static_cast<int32_t>(qemu::systick_elapsed(t0, t1)));
         }
 #endif
-        uart0_write("\r\n");
+        out_write("\r\n");
 #if IKB_WITH_FIXED && IKB_WITH_DOUBLE
         if (profile_after) {
             ikbench::profile_components(i, x, y, pb1, pb2);
@@ -195,12 +195,12 @@ int main() {
                             &b1, &b2);
         }
         const uint32_t double_stack = stack_used(sp);
-        uart0_write("S");
+        out_write("S");
         write_field(static_cast<int32_t>(fixed_stack));
         write_field(static_cast<int32_t>(double_stack));
-        uart0_write("\r\n");
+        out_write("\r\n");
     }
 #endif
-    uart0_write("D\r\n");
+    out_write("D\r\n");
     return 0;
 }

@@ -2,7 +2,7 @@
 
 #include <math.h>
 
-#include "cmsdk_uart.h"
+#include "bench_out.h"
 #include "fixmath.h"
 #include "systick.h"
 
@@ -16,8 +16,8 @@ volatile int32_t g_sink_i;
 volatile double g_sink_d;
 
 void field(uint32_t ticks) {
-    qemu::uart0_put(' ');
-    qemu::uart0_write_u32(ticks);
+    ikbench::out_put(' ');
+    ikbench::out_u32(ticks);
 }
 
 template <typename F>
@@ -37,7 +37,7 @@ void profile_components(uint32_t index, miura::q16_t x, miura::q16_t y, miura::q
     const qang_t u = fx_atan2(x, y);
     const q30_t s1 = fx_sin(beta1 / 2);
     const q30_t s2 = fx_sin(beta2 / 2);
-    qemu::uart0_write("P");
+    ikbench::out_write("P");
     field(index);
     field(timed([&] {
         const FxArc a = fx_arc(x, y);
@@ -55,7 +55,7 @@ void profile_components(uint32_t index, miura::q16_t x, miura::q16_t y, miura::q
     field(timed([&] { g_sink_d = sin(ud); }));
     field(timed([&] { g_sink_d = asin(s1d); }));
     field(timed([&] { g_sink_d = asin(s2d); }));
-    qemu::uart0_write("\r\n");
+    ikbench::out_write("\r\n");
 }
 
 }  // namespace ikbench
