@@ -27,6 +27,7 @@ lies exactly on the limit, and FK of it differs from the target by at most ~tol 
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from enum import IntEnum
 from typing import Generic, NamedTuple, TypeVar, overload
 
@@ -41,6 +42,9 @@ T = TypeVar("T", float, FloatArray)
 
 # fk_xy_into needs this many float64 scratch rows of the output's shape.
 FK_SCRATCH_ROWS = 2
+# fk and ik_array split batches of at least this many poses into chunks on threads; below it one
+# call is faster than starting threads.
+PARALLEL_MIN = 131072
 
 
 class IkStatus(IntEnum):
@@ -92,12 +96,15 @@ def fk_xy_into(
     x_out: FloatArray,
     y_out: FloatArray,
     scratch: FloatArray | None = None,
+    theta_out: FloatArray | None = None,
+    s_out: FloatArray | None = None,
 ) -> None:
     """Tip (x, y) of many poses, written into preallocated float64 buffers.
 
     beta1, beta2, x_out and y_out share one shape; scratch, if given, is a float64 array of
     shape (FK_SCRATCH_ROWS, *shape), reused so that nothing is allocated per call. Meant for
-    cache-sized chunks of a Monte Carlo run; ``fk`` is the convenient form.
+    cache-sized chunks of a Monte Carlo run; ``fk`` is the convenient form. theta_out and s_out,
+    if given, receive the arc parameters, bit for bit those of ``arc``.
     """
     if scratch is None:
         scratch = np.empty((FK_SCRATCH_ROWS, *x_out.shape))
@@ -108,6 +115,11 @@ def fk_xy_into(
     np.sin(b, out=b)  # S2
     np.add(a, b, out=x_out)  # S1 + S2 = s / (m h)
     np.subtract(b, a, out=a)
+    if s_out is not None:
+        np.multiply(x_out, design.mh, out=s_out)
+    if theta_out is not None:
+        np.multiply(a, design.mh, out=theta_out)
+        np.divide(theta_out, design.r_d, out=theta_out)
     np.multiply(a, 0.5 * design.mh / design.r_d, out=a)  # u = Theta / 2
     np.sin(a, out=b)
     # np.cos, not sqrt(1 - sin^2): the latter is only 12% faster overall, and would make a
@@ -138,17 +150,41 @@ def fk(design: Design, beta1: FloatArray, beta2: FloatArray) -> FK[FloatArray]: 
 
 
 def fk(design: Design, beta1: float | FloatArray, beta2: float | FloatArray) -> FK[float] | FK[FloatArray]:
-    """Tip and arc parameters of folding angles (rad); arrays broadcast, floats give floats."""
+    """Tip and arc parameters of folding angles (rad); arrays broadcast, floats give floats.
+
+    Batches of PARALLEL_MIN poses or more run in cache-sized chunks on every core
+    (miura.workspace.engine.map_chunks), with the same element-wise operations: the same bits.
+    """
     b1, b2 = np.broadcast_arrays(np.asarray(beta1, dtype=np.float64), np.asarray(beta2, dtype=np.float64))
-    x = np.empty(b1.shape)
-    y = np.empty(b1.shape)
-    fk_xy_into(design, b1, b2, x, y)
-    s, theta = arc(design, b1, b2)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        kappa = theta / s
+    out = [np.empty(b1.shape) for _ in range(5)]  # x, y, theta, s, kappa
+    if b1.size >= PARALLEL_MIN:
+        fb1, fb2 = b1.reshape(-1), b2.reshape(-1)  # views unless broadcast
+        flat = [o.reshape(-1) for o in out]
+
+        def body(lo: int, hi: int) -> None:
+            _fk_chunk(design, fb1[lo:hi], fb2[lo:hi], [f[lo:hi] for f in flat])
+
+        _map_chunks(b1.size, body)
+    else:
+        _fk_chunk(design, b1, b2, out)
+    x, y, theta, s, kappa = out
     if np.ndim(beta1) == 0 and np.ndim(beta2) == 0:
         return FK(float(x), float(y), float(theta), float(s), float(kappa))
-    return FK(x, y, np.asarray(theta), np.asarray(s), np.asarray(kappa))
+    return FK(x, y, theta, s, kappa)
+
+
+def _fk_chunk(design: Design, b1: FloatArray, b2: FloatArray, out: list[FloatArray]) -> None:
+    x, y, theta, s, kappa = out
+    fk_xy_into(design, b1, b2, x, y, theta_out=theta, s_out=s)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        np.divide(theta, s, out=kappa)
+
+
+def _map_chunks(n: int, body: Callable[[int, int], None]) -> None:
+    # Imported here: the workspace package builds on this module.
+    from miura.workspace.engine import map_chunks
+
+    map_chunks(n, body)
 
 
 def theta_limit(design: Design) -> float:
@@ -205,15 +241,36 @@ def ik_solve(design: Design, x: FloatArray, y: FloatArray) -> IkSolution:
 
 
 def ik_array(design: Design, x: FloatArray, y: FloatArray) -> tuple[FloatArray, FloatArray, npt.NDArray[np.int8]]:
-    """(beta1, beta2, status) of many targets; betas are NaN where status != IkStatus.ok."""
+    """(beta1, beta2, status) of many targets; betas are NaN where status != IkStatus.ok.
+
+    Batches of PARALLEL_MIN targets or more run in chunks on every core, as ``fk`` does.
+    """
     xa, ya = np.broadcast_arrays(np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64))
-    sol = ik_solve(design, xa, ya)
+    beta1, beta2 = np.empty(xa.shape), np.empty(xa.shape)
+    status = np.empty(xa.shape, dtype=np.int8)
+    if xa.size >= PARALLEL_MIN:
+        fx, fy = xa.reshape(-1), ya.reshape(-1)
+        f1, f2, fs = beta1.reshape(-1), beta2.reshape(-1), status.reshape(-1)
+
+        def body(lo: int, hi: int) -> None:
+            _ik_chunk(design, fx[lo:hi], fy[lo:hi], f1[lo:hi], f2[lo:hi], fs[lo:hi])
+
+        _map_chunks(xa.size, body)
+    else:
+        _ik_chunk(design, xa, ya, beta1, beta2, status)
+    return beta1, beta2, status
+
+
+def _ik_chunk(
+    design: Design, x: FloatArray, y: FloatArray, b1: FloatArray, b2: FloatArray, status: npt.NDArray[np.int8]
+) -> None:
+    sol = ik_solve(design, x, y)
+    np.clip(sol.beta1, design.beta_min, design.beta_max, out=b1)
+    np.clip(sol.beta2, design.beta_min, design.beta_max, out=b2)
     bad = sol.status != 0
-    beta1 = np.clip(sol.beta1, design.beta_min, design.beta_max)
-    beta2 = np.clip(sol.beta2, design.beta_min, design.beta_max)
-    beta1[bad] = np.nan
-    beta2[bad] = np.nan
-    return beta1, beta2, sol.status
+    b1[bad] = np.nan
+    b2[bad] = np.nan
+    status[...] = sol.status
 
 
 def _deg(v: float) -> str:

@@ -53,6 +53,51 @@ def want_progress(disable: bool) -> bool:
     return not disable and sys.stderr.isatty()
 
 
+def shares(total: int, k: int) -> list[int]:
+    """``total`` split over ``k`` parts as evenly as possible, the larger parts first."""
+    return [total // k + (1 if i < total % k else 0) for i in range(k)]
+
+
+def run_threads(jobs: Sequence[Callable[[], None]]) -> None:
+    """Runs each job on its own thread (the first on this one) and re-raises the first error."""
+    errors: list[BaseException] = []
+
+    def guarded(job: Callable[[], None]) -> None:
+        try:
+            job()
+        except BaseException as exc:  # re-raised on the calling thread
+            errors.append(exc)
+
+    threads = [threading.Thread(target=guarded, args=(job,), daemon=True) for job in jobs[1:]]
+    for t in threads:
+        t.start()
+    guarded(jobs[0])
+    for t in threads:
+        t.join()
+    if errors:
+        raise errors[0]
+
+
+def map_chunks(n: int, body: Callable[[int, int], None], threads: int | None = None, chunk: int = CHUNK) -> None:
+    """Calls ``body(start, stop)`` over [0, n) in cache-sized chunks, each thread on one contiguous
+    share: the element-wise form of the Monte Carlo loop, for arrays that are already there
+    (miura.model.kinematics routes large FK and IK batches through it). ``body`` must only touch
+    its own slice; numpy releases the GIL inside each ufunc."""
+    if n <= 0:
+        return
+    k = max(1, min(threads if threads is not None else default_threads(), -(-n // chunk)))
+    starts = np.cumsum([0, *shares(n, k)]).tolist()
+
+    def share(lo: int, hi: int) -> Callable[[], None]:
+        def job() -> None:
+            for a in range(lo, hi, chunk):
+                body(a, min(a + chunk, hi))
+
+        return job
+
+    run_threads([share(starts[i], starts[i + 1]) for i in range(k)])
+
+
 class Pool:
     """Runs workers on threads; ``run`` can be called repeatedly to extend the same sample."""
 
@@ -68,36 +113,17 @@ class Pool:
         if samples < 0:
             raise ValueError(f"samples must be >= 0, got {samples}")
         k = len(self.workers)
-        shares = [samples // k + (1 if i < samples % k else 0) for i in range(k)]
+        parts = shares(samples, k)
         if k == 1:
-            self._loop(self.workers[0], shares[0], progress, None)
+            self._loop(self.workers[0], parts[0], progress, None)
         else:
-            errors: list[BaseException] = []
             lock = threading.Lock()
-            threads = [
-                threading.Thread(target=self._guarded, args=(w, n, progress, lock, errors), daemon=True)
-                for w, n in zip(self.workers, shares)
-            ]
-            for t in threads:
-                t.start()
-            for t in threads:
-                t.join()
-            if errors:
-                raise errors[0]
-        self.done += samples
 
-    def _guarded(
-        self,
-        worker: Worker,
-        n: int,
-        progress: Callable[[int], None] | None,
-        lock: threading.Lock,
-        errors: list[BaseException],
-    ) -> None:
-        try:
-            self._loop(worker, n, progress, lock)
-        except BaseException as exc:  # re-raised on the calling thread
-            errors.append(exc)
+            def job(w: Worker, n: int) -> Callable[[], None]:
+                return lambda: self._loop(w, n, progress, lock)
+
+            run_threads([job(w, n) for w, n in zip(self.workers, parts)])
+        self.done += samples
 
     def _loop(
         self, worker: Worker, n: int, progress: Callable[[int], None] | None, lock: threading.Lock | None
