@@ -10,6 +10,7 @@
 #include <stdint.h>
 
 #include "cmsdk_uart.h"
+#include "cost_probe.h"
 #include "node.h"
 #include "qemu_hal.h"
 #include "systick.h"
@@ -29,6 +30,7 @@ class Uart0LineSink final : public miura::ProtoSink {
 public:
     void write(const char* line, size_t len) override {
         qemu::uart0_write(reinterpret_cast<const uint8_t*>(line), len);
+        qemu::cost::reply_written();
     }
 };
 
@@ -68,9 +70,13 @@ int main() {
         for (int k = 0; k < 8; ++k) {
             const size_t n = g_link.read(chunk, sizeof chunk);
             if (n == 0u) break;
+            qemu::cost::feed_begin();
             g_node.feed(chunk, n, now);
+            qemu::cost::feed_end();
         }
+        qemu::cost::pass_begin(g_node);
         g_node.tick(now);
+        qemu::cost::pass_end();
         // Sleep until the next byte or the next 1 ms tick, whichever comes first: the servo
         // loop runs on time, not on traffic, and an idle guest must not spin QEMU's core.
         qemu::wait_rx_any();

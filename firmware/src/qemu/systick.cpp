@@ -65,6 +65,15 @@ uint32_t systick_us() {
     return monotonic(g_ms * 1000u);
 }
 
+uint32_t systick_ticks() {
+    for (int tries = 0; tries < 4; ++tries) {
+        const uint32_t ms = g_ms;
+        const uint32_t val = kSysTick->val;
+        if (ms == g_ms) return ms * kTicksPerMs + (kTicksPerMs - 1u - val);
+    }
+    return g_ms * kTicksPerMs;
+}
+
 }  // namespace qemu
 
 extern "C" void SysTick_Handler() { qemu::g_ms = qemu::g_ms + 1u; }

@@ -26,5 +26,7 @@ inline uint32_t systick_elapsed(uint32_t start, uint32_t end) {
 uint32_t systick_ms();
 // Microseconds since systick_start_ms(), from the ms count and the current reload position.
 uint32_t systick_us();
+// Processor-clock ticks since systick_start_ms() (wraps after ~171 s), for measuring spans.
+uint32_t systick_ticks();
 
 }  // namespace qemu

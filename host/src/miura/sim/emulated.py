@@ -17,6 +17,7 @@ import socket
 import subprocess
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -60,7 +61,8 @@ def _free_port() -> int:
         return port
 
 
-def qemu_command(image: Path, link_port: int, bus_port: int, rig: str, servo: str) -> list[str]:
+def qemu_command(image: Path, link_port: int, bus_port: int, rig: str, servo: str,
+                 extra: Sequence[str] = ()) -> list[str]:
     exe = qemu_path() or QEMU
     boot = RIG_CODE[rig] | BUS_CODE[servo] << 8 | REPLY_TIMEOUT_US << 16
     return [
@@ -72,17 +74,20 @@ def qemu_command(image: Path, link_port: int, bus_port: int, rig: str, servo: st
         "-serial", "chardev:c0", "-serial", "chardev:c1",
         "-device", f"loader,addr={HOST_INPUT:#x},data={BOOT_MAGIC:#x},data-len=4",
         "-device", f"loader,addr={HOST_INPUT + 4:#x},data={boot:#x},data-len=4",
-        "-kernel", str(image),
+        "-kernel", str(image), *extra,
     ]
 
 
 class QemuSim(RealtimeSim):
     """RealtimeSim with the emulated board in place of the miura_sil program."""
 
-    def __init__(self, cfg: WorldConfig | None = None, image: Path | None = None, link_port: int = 0) -> None:
+    def __init__(self, cfg: WorldConfig | None = None, image: Path | None = None, link_port: int = 0,
+                 qemu_args: Sequence[str] = ()) -> None:
+        """qemu_args: more QEMU options (tools/bench/tick_cost adds -icount and a monitor)."""
         super().__init__(cfg, link="tcp")
         self.image = image
         self.link_port = link_port
+        self.qemu_args = tuple(qemu_args)
 
     def start(self) -> str:
         if qemu_path() is None:
@@ -122,7 +127,8 @@ class QemuSim(RealtimeSim):
             server.bind(("127.0.0.1", 0))
             server.listen(1)
             server.settimeout(0.1)
-            cmd = qemu_command(image, link_port, server.getsockname()[1], self.cfg.rig, self.cfg.servo)
+            cmd = qemu_command(image, link_port, server.getsockname()[1], self.cfg.rig, self.cfg.servo,
+                               self.qemu_args)
             self.proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                                          stderr=subprocess.PIPE, preexec_fn=_die_with_parent)
             deadline = time.monotonic() + START_TIMEOUT_S

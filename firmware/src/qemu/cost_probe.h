@@ -1,0 +1,33 @@
+// Measuring hooks of tools/bench/tick_cost, compiled in only with -DMIURA_COST_PROBE (the
+// qemu_m3_cost image; the qemu_m3 image has empty inlines here). They time, in SysTick ticks of
+// the processor clock (under QEMU -icount an exact function of the instructions executed):
+// - every pass of the main loop's g_node.tick(), bucketed by the controller's State at its start,
+//   and the longest of those that wrote no event line (JSON formatting is most of an event pass);
+// - every command line, from its first byte handed to the controller to its reply written: the
+//   feed() calls in between (waiting for more bytes, the UART interrupt and idle sleep excluded).
+// The figures accumulate in g_cost_stats (a fixed block the bench reads through QEMU's monitor).
+#pragma once
+
+#include <stdint.h>
+
+#include "node.h"
+
+namespace qemu {
+namespace cost {
+
+#ifdef MIURA_COST_PROBE
+void pass_begin(miura::Node& node);
+void pass_end();
+void feed_begin();
+void feed_end();
+void reply_written();
+#else
+inline void pass_begin(miura::Node&) {}
+inline void pass_end() {}
+inline void feed_begin() {}
+inline void feed_end() {}
+inline void reply_written() {}
+#endif
+
+}  // namespace cost
+}  // namespace qemu
