@@ -7,6 +7,7 @@
 #   custom_ldscript      linker script, relative to the project folder (required)
 #   custom_qemu_machine  QEMU board for `pio run -t exec` (default mps2-an385)
 #   custom_qemu_flags    extra QEMU arguments for `exec` (default: deterministic icount)
+#   custom_speed_sources source path patterns compiled at -O2 in an -Os image
 import os
 import shlex
 import sys
@@ -73,6 +74,11 @@ if not ldscript:
     sys.stderr.write("Error: custom_ldscript is required on this platform\n")
     env.Exit(1)
 env.Replace(LDSCRIPT_PATH=os.path.join("$PROJECT_DIR", ldscript.strip()))
+
+# custom_speed_sources: fnmatch patterns of source paths built at -O2 whatever the env's own -O,
+# so that a size-optimised image (-Os) keeps its hot fixed-point code at full speed.
+for pattern in env.GetProjectOption("custom_speed_sources", "").split():
+    env.AddBuildMiddleware(lambda e, node: e.Object(node, CCFLAGS=e["CCFLAGS"] + ["-O2"]), pattern)
 
 elf = env.BuildProgram()
 env.Depends(elf, env.subst("$LDSCRIPT_PATH"))
