@@ -29,7 +29,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from enum import IntEnum
-from typing import Generic, NamedTuple, TypeVar, overload
+from typing import Generic, NamedTuple, Protocol, TypeVar, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -45,6 +45,16 @@ FK_SCRATCH_ROWS = 2
 # fk and ik_array split batches of at least this many poses into chunks on threads; below it one
 # call is faster than starting threads.
 PARALLEL_MIN = 131072
+
+
+class ArcGeometry(Protocol):
+    """What forward kinematics reads of a segment: a Design, or an as-built rig (model/as_built.py)."""
+
+    @property
+    def mh(self) -> float: ...
+
+    @property
+    def r_d(self) -> float: ...
 
 
 class IkStatus(IntEnum):
@@ -90,7 +100,7 @@ def _sinc_into(sin_u: FloatArray, u: FloatArray, out: FloatArray) -> None:
 
 
 def fk_xy_into(
-    design: Design,
+    design: ArcGeometry,
     beta1: FloatArray,
     beta2: FloatArray,
     x_out: FloatArray,
@@ -132,7 +142,7 @@ def fk_xy_into(
     np.multiply(x_out, b, out=x_out)
 
 
-def arc(design: Design, beta1: T, beta2: T) -> tuple[T, T]:
+def arc(design: ArcGeometry, beta1: T, beta2: T) -> tuple[T, T]:
     """Arc parameters (s, Theta) of the folding angles (the paper's f2)."""
     s1 = np.sin(np.multiply(beta1, 0.5))
     s2 = np.sin(np.multiply(beta2, 0.5))
@@ -142,14 +152,14 @@ def arc(design: Design, beta1: T, beta2: T) -> tuple[T, T]:
 
 
 @overload
-def fk(design: Design, beta1: float, beta2: float) -> FK[float]: ...
+def fk(design: ArcGeometry, beta1: float, beta2: float) -> FK[float]: ...
 
 
 @overload
-def fk(design: Design, beta1: FloatArray, beta2: FloatArray) -> FK[FloatArray]: ...
+def fk(design: ArcGeometry, beta1: FloatArray, beta2: FloatArray) -> FK[FloatArray]: ...
 
 
-def fk(design: Design, beta1: float | FloatArray, beta2: float | FloatArray) -> FK[float] | FK[FloatArray]:
+def fk(design: ArcGeometry, beta1: float | FloatArray, beta2: float | FloatArray) -> FK[float] | FK[FloatArray]:
     """Tip and arc parameters of folding angles (rad); arrays broadcast, floats give floats.
 
     Batches of PARALLEL_MIN poses or more run in cache-sized chunks on every core
@@ -173,7 +183,7 @@ def fk(design: Design, beta1: float | FloatArray, beta2: float | FloatArray) -> 
     return FK(x, y, theta, s, kappa)
 
 
-def _fk_chunk(design: Design, b1: FloatArray, b2: FloatArray, out: list[FloatArray]) -> None:
+def _fk_chunk(design: ArcGeometry, b1: FloatArray, b2: FloatArray, out: list[FloatArray]) -> None:
     x, y, theta, s, kappa = out
     fk_xy_into(design, b1, b2, x, y, theta_out=theta, s_out=s)
     with np.errstate(invalid="ignore", divide="ignore"):
