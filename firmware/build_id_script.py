@@ -22,7 +22,7 @@ _version = _bid.default_version()
 _env_name = env["PIOENV"]  # noqa: F821
 # The flags as platformio.ini gives them (not the expanded command lines, which hold paths).
 _flags = " ".join(_opt(n) for n in ("platform", "board", "framework", "build_flags", "build_unflags",
-                                    "build_src_filter", "custom_ldscript"))
+                                    "build_src_filter", "custom_ldscript", "custom_speed_sources"))
 _id = _bid.build_id(_flags, _version, _env_name)
 env.Append(CPPDEFINES=[("MIURA_BUILD_ID", env.StringifyMacro(_id)),  # noqa: F821
                        ("MIURA_FW_VERSION", env.StringifyMacro(_version))])  # noqa: F821

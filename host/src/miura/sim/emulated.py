@@ -24,6 +24,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -88,8 +89,9 @@ def read_probe(url: str) -> str | None:
 
 
 def qemu_command(image: Path, link_port: int, bus_port: int, rig: str, servo: str, gdb_port: int = 0,
-                 board_name: Path | None = None) -> list[str]:
-    """board_name: a file holding the board file's name (NUL-terminated), loaded after the boot block."""
+                 board_name: Path | None = None, extra: Sequence[str] = ()) -> list[str]:
+    """board_name: a file holding the board file's name (NUL-terminated), loaded after the boot block;
+    extra: more QEMU options."""
     exe = qemu_path() or QEMU
     boot = RIG_CODE[rig] | BUS_CODE[servo] << 8 | REPLY_TIMEOUT_US << 16
     return [
@@ -101,7 +103,7 @@ def qemu_command(image: Path, link_port: int, bus_port: int, rig: str, servo: st
         "-serial", "chardev:c0", "-serial", "chardev:c1",
         "-device", f"loader,addr={HOST_INPUT:#x},data={BOOT_MAGIC:#x},data-len=4",
         "-device", f"loader,addr={HOST_INPUT + 4:#x},data={boot:#x},data-len=4",
-        "-kernel", str(image),
+        "-kernel", str(image), *extra,
     ] + (["-gdb", f"tcp:127.0.0.1:{gdb_port}"] if gdb_port else []) + (
         ["-device", f"loader,file={board_name},addr={BOARD_FILE_NAME:#x},force-raw=on"] if board_name else [])
 
@@ -110,14 +112,16 @@ class QemuSim(RealtimeSim):
     """RealtimeSim with the emulated board in place of the miura_sil program."""
 
     def __init__(self, cfg: WorldConfig | None = None, image: Path | None = None, link_port: int = 0,
-                 board_file: Path | None = None) -> None:
-        """board_file: the board's settings memory, kept there across runs (else in RAM only)."""
+                 board_file: Path | None = None, qemu_args: Sequence[str] = ()) -> None:
+        """board_file: the board's settings memory, kept there across runs (else in RAM only);
+        qemu_args: more QEMU options (tools/bench/tick_cost adds -icount and a monitor)."""
         super().__init__(cfg, link="tcp")
         self.board_file = board_file
         self._name_file: Path | None = None
         self.image = image
         self.link_port = link_port
         self.gdb_port = 0
+        self.qemu_args = tuple(qemu_args)
 
     def start(self) -> str:
         if qemu_path() is None:
@@ -182,7 +186,7 @@ class QemuSim(RealtimeSim):
             server.settimeout(0.1)
             self.gdb_port = _free_port()
             cmd = qemu_command(image, link_port, server.getsockname()[1], self.cfg.rig, self.cfg.servo, self.gdb_port,
-                               self._name_file)
+                               self._name_file, self.qemu_args)
             self.proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                                          stderr=subprocess.PIPE, preexec_fn=_die_with_parent)
             deadline = time.monotonic() + START_TIMEOUT_S
