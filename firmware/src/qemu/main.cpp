@@ -9,14 +9,14 @@
 // as sil_config does for the simulated board; without them it is the firmware's default rig.
 #include <stdint.h>
 
+#include "board_storage.h"
 #include "cmsdk_uart.h"
+#include "cost_probe.h"
 #include "node.h"
 #include "qemu_hal.h"
 #include "systick.h"
 
-#ifndef MIURA_FW_VERSION
-#define MIURA_FW_VERSION "0.1.0-qemu"
-#endif
+#include "build_info.h"
 
 extern "C" const uint32_t __host_input[];
 
@@ -29,6 +29,7 @@ class Uart0LineSink final : public miura::ProtoSink {
 public:
     void write(const char* line, size_t len) override {
         qemu::uart0_write(reinterpret_cast<const uint8_t*>(line), len);
+        qemu::cost::reply_written();
     }
 };
 
@@ -47,17 +48,25 @@ miura::NodeDefaults boot_defaults() {
 qemu::SysTickClock g_clock;
 qemu::Uart0Stream g_link;
 qemu::Uart1Bus g_bus;
-miura::RamStorage<1024> g_storage;
+using BoardStorage = qemu::BoardFileStorage<1024>;
+BoardStorage g_storage;
 Uart0LineSink g_sink;
 miura::Node g_node;
 
 }  // namespace
 
+// The board file's name, when the host gave one after the boot block (board_storage.h).
+static const char* board_file_name() {
+    if (__host_input[0] != kBootMagic) return nullptr;
+    return reinterpret_cast<const char*>(__host_input) + BoardStorage::kPathOffset;
+}
+
 int main() {
     qemu::uart0_init(115200u);
     qemu::uart1_init(115200u);  // QEMU does not model the baud rate; the divider is for a board
     qemu::systick_start_ms();
-    if (!g_node.begin(g_clock, g_bus, g_storage, g_sink, nullptr, boot_defaults(), MIURA_FW_VERSION)) {
+    if (!g_storage.begin(board_file_name())) qemu::uart0_write("miura qemu_m3: the board file is unreadable; erased\r\n");
+    if (!g_node.begin(g_clock, g_bus, g_storage, g_sink, nullptr, boot_defaults(), MIURA_FW_VERSION, MIURA_BUILD_ID)) {
         qemu::uart0_write("miura qemu_m3: the controller did not start\r\n");
         return 1;
     }
@@ -68,9 +77,13 @@ int main() {
         for (int k = 0; k < 8; ++k) {
             const size_t n = g_link.read(chunk, sizeof chunk);
             if (n == 0u) break;
+            qemu::cost::feed_begin();
             g_node.feed(chunk, n, now);
+            qemu::cost::feed_end();
         }
+        qemu::cost::pass_begin(g_node);
         g_node.tick(now);
+        qemu::cost::pass_end();
         // Sleep until the next byte or the next 1 ms tick, whichever comes first: the servo
         // loop runs on time, not on traffic, and an idle guest must not spin QEMU's core.
         qemu::wait_rx_any();
