@@ -35,15 +35,18 @@ from miura.model.design import KINDS, Design
 from miura.sim.contact import ObjectTooBig
 from miura.sim.native import NativeBuildError
 from miura.sim.objects import KINDS as OBJECT_KINDS
+from miura.sim.objects import NONE as NO_OBJECT
 from miura.sim.plant import Imperfections
 from miura.sim.realtime import SimStartError
 from miura.sim.world import RIGS, SERVO_KINDS, WorldConfig
 
 
 def _object(text: str) -> str:
+    if text == NO_OBJECT:
+        return text
     kind = text.partition(":")[0]
     if kind not in OBJECT_KINDS:
-        raise argparse.ArgumentTypeError(f"unknown object {kind!r}; known: {', '.join(OBJECT_KINDS)}")
+        raise argparse.ArgumentTypeError(f"unknown object {kind!r}; known: {', '.join(OBJECT_KINDS)}, {NO_OBJECT}")
     return text
 
 
@@ -163,8 +166,8 @@ def _serve(args: argparse.Namespace) -> int:
     sys.stdout.flush()
     desc = (f"design {cfg.custom_design.name!r}, " if cfg.custom_design is not None else "")
     desc += f"{cfg.rig} rig, {cfg.servo} servos, time {args.time}, target {args.target}"
-    if cfg.obj:
-        desc += f", object {cfg.obj}"
+    if cfg.rig == "gripper":
+        desc += f", object {cfg.obj or NO_OBJECT}"
     sys.stderr.write(f"miura sim: {desc}; serving on {url} until interrupted\n")
     if args.time == "lockstep":
         sys.stderr.write(f"miura sim: simulated time passes for clients of --port lockstep:{url}\n")
@@ -186,7 +189,7 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p.add_argument("--servo", choices=SERVO_KINDS, default=None,
                    help="servo family on the bus (default: the servo_bus of --design FILE, else zp)")
     p.add_argument("--time", choices=("real", "lockstep"), default="real", help="wall clock, or the client's clock")
-    p.add_argument("--object", type=_object, help="sphere|prism|irregular[:SIZE_MM] (gripper; default sphere)")
+    p.add_argument("--object", type=_object, help="sphere|prism|irregular[:SIZE_MM], or none for an empty gripper (gripper; default sphere)")
     p.add_argument("--target", choices=("native", "qemu"), default="native",
                    help="native: the firmware built for this host (miura_sil, default); qemu: the Cortex-M3 "
                         "image in qemu-system-arm (processor in the loop)")

@@ -18,6 +18,7 @@ import numpy.typing as npt
 FloatArray = npt.NDArray[np.float64]
 
 KINDS = ("sphere", "prism", "irregular")
+NONE = "none"  # an empty gripper: a closing meets nothing and every finger stops at its limit
 # The largest size that each kind may take for the default gripper with its fingers open
 # (inner tendon lines at bR - r_d = 17.5 mm from the axis) is about 34 mm; these leave a
 # margin so that the fingers travel a visible way (10-20 deg of bend) before they meet it.
@@ -100,6 +101,13 @@ class Irregular(SimObject):
         ds = [np.linalg.norm(q - np.array(b.centre), axis=-1) - b.radius for b in self.balls]
         out: FloatArray = np.minimum.reduce(ds)
         return out
+
+
+def object_of(spec: str | None) -> SimObject | None:
+    """The object of a world's spec: None for no spec or "none" (the empty gripper)."""
+    if spec is None or spec == NONE:
+        return None
+    return make_object(spec)
 
 
 def make_object(spec: str, centre_z: float = DEFAULT_CENTRE_Z_MM) -> SimObject:

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 
 from miura.model.design import Design, load_design
 from miura.sim.bus import ServoBus
-from miura.sim.objects import SimObject, make_object
+from miura.sim.objects import SimObject, object_of
 from miura.sim.payload import Payload
 from miura.sim.plant import Imperfections, Plant
 from miura.sim.servo import Fault, SimServo
@@ -31,7 +31,7 @@ class WorldConfig:
     # A design given as an object (miura sim --design FILE): the plant and servos are built from
     # it, and the controller must be configured to match (miura.config_sync.push_design).
     custom_design: Design | None = None
-    obj: str | None = None  # "sphere", "prism:20", ... (gripper only)
+    obj: str | None = None  # "sphere", "prism:20", ... or "none" (gripper only)
     imperfections: Imperfections = field(default_factory=Imperfections)
     payload_g: float | None = None
     latency_s: float | None = None  # servo reply latency; None = the family's default
@@ -58,9 +58,7 @@ class World:
         ]
         lat = {} if cfg.latency_s is None else {"latency_s": cfg.latency_s}
         self.bus: ServoBus = (ZpBus if cfg.servo == "zp" else StsBus)(self.servo_list, seed=cfg.seed, **lat)
-        self.obj: SimObject | None = None
-        if cfg.obj and self.design.kind == "gripper":
-            self.obj = make_object(cfg.obj)
+        self.obj: SimObject | None = object_of(cfg.obj) if self.design.kind == "gripper" else None
         self.payload = Payload(cfg.payload_g) if cfg.payload_g else None
         self.plant = Plant(self.design, self.bus.servos, cfg.imperfections, self.obj, self.payload)
         self.now = 0.0

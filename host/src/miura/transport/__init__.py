@@ -15,28 +15,33 @@ from miura.transport.base import Transport, TransportError
 __all__ = ["Transport", "TransportError", "open_transport"]
 
 
-def open_transport(spec: str, **options: object) -> Transport:
-    """A connected transport for `spec` (see the table above)."""
+def open_transport(spec: str, *, obj: str | None = None, baud: int | None = None, bitrate: int | None = None,
+                   node: int | None = None) -> Transport:
+    """A connected transport for `spec` (see the table above).
+
+    obj: the simulated gripper's object (`sim:` specs; "none" = empty); baud: a serial link's
+    baud rate (default 115200); bitrate and node: the CAN bus's bit rate (default 500 kbit/s)
+    and the controller's node id 1..15 (default 1)."""
     if spec == "sim" or spec.startswith("sim:"):
         from miura.sim.world import WorldConfig
         from miura.transport.inproc import InprocTransport
 
         parts = spec.split(":")[1:]
         cfg = WorldConfig(rig=parts[0] if parts else "gripper", servo=parts[1] if len(parts) > 1 else "zp")
-        obj = options.get("obj")
-        if isinstance(obj, str):
+        if obj is not None:
             cfg.obj = obj
         return InprocTransport(cfg=cfg)
     if spec.startswith("can:"):
-        from miura.transport.can_backend import CanTransport
+        from miura.transport.can_backend import DEFAULT_BITRATE, DEFAULT_NODE, CanTransport
 
         interface, sep, channel = spec[4:].partition(":")
         if not sep or not interface or not channel:
             raise TransportError(f"CAN needs can:INTERFACE:CHANNEL, got {spec!r}")
-        node = options.get("node", 1)
-        return CanTransport(interface, channel, node=int(node) if isinstance(node, int) else 1)
-    from miura.transport.serial_backend import LockstepSerialTransport, SerialTransport
+        return CanTransport(interface, channel, node=DEFAULT_NODE if node is None else node,
+                            bitrate=DEFAULT_BITRATE if bitrate is None else bitrate)
+    from miura.transport.serial_backend import DEFAULT_BAUD, LockstepSerialTransport, SerialTransport
 
+    rate = DEFAULT_BAUD if baud is None else baud
     if spec.startswith("lockstep:"):
-        return LockstepSerialTransport(spec[len("lockstep:"):])
-    return SerialTransport(spec)
+        return LockstepSerialTransport(spec[len("lockstep:"):], rate)
+    return SerialTransport(spec, rate)

@@ -17,7 +17,12 @@ from typing import Any
 
 import can
 
+from miura.protocol.generated import CAN_NODE_BITS
 from miura.transport.base import Transport, TransportError
+
+DEFAULT_NODE = 1
+DEFAULT_BITRATE = 500_000
+NODE_MAX = (1 << CAN_NODE_BITS) - 1  # node 0 is the broadcast address, never a controller's
 
 
 def _codec() -> Any:
@@ -29,8 +34,12 @@ def _codec() -> Any:
 
 
 class CanTransport(Transport):
-    def __init__(self, interface: str, channel: str, node: int = 1, bitrate: int = 500_000) -> None:
+    def __init__(self, interface: str, channel: str, node: int = DEFAULT_NODE, bitrate: int = DEFAULT_BITRATE) -> None:
         super().__init__()
+        if not 1 <= node <= NODE_MAX:
+            raise TransportError(f"CAN node {node} is outside 1..{NODE_MAX}")
+        if bitrate <= 0:
+            raise TransportError(f"CAN bitrate must be positive, got {bitrate}")
         self.codec = _codec()
         self.node = node
         try:
