@@ -1,7 +1,12 @@
 """What every command shares: argument types with the protocol's ranges, design loading, output.
 
 Commands raise ``UsageError`` (or the model's DesignError, Unreachable, TendonError) for invalid
-input; ``miura.cli.main`` turns those into a message on stderr and exit code 2.
+input; ``miura.cli.main`` turns those into a message on stderr, exit code 2 and, under --json,
+one failure object on stdout (``fail``).
+
+Every outcome under --json is one JSON object on stdout: ``{"ok": true, ...results}`` or
+``{"ok": false, "error": CODE, "msg": TEXT, ...}``. CODE is the controller's error code when the
+controller refused, else one of LOCAL_ERRORS.
 """
 
 from __future__ import annotations
@@ -17,7 +22,22 @@ from miura.constants import BETA_ARG_RANGE_DEG, LENGTH_LIMIT_MM
 from miura.model.design import KINDS, Design, load_design
 
 EXIT_OK = 0
-EXIT_INVALID = 2
+EXIT_REFUSED = 1  # the controller refused in its state (disabled, busy, fault, storage); a failed check
+EXIT_INVALID = 2  # invalid input, found here or by the controller; argparse's usage errors too
+EXIT_LINK = 3  # the link failed: cannot open, no reply, another protocol major
+EXIT_INTERRUPTED = 130  # Ctrl-C (128 + SIGINT, as a shell reports it)
+
+# Error codes of failures found on this side of the link (the controller's come from protocol/).
+LOCAL_ERRORS = {
+    "usage": "invalid arguments or options",
+    "design": "the design file is invalid",
+    "unreachable": "the model finds the target outside the workspace (with limit)",
+    "tendon": "a tendon or servo map is out of its range",
+    "link": "the controller cannot be reached, or the link failed",
+    "timeout": "the controller did not reply in time",
+    "version": "the controller speaks another protocol major",
+    "interrupted": "stopped by Ctrl-C",
+}
 
 
 class UsageError(ValueError):
@@ -86,8 +106,20 @@ def wants_json(args: argparse.Namespace) -> bool:
 
 
 def emit(args: argparse.Namespace, result: dict[str, Any], text: str) -> None:
-    """Print ``result`` as one JSON line with --json, else the human-readable ``text``."""
+    """Print ``result`` (ok: true unless it says otherwise) as one JSON line with --json, else
+    the human-readable ``text``."""
     if wants_json(args):
-        sys.stdout.write(json.dumps(result) + "\n")
+        sys.stdout.write(json.dumps({"ok": True, **result}) + "\n")
     else:
         sys.stdout.write(text.rstrip("\n") + "\n")
+
+
+def fail(args: argparse.Namespace | bool, error: str, msg: str, exit_code: int, text: str | None = None,
+         **extra: Any) -> int:
+    """Report a failure: ``text`` (default: msg) on stderr, and under --json the failure object on
+    stdout. ``args`` may be the parsed arguments or, before parsing finished, whether --json was given."""
+    as_json = args if isinstance(args, bool) else wants_json(args)
+    sys.stderr.write(f"miura: {text or 'error: ' + msg}\n")
+    if as_json:
+        sys.stdout.write(json.dumps({"ok": False, "error": error, "msg": msg, **extra}) + "\n")
+    return exit_code

@@ -4,10 +4,13 @@ Subcommands are discovered, not listed: every module ``miura/cli/*_cmd.py`` that
 ``register(subparsers) -> None`` is imported, and its ``register`` adds its parsers, each of which
 sets ``func=handler`` with ``handler(args) -> int`` (the exit code). So a new command is one new
 file and no edit here. Global options (before the subcommand): --design FILE, --json, --port URL,
---can INTERFACE:CHANNEL, -v.
+--can INTERFACE:CHANNEL, --baud N, --bitrate N, --node N, -v.
 
-Exit codes: 0 success; 2 invalid input or an unreachable target (argparse's usage errors are 2
-as well), with the message on stderr; a command may return others (1 for a failed check).
+Exit codes (miura.cli.common): 0 success; 1 refused by the controller in its state (disabled,
+busy, fault, storage) or a failed check; 2 invalid input, found here or by the controller
+(argparse's usage errors too); 3 the link failed; 130 Ctrl-C. The message goes to stderr; under
+--json every outcome is also one JSON object on stdout, {"ok": false, "error": CODE, "msg": ...}
+for a failure.
 """
 
 from __future__ import annotations
@@ -20,13 +23,34 @@ from collections.abc import Sequence
 
 import miura
 import miura.cli
-from miura.cli.common import EXIT_INVALID, UsageError
+from typing import NoReturn
+
+from miura.cli.common import EXIT_INTERRUPTED, EXIT_INVALID, UsageError, fail
+from miura.cli.link import add_link_options
 from miura.model.design import DesignError
 from miura.model.kinematics import Unreachable
 from miura.model.tendon import TendonError
 
-# The model's refusals of bad input; anything else escaping a handler is a bug and keeps its traceback.
-INVALID_INPUT = (DesignError, Unreachable, TendonError, UsageError)
+# The model's refusals of bad input and their error codes; anything else escaping a handler is a
+# bug and keeps its traceback.
+INVALID_INPUT: dict[type[Exception], str] = {
+    UsageError: "usage", DesignError: "design", Unreachable: "unreachable", TendonError: "tendon",
+}
+
+
+class ArgumentsError(Exception):
+    """argparse refused the command line (raised instead of exiting, so --json can report it)."""
+
+    def __init__(self, usage: str, message: str) -> None:
+        super().__init__(message)
+        self.usage = usage
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse, with usage errors raised to `main` (subparsers are of this class as well)."""
+
+    def error(self, message: str) -> NoReturn:
+        raise ArgumentsError(self.format_usage(), message)
 
 
 def command_modules() -> list[str]:
@@ -39,12 +63,12 @@ def command_modules() -> list[str]:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="miura", description="Miura-ori origami continuum gripper: model, tools, controller client.")
+    parser = Parser(prog="miura", description="Miura-ori origami continuum gripper: model, tools, controller client.",
+                    epilog="example: miura --port sim:gripper --json status    (miura COMMAND --help for each command)")
     parser.add_argument("--version", action="version", version=f"miura {miura.__version__}")
     parser.add_argument("--design", metavar="FILE", help="design TOML (default: the packaged gripper; 'continuum' for the bench)")
     parser.add_argument("--json", action="store_true", default=False, help="machine-readable output: one JSON object")
-    parser.add_argument("--port", metavar="URL", help="controller link: serial device, socket://HOST:PORT, or sim")
-    parser.add_argument("--can", metavar="INTERFACE:CHANNEL", help="controller over CAN, for example socketcan:can0")
+    add_link_options(parser)
     parser.add_argument("-v", "--verbose", action="count", default=0, help="more log output (repeatable)")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name in command_modules():
@@ -60,15 +84,23 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser()
-    args = parser.parse_args(argv)
-    if not callable(getattr(args, "func", None)):
-        parser.error(f"command {args.command!r} needs a subcommand (see miura {args.command} --help)")
+    try:
+        args = parser.parse_args(argv)
+        if not callable(getattr(args, "func", None)):
+            parser.error(f"command {args.command!r} needs a subcommand (see miura {args.command} --help)")
+    except ArgumentsError as exc:
+        sys.stderr.write(exc.usage)
+        return fail("--json" in argv, "usage", str(exc), EXIT_INVALID)
     try:
         code = args.func(args)
-    except INVALID_INPUT as exc:
-        sys.stderr.write(f"miura: error: {exc}\n")
-        return EXIT_INVALID
+    except tuple(INVALID_INPUT) as exc:
+        code_name = next(name for kind, name in INVALID_INPUT.items() if isinstance(exc, kind))
+        extra = {"limit": exc.limit} if isinstance(exc, Unreachable) else {}
+        return fail(args, code_name, str(exc), EXIT_INVALID, **extra)
+    except KeyboardInterrupt:
+        return fail(args, "interrupted", "interrupted", EXIT_INTERRUPTED)
     except BrokenPipeError:
         # `miura ... | head`: the reader left; nothing to report.
         return 0

@@ -2,7 +2,7 @@
 
 | spec | backend |
 |---|---|
-| `sim`, `sim:RIG`, `sim:RIG:SERVO` (RIG continuum/gripper, SERVO zp/sts) | in-process lockstep (inproc.py) |
+| `sim`, `sim:RIG`, `sim:RIG:SERVO`, `sim:RIG:SERVO:OBJECT` (RIG continuum/gripper, SERVO zp/sts, OBJECT as `miura sim --object`, `none` = empty) | in-process lockstep (inproc.py) |
 | `can:INTERFACE:CHANNEL`, e.g. `can:slcan:/dev/pts/3`, `can:slcan:socket://127.0.0.1:5000` | python-can (can_backend.py) |
 | `lockstep:URL` (the port of `miura sim --time lockstep`) | pyserial, simulated time (serial_backend.py) |
 | anything else: a device path, `socket://HOST:PORT`, `loop://`, any pyserial URL | pyserial (serial_backend.py) |
@@ -28,6 +28,8 @@ def open_transport(spec: str, *, obj: str | None = None, baud: int | None = None
 
         parts = spec.split(":")[1:]
         cfg = WorldConfig(rig=parts[0] if parts else "gripper", servo=parts[1] if len(parts) > 1 else "zp")
+        if len(parts) > 2:
+            cfg.obj = ":".join(parts[2:])  # sphere:18 keeps its size
         if obj is not None:
             cfg.obj = obj
         return InprocTransport(cfg=cfg)
