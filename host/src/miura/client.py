@@ -252,12 +252,14 @@ class Client:
         return self.wait_state(lambda s: s.get("state") not in ("moving", "grasping"), timeout, poll)
 
     def play(self, requests: Iterable[dict[str, Any]], sample: Callable[[float], None] | None = None,
-             period: float = 0.01) -> None:
+             period: float = 0.01, on_done: Callable[[int], None] | None = None) -> None:
         """Send timed motion requests ({"cmd": "beta", ..., "ms": N}) back to back, each when the
-        previous one's planned time is up, calling sample(now) every `period` seconds meanwhile.
-        Requests go out on time, so they feed the watchdog; a heartbeat covers longer gaps."""
+        previous one's planned time is up, calling sample(now) every `period` seconds meanwhile and
+        on_done(index) when a request's planned time is up. One request is in flight at a time
+        (each waits for its reply). Requests go out on time, so they feed the watchdog; a heartbeat
+        covers longer gaps."""
         last = self.t.now()
-        for req in requests:
+        for index, req in enumerate(requests):
             args = {k: v for k, v in req.items() if k != "cmd"}
             planned = self.request(str(req["cmd"]), **args).get("ms", 0)
             last = self.t.now()
@@ -269,3 +271,5 @@ class Client:
                 if self.t.now() - last > 0.4:
                     self.heartbeat()
                     last = self.t.now()
+            if on_done is not None:
+                on_done(index)

@@ -1,7 +1,9 @@
 """``miura plan line|arc``: a timed folding-angle plan of a path in the bending plane.
 
 Without --design the continuum bench is planned (the gripper's one-servo fingers cannot follow
-an (x, y) path). A point is X,Y in mm; write a negative one as --from=-20,150.
+an (x, y) path). A point is X,Y in mm; write a negative one as --from=-20,150. With --play the
+plan is played on the controller of --port/--can at once (as `miura play`, miura.cli.play_cmd)
+and the outcome is the play's.
 """
 
 from __future__ import annotations
@@ -103,6 +105,11 @@ def _handler(args: argparse.Namespace) -> int:
 
         plot_plan(design, plan, args.plot, title=f"{design.name}: plan {args.shape}")
     result = plan_to_dict(design, plan, args.seg)
+    if args.play:
+        from miura.cli.play_cmd import play_plan
+        from miura.playback.plan_file import from_dict
+
+        return play_plan(args, from_dict(result))
     stretch = result["commands_ms_total"] / 1000.0 - plan.duration
     if plan.duration > 0.0 and stretch > ROUNDING_WARN * plan.duration:
         sys.stderr.write(
@@ -140,22 +147,33 @@ def _common(p: argparse.ArgumentParser) -> None:
     add_json_flag(p)
     p.add_argument("--csv", action="store_true", help="print the waypoints as CSV")
     p.add_argument("--plot", metavar="F.png", help="write a PNG: path in the workspace, beta against time")
+    p.add_argument("--play", action="store_true", help="play the plan on the controller of --port/--can (see miura play)")
+    p.add_argument("--timeout", type=float, default=1.0, help="with --play: seconds to wait for each reply")
+    from miura.cli.play_cmd import add_play_options
+
+    add_play_options(p)
     p.set_defaults(func=_handler)
 
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     plan = subparsers.add_parser("plan", help="timed folding-angle plan of a line or arc path", description=__doc__)
     shapes = plan.add_subparsers(dest="shape", metavar="SHAPE", required=True)
-    line = shapes.add_parser("line", help="straight line from --from to --to")
+    fmt = argparse.RawDescriptionHelpFormatter
+    line = shapes.add_parser("line", help="straight line from --from to --to", formatter_class=fmt,
+                             epilog="examples:\n  miura plan line --from=-40,150 --to 40,150 --steps 20 --json > line.json\n"
+                                    "  miura --port sim:continuum plan line --from=-40,150 --to 40,150 --play --enable")
     line.add_argument("--from", dest="start", type=point, required=True, metavar="X,Y", help="start (mm); negative: --from=-20,150")
     line.add_argument("--to", dest="end", type=point, required=True, metavar="X,Y", help="end (mm)")
     _common(line)
-    arc = shapes.add_parser("arc", help="arc by --center/--radius/--start/--end, or --from/--through/--to")
-    arc.add_argument("--center", type=point, metavar="X,Y")
-    arc.add_argument("--radius", type=length_mm, metavar="R")
+    arc = shapes.add_parser("arc", help="arc by --center/--radius/--start/--end, or --from/--through/--to",
+                            formatter_class=fmt,
+                            epilog="examples:\n  miura plan arc --center 0,100 --radius 40 --start 30 --end 150\n"
+                                   "  miura plan arc --from=-30,140 --through 0,155 --to 30,140 --plot arc.png")
+    arc.add_argument("--center", type=point, metavar="X,Y", help="centre of the arc (mm)")
+    arc.add_argument("--radius", type=length_mm, metavar="R", help="radius (mm)")
     arc.add_argument("--start", dest="start_deg", type=float, metavar="DEG", help="angle from +x toward +y")
     arc.add_argument("--end", dest="end_deg", type=float, metavar="DEG", help="counterclockwise when above --start")
-    arc.add_argument("--from", dest="start", type=point, metavar="X,Y")
-    arc.add_argument("--through", type=point, metavar="X,Y")
-    arc.add_argument("--to", dest="end", type=point, metavar="X,Y")
+    arc.add_argument("--from", dest="start", type=point, metavar="X,Y", help="start point (mm), with --through/--to")
+    arc.add_argument("--through", type=point, metavar="X,Y", help="a point the arc passes through (mm)")
+    arc.add_argument("--to", dest="end", type=point, metavar="X,Y", help="end point (mm)")
     _common(arc)
