@@ -16,7 +16,7 @@ import json
 import math
 import sys
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 from miura.constants import BETA_ARG_RANGE_DEG, LENGTH_LIMIT_MM
 from miura.model.design import KINDS, Design, load_design
@@ -42,6 +42,21 @@ LOCAL_ERRORS = {
 
 class UsageError(ValueError):
     """Invalid input that argparse could not catch by itself (exit code 2)."""
+
+
+class ArgumentsError(Exception):
+    """argparse refused the command line (raised instead of exiting, so --json can report it)."""
+
+    def __init__(self, usage: str, message: str) -> None:
+        super().__init__(message)
+        self.usage = usage
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse, with usage errors raised to the caller (subparsers are of this class as well)."""
+
+    def error(self, message: str) -> NoReturn:
+        raise ArgumentsError(self.format_usage(), message)
 
 
 def add_json_flag(parser: argparse.ArgumentParser) -> None:

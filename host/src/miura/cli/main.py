@@ -23,9 +23,7 @@ from collections.abc import Sequence
 
 import miura
 import miura.cli
-from typing import NoReturn
-
-from miura.cli.common import EXIT_INTERRUPTED, EXIT_INVALID, UsageError, fail
+from miura.cli.common import EXIT_INTERRUPTED, EXIT_INVALID, ArgumentsError, Parser, UsageError, fail
 from miura.cli.link import add_link_options
 from miura.model.design import DesignError
 from miura.model.kinematics import Unreachable
@@ -36,21 +34,6 @@ from miura.model.tendon import TendonError
 INVALID_INPUT: dict[type[Exception], str] = {
     UsageError: "usage", DesignError: "design", Unreachable: "unreachable", TendonError: "tendon",
 }
-
-
-class ArgumentsError(Exception):
-    """argparse refused the command line (raised instead of exiting, so --json can report it)."""
-
-    def __init__(self, usage: str, message: str) -> None:
-        super().__init__(message)
-        self.usage = usage
-
-
-class Parser(argparse.ArgumentParser):
-    """argparse, with usage errors raised to `main` (subparsers are of this class as well)."""
-
-    def error(self, message: str) -> NoReturn:
-        raise ArgumentsError(self.format_usage(), message)
 
 
 def command_modules() -> list[str]:
