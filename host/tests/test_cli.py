@@ -31,8 +31,9 @@ def test_ik_json_subprocess() -> None:
 def test_unreachable_subprocess_exits_2() -> None:
     r = run("--json", "ik", "--x", "0", "--y", "-5")
     assert r.returncode == 2
-    assert r.stdout == ""
-    assert "behind_base" in r.stderr
+    out = json.loads(r.stdout)
+    assert out["ok"] is False and out["error"] == "unreachable" and out["limit"] == "behind_base"
+    assert "behind_base" in out["msg"] and "behind_base" in r.stderr
 
 
 def test_fk_json_in_process(capsys: pytest.CaptureFixture[str]) -> None:

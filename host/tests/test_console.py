@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import os
 import re
 import sys
@@ -14,7 +13,6 @@ import pytest
 pexpect = pytest.importorskip("pexpect")
 
 PROMPT = re.compile(r"miura (\w+(?::\w+)?)>")
-ANSI = re.compile(r"\x1b\[[0-9;?]*[A-Za-z]")
 
 
 def spawn(tmp_path: Path, port: str = "sim:gripper:zp:none") -> "pexpect.spawn[str]":

@@ -135,9 +135,11 @@ def test_grasp_speed_above_the_limit_is_exit_2_on_the_sim(capsys: pytest.Capture
 
 
 def test_grasp_load_threshold_must_be_an_integer(capsys: pytest.CaptureFixture[str]) -> None:
-    with pytest.raises(SystemExit) as e:  # argparse refuses it before anything is sent
-        run(capsys, "--port", "sim:gripper", "grasp", "close", "--contact-load", "2.5")
-    assert e.value.code == 2 and "--contact-load" in capsys.readouterr().err
+    # argparse refuses it before anything is sent: exit 2, and under --json one failure object
+    code, out, err = run(capsys, "--port", "sim:gripper", "--json", "grasp", "close", "--contact-load", "2.5")
+    assert code == 2 and "--contact-load" in err
+    assert json.loads(out) == {"ok": False, "error": "usage", "msg": json.loads(out)["msg"]}
+    assert "--contact-load" in json.loads(out)["msg"]
 
 
 # -- miura sim --design FILE: the plant built from the file, the controller configured through the protocol --

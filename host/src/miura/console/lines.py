@@ -37,7 +37,7 @@ def build_parser() -> tuple[Parser, dict[str, argparse.ArgumentParser]]:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for module in (remote_cmd, scan_cmd, kin_cmd, play_cmd):
         module.register(sub)
-    commands = {name: p for name, p in sub.choices.items()
+    commands: dict[str, argparse.ArgumentParser] = {name: p for name, p in sub.choices.items()
                 if name not in NOT_IN_CONSOLE and callable(p.get_default("body"))}
     return parser, commands
 
