@@ -41,8 +41,8 @@ def add_target(p: argparse.ArgumentParser, kind: Kind, seg_help: str = "segment 
         p.add_argument(f"{name}_pos", nargs="?", type=typ, metavar=name.upper(), help=help_)
     flags = p.add_argument_group("the same as flags (older spelling)")
     flags.add_argument("--seg", type=int, dest="seg_flag", metavar="SEG", help="segment (default 0)")
-    for name, typ, _ in FIELDS[kind]:
-        flags.add_argument(f"--{name}", type=typ, dest=f"{name}_flag", metavar=name.upper())
+    for name, typ, help_ in FIELDS[kind]:
+        flags.add_argument(f"--{name}", type=typ, dest=f"{name}_flag", metavar=name.upper(), help=f"{help_} ({name.upper()})")
     p.set_defaults(target_kind=kind)
 
 

@@ -32,7 +32,10 @@ def open_transport(spec: str, *, obj: str | None = None, baud: int | None = None
             cfg.obj = ":".join(parts[2:])  # sphere:18 keeps its size
         if obj is not None:
             cfg.obj = obj
-        return InprocTransport(cfg=cfg)
+        try:
+            return InprocTransport(cfg=cfg)
+        except ValueError as exc:  # an unknown rig, servo family or object
+            raise TransportError(f"{spec}: {exc}") from exc
     if spec.startswith("can:"):
         from miura.transport.can_backend import DEFAULT_BITRATE, DEFAULT_NODE, CanTransport
 
