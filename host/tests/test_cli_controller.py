@@ -294,3 +294,19 @@ def test_a_closing_on_nothing_meets_nothing() -> None:
 def test_sim_refuses_an_unknown_object(capsys: pytest.CaptureFixture[str]) -> None:
     code, out, err = run(capsys, "--json", "sim", "--object", "teapot")
     assert code == 2 and "none" in one_json(out)["msg"]
+
+
+def test_every_argument_of_every_command_has_help() -> None:
+    import argparse
+
+    missing: list[str] = []
+
+    def walk(p: argparse.ArgumentParser, path: str) -> None:
+        for a in p._actions:
+            if isinstance(a, argparse._SubParsersAction):
+                for name, sp in a.choices.items():
+                    walk(sp, f"{path} {name}")
+            elif not a.help:
+                missing.append(f"{path}: {a.dest}")
+    walk(build_parser(), "miura")
+    assert missing == []

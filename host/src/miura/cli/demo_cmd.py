@@ -86,7 +86,7 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p = subparsers.add_parser("demo", help="grasp cycle and straight line on the simulated controller, with plots")
     add_json_flag(p)
     p.add_argument("--out", default="demo-out", help="folder for the PNGs (default demo-out)")
-    p.add_argument("--servo", choices=("zp", "sts"), default="zp")
+    p.add_argument("--servo", choices=("zp", "sts"), default="zp", help="servo family on the simulated bus (default zp)")
     p.add_argument("--time", choices=("lockstep", "real"), default="lockstep",
                    help="lockstep: the controller library in this process, deterministic and fast "
                         "(default); real: the miura_sil program over a pty, on the wall clock")
