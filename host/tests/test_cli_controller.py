@@ -310,3 +310,35 @@ def test_every_argument_of_every_command_has_help() -> None:
                 missing.append(f"{path}: {a.dest}")
     walk(build_parser(), "miura")
     assert missing == []
+
+
+def test_ctrl_c_while_waiting_stops_the_motion(capsys: pytest.CaptureFixture[str],
+                                               monkeypatch: pytest.MonkeyPatch) -> None:
+    from miura.client import Client
+
+    stops: list[str] = []
+    real_stop = Client.stop
+
+    def interrupt(self: Client, timeout: float = 10.0, poll: float = 0.02) -> dict[str, Any]:
+        raise KeyboardInterrupt
+
+    def stop(self: Client) -> None:
+        stops.append(str(self.status()["state"]))  # the state the stop found
+        real_stop(self)
+
+    monkeypatch.setattr(Client, "wait_idle", interrupt)
+    monkeypatch.setattr(Client, "stop", stop)
+    monkeypatch.setattr(Client, "request", _enabled_request(Client.request))
+    code, out, _ = run(capsys, "--port", "sim:gripper", "--json", "grasp", "close", "--wait")
+    assert code == 130 and one_json(out)["error"] == "interrupted" and stops == ["grasping"]
+    assert "stop sent" in one_json(out)["msg"]
+
+
+def _enabled_request(real: Any) -> Any:
+    """Client.request that enables the controller right after hello (each CLI run is a fresh sim)."""
+    def request(self: Any, cmd: str, timeout: float | None = None, **args: Any) -> Any:
+        reply = real(self, cmd, timeout, **args)
+        if cmd == "hello":
+            real(self, "enable")
+        return reply
+    return request

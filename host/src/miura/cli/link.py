@@ -18,7 +18,7 @@ import argparse
 import time
 from typing import Any, Callable
 
-from miura.cli.common import EXIT_INVALID, EXIT_LINK, EXIT_REFUSED, UsageError, emit, fail
+from miura.cli.common import EXIT_INTERRUPTED, EXIT_INVALID, EXIT_LINK, EXIT_REFUSED, UsageError, emit, fail
 from miura.client import Client, ClientError, ControllerError, RequestTimeout, VersionMismatch
 from miura.transport import TransportError, open_transport
 
@@ -133,6 +133,13 @@ def finish(args: argparse.Namespace, client: Client, body: Body) -> int:
         return refused(args, exc)
     except LINK_ERRORS as exc:
         return link_failed(args, exc)
+    except KeyboardInterrupt:
+        # Ctrl-C while a command waits on a motion: the motion stops too.
+        try:
+            client.stop()
+        except LINK_ERRORS:
+            pass
+        return fail(args, "interrupted", "interrupted; stop sent to the controller", EXIT_INTERRUPTED)
     emit(args, without_id(result), text)
     return 0
 

@@ -14,7 +14,7 @@ after each command and the tracking error against the plan's waypoints is report
 from __future__ import annotations
 
 import argparse
-from typing import Any, Callable
+from typing import Any
 
 from miura.cli.common import EXIT_INTERRUPTED, UsageError, fail, wants_json
 from miura.cli.link import Body, run, without_id
@@ -84,12 +84,16 @@ def play_plan(args: argparse.Namespace, plan: plan_file.PlayablePlan) -> int:
     return code
 
 
-def _play(args: argparse.Namespace) -> Body:
+def _load(args: argparse.Namespace) -> plan_file.PlayablePlan:
     try:
-        plan = plan_file.load(args.plan)
+        return plan_file.load(args.plan)
     except plan_file.PlanFileError as exc:
         raise UsageError(str(exc)) from None
-    return play_body(args, plan, [])
+
+
+def _play(args: argparse.Namespace) -> Body:
+    """The console's play (its Ctrl-C stops the controller itself)."""
+    return play_body(args, _load(args), [])
 
 
 def add_play_options(p: argparse.ArgumentParser) -> None:
@@ -100,11 +104,7 @@ def add_play_options(p: argparse.ArgumentParser) -> None:
 
 
 def _handler(args: argparse.Namespace) -> int:
-    try:
-        plan = plan_file.load(args.plan)
-    except plan_file.PlanFileError as exc:
-        raise UsageError(str(exc)) from None
-    return play_plan(args, plan)
+    return play_plan(args, _load(args))
 
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:

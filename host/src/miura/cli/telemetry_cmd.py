@@ -17,7 +17,7 @@ from typing import Any, TextIO
 
 from miura.cli.common import finite_number, wants_json
 from miura.cli.link import Body, Pacer
-from miura.cli.remote_cmd import add_command
+from miura.cli.remote_cmd import add_command, fmt_status
 from miura.client import Client, Event
 
 HEARTBEAT_S = 0.3  # well inside the default 1 s watchdog
@@ -62,8 +62,6 @@ class Live:
         if self.as_json:
             self.out.write(json.dumps(evt) + "\n")
         elif self.tty:
-            from miura.cli.remote_cmd import fmt_status
-
             lines = [f"telemetry: event {self.count}, uptime {evt.get('uptime_ms', 0) / 1000.0:.3f} s"]
             lines += fmt_status(evt).splitlines()
             up = f"\x1b[{self._drawn}F" if self._drawn else ""
