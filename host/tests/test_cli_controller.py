@@ -342,3 +342,29 @@ def _enabled_request(real: Any) -> Any:
             real(self, "enable")
         return reply
     return request
+
+
+def test_miura_sim_object_none_end_to_end() -> None:
+    """`miura sim --rig gripper --object none`, driven by the CLI: the closing meets nothing."""
+    import select
+    import signal
+    import subprocess
+    import sys
+
+    proc = subprocess.Popen([sys.executable, "-m", "miura", "sim", "--rig", "gripper", "--object", "none",
+                             "--time", "lockstep"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout is not None
+        ready, _, _ = select.select([proc.stdout], [], [], 60)
+        first = proc.stdout.readline().strip() if ready else ""
+        assert first.startswith("port: "), first
+        cli = [sys.executable, "-m", "miura", "--port", "lockstep:" + first[len("port: "):], "--json"]
+        assert subprocess.run([*cli, "enable"], capture_output=True, timeout=60).returncode == 0
+        r = subprocess.run([*cli, "grasp", "close", "--wait"], capture_output=True, text=True, timeout=60)
+        assert r.returncode == 0, r.stderr
+        st = json.loads(r.stdout)["status"]
+        assert st["phase"] == "hold" and [s["contact"] for s in st["segs"]] == [False, False, False]
+    finally:
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=20)
+    assert proc.returncode == 0 and "object none" in err
