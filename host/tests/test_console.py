@@ -108,3 +108,16 @@ def test_console_completes_from_the_protocol_tables(tmp_path: Path) -> None:
     finally:
         child.close(force=True)
     assert child.exitstatus == 0
+
+
+def test_telemetry_on_a_terminal_is_a_live_table() -> None:
+    env = {**os.environ, "TERM": "xterm"}
+    child = pexpect.spawn(sys.executable, ["-m", "miura", "--port", "sim:continuum", "telemetry", "--rate", "10",
+                                           "--for", "0.5"], env=env, encoding="utf-8", timeout=30)
+    out = child.read()
+    child.close()
+    assert child.exitstatus == 0
+    # each event redraws the same block: cursor up over the previous one, lines cleared
+    redraws = out.count("\x1b[2Ktelemetry: event")
+    assert redraws >= 4 and out.count("\x1b[") > redraws and "\x1b[2K  seg 0: tip" in out
+    assert re.search(r"\x1b\[\d+F\x1b\[2Ktelemetry: event 2,", out)

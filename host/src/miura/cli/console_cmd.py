@@ -20,8 +20,10 @@ from pathlib import Path
 from typing import Any
 
 from miura.cli import link
-from miura.cli.common import ArgumentsError, UsageError
-from miura.client import ControllerError, Event
+from miura.cli.common import ArgumentsError, Parser, UsageError
+from miura.client import Client, ControllerError, Event
+from miura.console import lines
+from miura.console.session import Session
 
 DEFAULT_HISTORY = "~/.miura_history"
 
@@ -40,9 +42,7 @@ def _console(args: argparse.Namespace) -> int:
     from prompt_toolkit.history import FileHistory
     from prompt_toolkit.patch_stdout import patch_stdout
 
-    from miura.console import lines
-    from miura.console.completion import ConsoleCompleter
-    from miura.console.session import Session
+    from miura.console.completion import ConsoleCompleter  # prompt_toolkit only when a console opens
 
     try:
         client = link.open_client(args)
@@ -80,11 +80,9 @@ def _console(args: argparse.Namespace) -> int:
     return 0
 
 
-def _one(text: str, session: Any, parser: Any, commands: dict[str, argparse.ArgumentParser],
+def _one(text: str, session: Session, parser: Parser, commands: dict[str, argparse.ArgumentParser],
          defaults: dict[str, Any]) -> bool:
     """Run one typed line; False when the session should end."""
-    from miura.console import lines
-
     try:
         line = lines.parse(text, parser, commands, defaults)
     except (lines.LineError, UsageError) as exc:
@@ -114,7 +112,7 @@ def _one(text: str, session: Any, parser: Any, commands: dict[str, argparse.Argu
     return True
 
 
-def _execute(line: Any, c: Any) -> None:
+def _execute(line: lines.Line, c: Client) -> None:
     if line.kind == "raw":
         reply = c.exchange(line.text, rid=line.rid)
         _print(json.dumps(reply))
@@ -124,9 +122,8 @@ def _execute(line: Any, c: Any) -> None:
         except ControllerError as exc:
             reply = exc.reply
         _print(json.dumps(link.without_id(reply)))
-    else:
-        body = line.args.body(line.args)
-        link.finish(line.args, c, body)
+    elif line.args is not None:
+        link.finish(line.args, c, line.args.body(line.args))
 
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
