@@ -1,6 +1,7 @@
 """Play a plan on a controller: to the start pose, then each timed command when the previous
 one's planned time is up (Client.play: one request in flight, heartbeats in long gaps), with a
-tip measurement after each command when a tip source is given, and a stop on Ctrl-C.
+tip measurement after each command when a tip source is given, and a stop on Ctrl-C or on any
+failure midway.
 
 The tracking error of a step is the distance between the measured tip and the plan's waypoint
 where that command ends (the plan's tip, not the controller's estimate).
@@ -67,5 +68,12 @@ def play(client: Client, plan: PlayablePlan, on_step: Callable[[int], None] | No
         report.interrupted = True
         client.stop()
         report.final_status = client.status()
+    except Exception:
+        # A failed measurement or a refused command: nothing more is sent, so stop what is running.
+        try:
+            client.stop()
+        except Exception:  # the link itself may be what failed; the first error is the one to see
+            pass
+        raise
     report.elapsed_s = client.t.now() - t0
     return report
