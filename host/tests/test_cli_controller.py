@@ -368,3 +368,24 @@ def test_miura_sim_object_none_end_to_end() -> None:
         proc.send_signal(signal.SIGINT)
         _, err = proc.communicate(timeout=20)
     assert proc.returncode == 0 and "object none" in err
+
+
+def test_play_reports_the_tracking_error_with_a_tip_source(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = plan_file(tmp_path, capsys, "--steps", "10")
+    code, out, _ = run(capsys, "--port", "sim:continuum", "--json", "play", str(path), "--enable", "--tip", "sim")
+    r = one_json(out)
+    track = r["tracking"]
+    assert code == 0 and r["tip"] == "sim" and track["samples"] == 10
+    # the simulated tip lags the plan a little at each step's end, never by much on this line
+    assert 0.0 < track["mean_mm"] <= track["rms_mm"] <= track["max_mm"] < 5.0
+    code, text, _ = run(capsys, "--port", "sim:continuum", "play", str(path), "--enable", "--tip", "status")
+    assert code == 0 and "tracking error (status, 10 samples): max" in text
+
+
+def test_play_tip_source_failures(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = plan_file(tmp_path, capsys, "--steps", "3")
+    code, out, _ = run(capsys, "--port", "sim:continuum", "--json", "play", str(path), "--enable", "--tip", "laser")
+    assert code == 2 and "unknown tip source" in one_json(out)["msg"]
+    code, out, _ = run(capsys, "--port", "sim:continuum", "--json", "play", str(path), "--enable", "--tip",
+                       "cmd:/bin/false")
+    assert code == 2 and "tip source" in one_json(out)["msg"]

@@ -88,6 +88,10 @@ def open_client(args: argparse.Namespace) -> Client:
     transport = open_transport(spec, baud=getattr(args, "baud", None), bitrate=getattr(args, "bitrate", None),
                                node=getattr(args, "node", None))
     client = Client(transport, timeout=getattr(args, "timeout", 1.0))
+    if getattr(args, "record", None):
+        from miura.traffic import attach
+
+        attach(client.t, args.record)  # closes with the transport
     try:
         client.connect()
     except BaseException:

@@ -4,7 +4,8 @@ Subcommands are discovered, not listed: every module ``miura/cli/*_cmd.py`` that
 ``register(subparsers) -> None`` is imported, and its ``register`` adds its parsers, each of which
 sets ``func=handler`` with ``handler(args) -> int`` (the exit code). So a new command is one new
 file and no edit here. Global options (before the subcommand): --design FILE, --json, --port URL,
---can INTERFACE:CHANNEL, --baud N, --bitrate N, --node N, -v.
+--can INTERFACE:CHANNEL, --baud N, --bitrate N, --node N, --record FILE.mcap (the link's traffic),
+-v/-vv (stdlib logging on stderr: info, then debug with every line on the link).
 
 Exit codes (miura.cli.common): 0 success; 1 refused by the controller in its state (disabled,
 busy, fault, storage) or a failed check; 2 invalid input, found here or by the controller
@@ -24,6 +25,7 @@ from collections.abc import Sequence
 import miura
 import miura.cli
 from miura.cli.common import EXIT_INTERRUPTED, EXIT_INVALID, ArgumentsError, Parser, UsageError, fail
+from miura.cli.diagnostics import setup_logging
 from miura.cli.link import add_link_options
 from miura.model.design import DesignError
 from miura.model.kinematics import Unreachable
@@ -52,7 +54,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--design", metavar="FILE", help="design TOML (default: the packaged gripper; 'continuum' for the bench)")
     parser.add_argument("--json", action="store_true", default=False, help="machine-readable output: one JSON object")
     add_link_options(parser)
-    parser.add_argument("-v", "--verbose", action="count", default=0, help="more log output (repeatable)")
+    parser.add_argument("--record", metavar="FILE.mcap", help="record the controller link's traffic as MCAP")
+    parser.add_argument("-v", "--verbose", action="count", default=0,
+                        help="log output: -v info, -vv debug with every line on the link (default warnings)")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name in command_modules():
         try:
@@ -71,6 +75,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
+        setup_logging(args.verbose)
         if not callable(getattr(args, "func", None)):
             parser.error(f"command {args.command!r} needs a subcommand (see miura {args.command} --help)")
     except ArgumentsError as exc:
