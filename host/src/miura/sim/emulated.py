@@ -6,17 +6,25 @@ first -serial, is the command link, served by QEMU itself on a TCP port (`socket
 UART1, the second, is the servo bus, a TCP connection from QEMU to the bus server here, which
 runs the same simulated servos and plant as `--time real` (RealtimeSim.serve) on the wall clock.
 The guest's SysTick follows the host's clock (no -icount) and the guest sleeps in wfi when idle.
+
+QEMU's gdb stub is the board's debug probe (`miura flash --board qemu_m3 --port URL` loads an
+image through it, miura.flash.gdb_load): its address is kept in a probe file named after the
+link's URL (probe_path) while the board runs.
 """
 
 from __future__ import annotations
 
 import ctypes
+import json
+import os
 import shutil
 import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import time
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -36,6 +44,9 @@ BUS_CODE = {"zp": 0, "sts": 1}  # miura::BusKind
 # As miura_sil's: the servos answer from another process through TCP, and on a loaded host that
 # process is sometimes later than a servo on a wire ever is.
 REPLY_TIMEOUT_US = 25000
+# Where the board file's name goes (qemu::BoardFileStorage::kPathOffset, firmware/src/qemu/board_storage.h).
+BOARD_FILE_NAME = HOST_INPUT + 0x100
+BOARD_FILE_NAME_MAX = 255
 PORT_TRIES = 3
 
 
@@ -60,7 +71,27 @@ def _free_port() -> int:
         return port
 
 
-def qemu_command(image: Path, link_port: int, bus_port: int, rig: str, servo: str) -> list[str]:
+def probe_path(url: str) -> Path:
+    """Where the gdb stub address of the emulated board serving `url` is kept."""
+    name = "".join(ch if ch.isalnum() else "_" for ch in url)
+    return Path(tempfile.gettempdir()) / f"miura-probe-{os.getuid()}" / f"{name}.json"
+
+
+def read_probe(url: str) -> str | None:
+    """The gdb stub (HOST:PORT) of the running emulated board behind `url`, or None."""
+    try:
+        data = json.loads(probe_path(url).read_text())
+        pid, gdb = int(data["pid"]), str(data["gdb"])
+        os.kill(pid, 0)  # the board is gone when its QEMU is
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+    return gdb
+
+
+def qemu_command(image: Path, link_port: int, bus_port: int, rig: str, servo: str, gdb_port: int = 0,
+                 board_name: Path | None = None, extra: Sequence[str] = ()) -> list[str]:
+    """board_name: a file holding the board file's name (NUL-terminated), loaded after the boot block;
+    extra: more QEMU options."""
     exe = qemu_path() or QEMU
     boot = RIG_CODE[rig] | BUS_CODE[servo] << 8 | REPLY_TIMEOUT_US << 16
     return [
@@ -72,22 +103,38 @@ def qemu_command(image: Path, link_port: int, bus_port: int, rig: str, servo: st
         "-serial", "chardev:c0", "-serial", "chardev:c1",
         "-device", f"loader,addr={HOST_INPUT:#x},data={BOOT_MAGIC:#x},data-len=4",
         "-device", f"loader,addr={HOST_INPUT + 4:#x},data={boot:#x},data-len=4",
-        "-kernel", str(image),
-    ]
+        "-kernel", str(image), *extra,
+    ] + (["-gdb", f"tcp:127.0.0.1:{gdb_port}"] if gdb_port else []) + (
+        ["-device", f"loader,file={board_name},addr={BOARD_FILE_NAME:#x},force-raw=on"] if board_name else [])
 
 
 class QemuSim(RealtimeSim):
     """RealtimeSim with the emulated board in place of the miura_sil program."""
 
-    def __init__(self, cfg: WorldConfig | None = None, image: Path | None = None, link_port: int = 0) -> None:
+    def __init__(self, cfg: WorldConfig | None = None, image: Path | None = None, link_port: int = 0,
+                 board_file: Path | None = None, qemu_args: Sequence[str] = ()) -> None:
+        """board_file: the board's settings memory, kept there across runs (else in RAM only);
+        qemu_args: more QEMU options (tools/bench/tick_cost adds -icount and a monitor)."""
         super().__init__(cfg, link="tcp")
+        self.board_file = board_file
+        self._name_file: Path | None = None
         self.image = image
         self.link_port = link_port
+        self.gdb_port = 0
+        self.qemu_args = tuple(qemu_args)
 
     def start(self) -> str:
         if qemu_path() is None:
             raise SimStartError(f"{QEMU} is not installed (apt: qemu-system-arm)")
         image = self.image or locate("qemu")
+        if self.board_file is not None:
+            name = str(self.board_file.resolve()).encode()
+            if len(name) >= BOARD_FILE_NAME_MAX:
+                raise SimStartError(f"the board file's path is longer than {BOARD_FILE_NAME_MAX - 1} bytes")
+            fd, tmp = tempfile.mkstemp(prefix="miura-board-name-")
+            os.write(fd, name + b"\0")
+            os.close(fd)
+            self._name_file = Path(tmp)
         for attempt in range(PORT_TRIES):
             link_port = self.link_port or _free_port()
             if self._launch(image, link_port):
@@ -100,8 +147,23 @@ class QemuSim(RealtimeSim):
         self._bus.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         self._bus.setblocking(False)
         self.port_url = f"socket://127.0.0.1:{link_port}"
+        self._write_probe()
         self._t0 = time.monotonic()
         return self.port_url
+
+    def _write_probe(self) -> None:
+        path = probe_path(self.port_url)
+        path.parent.mkdir(mode=0o700, parents=True, exist_ok=True)
+        assert self.proc is not None
+        path.write_text(json.dumps({"gdb": f"127.0.0.1:{self.gdb_port}", "pid": self.proc.pid}))
+
+    def stop(self) -> None:
+        if self.port_url:
+            probe_path(self.port_url).unlink(missing_ok=True)
+        super().stop()
+        if self._name_file is not None:
+            self._name_file.unlink(missing_ok=True)
+            self._name_file = None
 
     def _stderr(self) -> str:
         if self.proc is None or self.proc.stderr is None or self.proc.poll() is None:
@@ -122,7 +184,9 @@ class QemuSim(RealtimeSim):
             server.bind(("127.0.0.1", 0))
             server.listen(1)
             server.settimeout(0.1)
-            cmd = qemu_command(image, link_port, server.getsockname()[1], self.cfg.rig, self.cfg.servo)
+            self.gdb_port = _free_port()
+            cmd = qemu_command(image, link_port, server.getsockname()[1], self.cfg.rig, self.cfg.servo, self.gdb_port,
+                               self._name_file, self.qemu_args)
             self.proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                                          stderr=subprocess.PIPE, preexec_fn=_die_with_parent)
             deadline = time.monotonic() + START_TIMEOUT_S
