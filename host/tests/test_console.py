@@ -103,6 +103,10 @@ def test_console_completes_from_the_protocol_tables(tmp_path: Path) -> None:
         child.expect("unknown command 'frobnicate'")
         send(child, "move 0 10")
         child.expect("SEG X Y")
+        # Ctrl-D once the next prompt reads the terminal raw: between prompts the tty is in
+        # canonical mode, whose line discipline would swallow it.
+        child.expect(PROMPT)
+        time.sleep(0.5)
         child.sendcontrol("d")
         child.expect(pexpect.EOF)
     finally:
