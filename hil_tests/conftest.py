@@ -1,15 +1,19 @@
-"""One suite, four kinds of target:
+"""One suite, five kinds of target:
 
     pytest hil_tests                                   # --target sil (default): lockstep, in-process
+    pytest hil_tests --target native                   # the miura_sil program on the wall clock
     pytest hil_tests --target qemu                     # the firmware image on an emulated Cortex-M3
     pytest hil_tests --target serial:/dev/ttyUSB0 --rig hil_tests/rigs/bench_gripper.toml
     pytest hil_tests --target can:slcan:/dev/ttyACM0 --rig hil_tests/rigs/bench_continuum.toml
 
 Under sil every test gets a fresh simulated controller of the rig it asks for; under qemu a fresh
 emulated board (qemu-system-arm) with the servos and plant simulated in real time behind its
-servo UART, seen, as hardware is, only through its command link. On hardware the
-rig file says what is connected; a test for another rig kind, or one that needs the simulator's
-internals (fault injection, the true tip), is skipped with the reason.
+servo UART, seen, as hardware is, only through its command link (native: the same with the
+controller built for this host). Faults are injected through the simulator's fault channel
+(miura.sim.faults) on every simulated target; against `miura sim --faults` over serial or CAN,
+pass its channel with --faults socket://127.0.0.1:N. On hardware the rig file says what is
+connected; a test for another rig kind, one that needs the simulator's internals (the true tip)
+or a fault channel, or one the link cannot carry, is skipped with the reason.
 """
 
 from __future__ import annotations
@@ -22,7 +26,9 @@ import pytest
 
 from miura.client import Client, ControllerError
 from miura.sim.emulated import QemuSim, qemu_path, wait_online
+from miura.sim.faults import FaultChannel, FaultClient, Faults, LocalFaults
 from miura.sim.plant import Imperfections
+from miura.sim.realtime import RealtimeSim
 from miura.sim.world import WorldConfig
 from miura.transport import Transport, open_transport
 from miura.transport.inproc import InprocTransport
@@ -32,11 +38,15 @@ from rig import RIG_DIR, Rig, Session, load_rig
 ARTIFACTS = Path(__file__).resolve().parents[1] / "build" / "hil-artifacts"
 
 Opener = Callable[..., Session]
+SIMULATED = ("sil", "native", "qemu")
 
 
 def pytest_addoption(parser: pytest.Parser) -> None:
-    parser.addoption("--target", default="sil", help="sil (default) | qemu | serial:URL | can:INTERFACE:CHANNEL")
+    parser.addoption("--target", default="sil",
+                     help="sil (default) | native | qemu | serial:URL | can:INTERFACE:CHANNEL")
     parser.addoption("--rig", default=None, help="rig file of the connected hardware (hil_tests/rigs/*.toml)")
+    parser.addoption("--faults", default=None,
+                     help="fault channel of the simulated rig behind --target (the 'faults:' line of miura sim --faults)")
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
@@ -49,8 +59,8 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
 @pytest.fixture(scope="session")
 def target(request: pytest.FixtureRequest) -> str:
     t = str(request.config.getoption("--target"))
-    if t not in ("sil", "qemu") and not t.startswith(("serial:", "can:")):
-        raise pytest.UsageError(f"--target must be sil, qemu, serial:URL or can:IF:CH, not {t!r}")
+    if t not in SIMULATED and not t.startswith(("serial:", "can:")):
+        raise pytest.UsageError(f"--target must be sil, native, qemu, serial:URL or can:IF:CH, not {t!r}")
     if t == "qemu" and qemu_path() is None:
         pytest.skip("--target qemu needs qemu-system-arm (apt: qemu-system-arm)")
     return t
@@ -58,7 +68,7 @@ def target(request: pytest.FixtureRequest) -> str:
 
 @pytest.fixture(scope="session")
 def hardware_rig(request: pytest.FixtureRequest, target: str) -> Rig | None:
-    if target in ("sil", "qemu"):
+    if target in SIMULATED:
         return None  # the rig is whatever each test asks for
     path = request.config.getoption("--rig")
     if not path:
@@ -72,21 +82,41 @@ def artifacts() -> Path:
     return ARTIFACTS
 
 
+@pytest.fixture(scope="session")
+def remote_faults(request: pytest.FixtureRequest, target: str) -> Iterator[Faults | None]:
+    url = request.config.getoption("--faults")
+    if not url:
+        yield None
+        return
+    if target in SIMULATED:
+        raise pytest.UsageError("--faults is for a serial or CAN target: simulated targets bring their own channel")
+    ch = FaultClient(str(url))
+    yield ch
+    ch.close()
+
+
 @pytest.fixture
-def open_rig(target: str, hardware_rig: Rig | None) -> Iterator[Opener]:
+def open_rig(target: str, hardware_rig: Rig | None, remote_faults: Faults | None) -> Iterator[Opener]:
     """open_rig(kind, obj=None, imperfections=None, servo=None, payload_g=None) -> Session."""
     opened: list[Session] = []
-    boards: list[QemuSim] = []
+    boards: list[RealtimeSim] = []
+    channels: list[tuple[FaultChannel, FaultClient]] = []
 
     def opener(kind: str, obj: str | None = None, imperfections: Imperfections | None = None,
                servo: str | None = None, payload_g: float | None = None, timeout: float = 1.0) -> Session:
-        if target == "qemu":
-            rig = load_rig(RIG_DIR / f"qemu_{kind}.toml")
-            board = QemuSim(WorldConfig(rig=kind, servo=servo or rig.servo, obj=obj,
-                                        imperfections=imperfections or Imperfections(), payload_g=payload_g))
+        faults: Faults | None = remote_faults
+        if target in ("qemu", "native"):
+            rig = load_rig(RIG_DIR / f"{target}_{kind}.toml")
+            cfg = WorldConfig(rig=kind, servo=servo or rig.servo, obj=obj,
+                              imperfections=imperfections or Imperfections(), payload_g=payload_g)
+            board = QemuSim(cfg) if target == "qemu" else RealtimeSim(cfg, link="tcp")
             boards.append(board)
             transport: Transport = open_transport(board.start_background())
             sim: Any = None  # its world runs in this process, but the suite sees the link only
+            channel = FaultChannel(board.world, board.lock)
+            fault_client = FaultClient(channel.start())
+            channels.append((channel, fault_client))
+            faults = fault_client  # through the channel, as `miura sim --faults` serves it
         elif hardware_rig is None:
             rig = load_rig(RIG_DIR / f"sil_{kind}.toml")
             cfg = WorldConfig(rig=kind, servo=servo or rig.servo, obj=obj,
@@ -94,6 +124,7 @@ def open_rig(target: str, hardware_rig: Rig | None) -> Iterator[Opener]:
             inproc = InprocTransport(cfg=cfg)
             transport = inproc
             sim = inproc.sim
+            faults = LocalFaults(inproc.sim.world)
         else:
             rig = hardware_rig
             if rig.kind != kind:
@@ -106,9 +137,11 @@ def open_rig(target: str, hardware_rig: Rig | None) -> Iterator[Opener]:
                 pytest.skip(f"object {obj!r} is not on the rig {rig.name!r}")
             transport = open_transport(target if target.startswith("can:") else target[len("serial:"):])
             sim = None
+        if faults is remote_faults and faults is not None:
+            faults.heal()  # the simulated rig behind the link keeps its faults between tests
         client = Client(transport, timeout=timeout)
         client.connect()
-        if target == "qemu":
+        if target in ("qemu", "native"):
             wait_online(client)  # a board just powered up: enable is refused until then
         if sim is None:
             # Real hardware keeps its state between tests: start each from disabled, no fault.
@@ -117,7 +150,7 @@ def open_rig(target: str, hardware_rig: Rig | None) -> Iterator[Opener]:
                     client.request(cmd)
                 except ControllerError:
                     pass
-        s = Session(rig, rig.load_design(), client, sim)
+        s = Session(rig, rig.load_design(), client, sim, faults, "can" if target.startswith("can:") else "json")
         opened.append(s)
         return s
 
@@ -129,6 +162,9 @@ def open_rig(target: str, hardware_rig: Rig | None) -> Iterator[Opener]:
         except Exception:
             pass
         s.client.t.close()
+    for ch, fc in channels:
+        fc.close()
+        ch.close()
     for b in boards:
         b.stop()
 

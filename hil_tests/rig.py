@@ -1,5 +1,6 @@
 """Rig files (hil_tests/rigs/*.toml) and the session a test gets: a connected client, the rig's
-design, and under --target sil the simulation behind it (None on real hardware)."""
+design, under --target sil the simulation behind it (None elsewhere), and on a simulated rig
+its fault channel (miura.sim.faults; None on real hardware unless --faults URL names one)."""
 
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ import pytest
 
 from miura.client import Client
 from miura.model.design import KINDS, Design, load_design
+from miura.sim.faults import Faults
 from miura.sim.lockstep import LockstepSim
 from miura.sim.world import World
 
@@ -53,6 +55,20 @@ class Session:
     design: Design
     client: Client
     sim: LockstepSim | None
+    fault_channel: Faults | None = None
+    link: str = "json"  # "json" (serial, sil, qemu, native) or "can"
+
+    @property
+    def faults(self) -> Faults:
+        if self.fault_channel is None:
+            pytest.skip(f"needs fault injection; {self.rig.name} has no fault channel "
+                        "(run `miura sim --faults` and pass --faults URL)")
+        return self.fault_channel
+
+    def needs_json(self, what: str) -> None:
+        """Skips, with the reason, when the link cannot carry `what` (CAN frames are fixed binary)."""
+        if self.link == "can":
+            pytest.skip(f"{what}: not expressible on CAN")
 
     @property
     def world(self) -> World:

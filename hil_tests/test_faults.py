@@ -1,4 +1,7 @@
-"""Every injected servo fault is detected and reported; the watchdog catches a silent link."""
+"""Every injected servo fault is detected and reported; the watchdog catches a silent link.
+
+Faults go in through the simulator's fault channel (Session.faults, miura.sim.faults), so every
+case runs on every simulated target (sil, native, qemu) and against `miura sim --faults`."""
 
 from __future__ import annotations
 
@@ -29,7 +32,7 @@ def wait_fault(s: Session, seconds: float) -> dict[str, Any]:
 @pytest.mark.parametrize("fault", list(EXPECTED), ids=lambda f: f.value)
 def test_injected_fault_is_reported(open_rig: Any, fault: Fault, servo: str) -> None:
     s: Session = open_rig("continuum", servo=servo)
-    s.world  # skips on hardware
+    faults = s.faults  # skips without a fault channel
     c = s.client
     events: list[dict[str, Any]] = []
     c.on_event("fault", events.append)
@@ -37,7 +40,7 @@ def test_injected_fault_is_reported(open_rig: Any, fault: Fault, servo: str) -> 
     c.move(0, 0.0, 170.0, ms=300)
     c.wait_idle(timeout=3.0)
     sid = s.design.servo(0, 1).id
-    s.world.inject(sid, fault)
+    faults.inject(sid, fault)
     c.move(0, 40.0, 140.0, ms=800)  # the stalled servo must fail to follow
     st = wait_fault(s, 3.0)
     assert st["fault"] in EXPECTED[fault], st
@@ -51,13 +54,13 @@ def test_injected_fault_is_reported(open_rig: Any, fault: Fault, servo: str) -> 
 
 def test_fault_clears_once_the_cause_is_gone(open_rig: Any) -> None:
     s: Session = open_rig("continuum")
-    s.world
+    faults = s.faults
     c = s.client
     c.enable()
     sid = s.design.servo(0, 2).id
-    s.world.inject(sid, Fault.NO_REPLY)
+    faults.inject(sid, Fault.NO_REPLY)
     wait_fault(s, 3.0)
-    s.world.inject(sid, Fault.NONE)
+    faults.inject(sid, Fault.NONE)
     s.wait(0.3)
     c.clear()
     st = c.wait_state(lambda st: st["state"] != "fault", timeout=2.0)
@@ -98,3 +101,43 @@ def test_heartbeat_keeps_the_watchdog_quiet(continuum: Session) -> None:
         continuum.wait(0.5)
         c.heartbeat()
     assert c.status()["state"] != "fault"
+
+
+def test_cut_bus_is_a_fault_of_every_servo(open_rig: Any) -> None:
+    """The servo bus wire cut mid-move: no servo answers, the controller faults and holds."""
+    s: Session = open_rig("continuum")
+    faults = s.faults
+    c = s.client
+    c.enable()
+    c.move(0, 0.0, 170.0, ms=300)
+    c.wait_idle(timeout=3.0)
+    c.move(0, 40.0, 140.0, ms=1500)
+    s.wait(0.2)
+    faults.link_loss(2000)
+    st = wait_fault(s, 3.0)
+    assert st["fault"] == "servo_no_reply", st
+    with pytest.raises(ControllerError) as e:
+        c.move(0, 0.0, 170.0)
+    assert e.value.code == "fault"
+    faults.link_loss(0)
+    s.wait(0.3)
+    c.clear()
+    st = c.wait_state(lambda st: st["state"] != "fault", timeout=2.0)
+    assert st["state"] in ("idle", "disabled"), st
+
+
+@pytest.mark.parametrize("servo", ["zp", "sts"])
+def test_junk_between_frames_is_survived(open_rig: Any, servo: str) -> None:
+    """Junk bytes on an idle bus (noise, a babbling servo) are flushed: no fault, moves go on."""
+    s: Session = open_rig("continuum", servo=servo)
+    faults = s.faults
+    c = s.client
+    c.enable()
+    c.move(0, 0.0, 170.0, ms=300)
+    c.wait_idle(timeout=3.0)
+    for _ in range(5):
+        faults.junk(3)
+        s.wait(0.1)
+    c.move(0, 30.0, 150.0, ms=300)
+    st = c.wait_idle(timeout=3.0)
+    assert st["state"] == "idle" and st["fault"] == "none", st

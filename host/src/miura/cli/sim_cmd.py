@@ -1,7 +1,7 @@
 """`miura sim`: the whole simulated controller (firmware built for the host, servos, plant).
 
-The first stdout line is `port: <pyserial URL>` (with --can, the second is `can: slcan:<URL>`);
-then it serves until SIGINT or SIGTERM.
+The first stdout line is `port: <pyserial URL>` (with --can, the second is `can: slcan:<URL>`;
+with --faults, the next is `faults: socket://127.0.0.1:N`); then it serves until SIGINT or SIGTERM.
 
     miura sim --rig gripper --servo sts --object prism:12
     miura --port /dev/pts/N status          # in another shell
@@ -13,6 +13,11 @@ miura.sim.link_server: each request runs until its reply, {"sim":"advance","ms":
 (qemu-system-arm, mps2-an385) in place of miura_sil; its link is QEMU's TCP port (miura.sim.emulated).
 
     miura --design my.toml sim --time lockstep
+
+--faults [PORT]: a control channel for the servo simulator's faults (no reply, garbled, stall,
+reset, junk bytes on the bus, a cut bus), the same on every target (miura.sim.faults):
+
+    echo '{"fault": "stall", "servo": 1}' | nc 127.0.0.1 N
 
 --design FILE: the plant and servos are the file's design, and the controller (which boots with
 the packaged design's defaults) is configured to it over its link before the port is printed
@@ -33,6 +38,7 @@ from miura.client import Client, ClientError
 from miura.config_sync import ConfigSyncError, push_design
 from miura.model.design import KINDS, Design
 from miura.sim.contact import ObjectTooBig
+from miura.sim.faults import FaultChannel
 from miura.sim.native import NativeBuildError
 from miura.sim.objects import KINDS as OBJECT_KINDS
 from miura.sim.plant import Imperfections
@@ -104,6 +110,7 @@ def _serve(args: argparse.Namespace) -> int:
             url = qs.start()
             can_url = ""
             server_stop, serve, close = qs.stop, qs.serve, qs.stop
+            world, lock = qs.world, qs.lock
         elif args.time == "real":
             from miura.sim.realtime import RealtimeSim
 
@@ -111,6 +118,7 @@ def _serve(args: argparse.Namespace) -> int:
             url = rt.start()
             can_url = rt.can_url
             server_stop, serve, close = rt.stop, rt.serve, rt.stop
+            world, lock = rt.world, rt.lock
         else:
             from miura.sim.link_server import LinkServer
 
@@ -132,6 +140,7 @@ def _serve(args: argparse.Namespace) -> int:
             url = ls.url
             can_url = ""
             server_stop, serve, close = ls.stop, ls.serve, ls.close
+            world, lock = ls.sim.world, ls.lock
     except ObjectTooBig as exc:
         raise UsageError(str(exc)) from exc
     except (NativeBuildError, SimStartError) as exc:
@@ -157,9 +166,22 @@ def _serve(args: argparse.Namespace) -> int:
             worker.join(timeout=2)
             close()
             raise
+    faults: FaultChannel | None = None
+    if args.faults is not None:
+        try:
+            faults = FaultChannel(world, lock, port=args.faults)
+        except OSError as exc:
+            server_stop()
+            worker.join(timeout=2)
+            close()
+            sys.stderr.write(f"miura sim: cannot serve the fault channel on port {args.faults}: {exc}\n")
+            return 1
+        faults.start()
     sys.stdout.write(f"port: {url}\n")
     if can_url:
         sys.stdout.write(f"can: slcan:{can_url}\n")  # as --can takes it
+    if faults is not None:
+        sys.stdout.write(f"faults: {faults.url}\n")
     sys.stdout.flush()
     desc = (f"design {cfg.custom_design.name!r}, " if cfg.custom_design is not None else "")
     desc += f"{cfg.rig} rig, {cfg.servo} servos, time {args.time}, target {args.target}"
@@ -172,6 +194,8 @@ def _serve(args: argparse.Namespace) -> int:
     signal.signal(signal.SIGTERM, on_signal)
     while not stop.is_set() and worker.is_alive():
         stop.wait(0.2)
+    if faults is not None:
+        faults.close()
     server_stop()
     worker.join(timeout=2)
     close()
@@ -195,6 +219,9 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p.add_argument("--can", nargs="?", const="pty", choices=("pty", "tcp"),
                    help="also serve the controller's CAN port (node 1) through an slcan adapter; "
                         "prints 'can: slcan:URL' as the second line")
+    p.add_argument("--faults", nargs="?", type=int, const=0, metavar="PORT",
+                   help="serve a control channel for the servo simulator's faults on 127.0.0.1:PORT (default: "
+                        "any free port); prints 'faults: socket://127.0.0.1:N' after the port lines")
     p.add_argument("--storage", metavar="FILE", help="keep the controller's settings (its EEPROM) in FILE across runs")
     p.add_argument("--imperfect", action="store_true", help="backlash, tendon stretch, settling error, noise")
     p.add_argument("--seed", type=int, default=0, help="seed of every random imperfection")

@@ -1,4 +1,5 @@
-"""What every simulated servo bus shares: the servos on it, reply timing, injected garbling.
+"""What every simulated servo bus shares: the servos on it, reply timing, injected faults of one
+servo (garbling; the rest live in servo.py) and of the wire itself (junk bytes, a cut).
 
 A protocol (zp.py, sts.py) subclasses `ServoBus` and implements `_consume`, which eats complete
 frames from the receive buffer and calls `_reply` for each answer. Replies come out of `take` no
@@ -37,11 +38,15 @@ class ServoBus(ABC):
         self.frames_seen = 0
         self.frames_bad = 0
         self.now = 0.0
+        self.cut_until = 0.0  # the wire is cut until then: nothing passes either way
+        self.junk_sent = 0
 
     # -- the controller's side -------------------------------------------------------------------
     def feed(self, data: bytes, now: float) -> None:
         """Bytes the controller sent, at simulated time `now` (seconds)."""
         self.now = now
+        if now < self.cut_until:
+            return  # into a cut wire
         self._rx += data
         self._consume(self._rx, now)
         if len(self._rx) > 4096:  # a controller spewing noise must not grow us without bound
@@ -52,10 +57,26 @@ class ServoBus(ABC):
         out = bytearray()
         while self._tx and self._tx[0].due <= now:
             out += self._tx.popleft().data
-        return bytes(out)
+        return b"" if now < self.cut_until else bytes(out)
 
     def next_due(self) -> float | None:
         return self._tx[0].due if self._tx else None
+
+    # -- faults of the wire ------------------------------------------------------------------------
+    def inject_junk(self, n: int, now: float) -> bytes:
+        """n random bytes reach the controller now, between frames (noise, a servo babbling)."""
+        data = bytes(self._rng.randrange(256) for _ in range(n))
+        start = max(now, self._tx[-1].due) if self._tx else now
+        self._tx.append(_Pending(start + n * self.byte_time_s, data))
+        self.junk_sent += n
+        return data
+
+    def cut(self, seconds: float, now: float) -> None:
+        """The wire is cut for `seconds` (0 mends it): frames and replies in flight are lost."""
+        self.cut_until = now + seconds
+        if seconds > 0:
+            self._tx.clear()
+            self._rx.clear()
 
     def step(self, now: float) -> None:
         self.now = now
