@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# Short fuzz run of the command layer (make fuzz-short): firmware/fuzz/fuzz_line from the
-# golden-vector seeds (FUZZ_SECONDS, default 40 s), then fuzz_can (a quarter of that). Fails on
-# any finding; writes RESULTS_DIR/fuzz.xml (JUnit, one case per target) and prints
+# Short fuzz run of the command layer (make fuzz-short): the line targets from the golden-vector
+# seeds for FUZZ_SECONDS (default 40 s: 5/8 the deep fuzz_line, 3/8 the fast fuzz_line_fast),
+# then the CAN targets for a quarter of that (half each). Fails on any finding; writes RESULTS_DIR/fuzz.xml (JUnit, one case per target) and prints
 # "fuzz: N passed, N failed". Findings are kept in build/fuzz/findings/.
 set -uo pipefail
 ROOT="$(cd "$(dirname "$0")/.." && pwd)"
@@ -34,11 +34,12 @@ if ! "$ROOT/tools/fuzz_build.sh" >"$RESULTS/fuzz-build.log" 2>&1; then
 fi
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
-run() {  # target, seconds, seed dir or ""
-  local t="$1" secs="$2" seeds="$3" log="$RESULTS/$1.log"
+run() {  # target, seconds, seed dir or "", dictionary
+  local t="$1" secs="$2" seeds="$3" dict="$4" log="$RESULTS/$1.log"
   mkdir -p "$work/$t/corpus" "$work/$t/artifacts"
   # shellcheck disable=SC2086
-  "$ROOT/build/fuzz/$t" -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 -seed=1 -print_final_stats=1 \
+  ASAN_OPTIONS=malloc_context_size=0 "$ROOT/build/fuzz/$t" -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 \
+    -seed=1 -print_final_stats=1 -dict="$ROOT/firmware/fuzz/$dict.dict" \
     -artifact_prefix="$work/$t/artifacts/" "$work/$t/corpus" $seeds >"$log" 2>&1
   local rc=$?
   local execs
@@ -52,6 +53,8 @@ run() {  # target, seconds, seed dir or ""
     add_case "$t ${secs}s" ""
   fi
 }
-run fuzz_line "$LINE_S" "$ROOT/build/fuzz/seeds"
-run fuzz_can "$CAN_S" ""
+run fuzz_line $(( LINE_S * 5 / 8 )) "$ROOT/build/fuzz/seeds" line
+run fuzz_line_fast $(( LINE_S - LINE_S * 5 / 8 )) "$ROOT/build/fuzz/seeds_fast" line
+run fuzz_can $(( CAN_S / 2 > 1 ? CAN_S / 2 : 1 )) "" can
+run fuzz_can_fast $(( CAN_S - CAN_S / 2 > 1 ? CAN_S - CAN_S / 2 : 1 )) "" can
 finish

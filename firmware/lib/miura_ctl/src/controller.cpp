@@ -18,17 +18,6 @@ qang_t qabs(qang_t v) { return v < 0 ? -v : v; }
 
 }  // namespace
 
-void grasp_params_default(GraspParams* p) {
-    p->cycle_ms = -1;
-    p->preload = -1;
-    p->open_theta = 0;
-    p->close_theta = GRASP_CLOSE_AT_LIMIT;
-    p->fingers = 0;
-    p->speed = -1;
-    p->contact_err = -1;
-    p->contact_load = -1;
-}
-
 Controller::Controller() : ft_(feetech_format_sts()) {}
 
 // ---------------------------------------------------------------- set-up and configuration
