@@ -1,5 +1,6 @@
 """Per-grasp overrides of grasp close: the closing speed and the contact threshold, for that
-cycle only. Through the controller's own link, so the same test runs on a real rig."""
+cycle only. Through the controller's own link, so the same test runs on a real rig; skipped on
+CAN, whose grasp frame carries no overrides."""
 
 from __future__ import annotations
 
@@ -48,6 +49,7 @@ def reopen(s: Session) -> None:
 
 def test_closing_speed_paces_the_sweep_for_that_cycle_only(open_rig: Any) -> None:
     s: Session = open_rig("gripper")
+    s.needs_json("grasp overrides")
     cfg = s.client.request("config_get")
     s.world.plant.contact_map = None  # nothing to meet: every finger sweeps to its limit (sim only)
     stamps = Stamps(s)
@@ -73,6 +75,7 @@ def test_contact_threshold_tighter_sees_the_object_sooner(open_rig: Any, servo: 
     firsts = {}
     for thr in (tight, loose):
         s: Session = open_rig("gripper", obj="sphere", servo=servo)
+        s.needs_json("grasp overrides")
         cfg = s.client.request("config_get")
         stamps = Stamps(s)
         s.client.enable()
@@ -89,6 +92,7 @@ def test_contact_threshold_tighter_sees_the_object_sooner(open_rig: Any, servo: 
 
 def test_overrides_refused_change_nothing(open_rig: Any) -> None:
     s: Session = open_rig("gripper")
+    s.needs_json("grasp overrides")
     cfg = s.client.request("config_get")
     s.client.enable()
     field, other = ("contact_err", "contact_load") if cfg["bus"] == "zp" else ("contact_load", "contact_err")
