@@ -177,3 +177,10 @@ def continuum(open_rig: Opener) -> Session:
 @pytest.fixture
 def gripper(open_rig: Opener) -> Session:
     return open_rig("gripper")
+
+
+@pytest.fixture
+def any_rig(open_rig: Opener, hardware_rig: Rig | None) -> Session:
+    """The connected rig, whatever its kind (continuum under simulation): for tests of the link
+    and the controller that hold on every rig."""
+    return open_rig(hardware_rig.kind if hardware_rig is not None else "continuum")

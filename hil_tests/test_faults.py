@@ -94,11 +94,11 @@ def test_watchdog_on_link_loss(continuum: Session) -> None:
     assert st["state"] != "fault", st
 
 
-def test_heartbeat_keeps_the_watchdog_quiet(continuum: Session) -> None:
-    c = continuum.client
+def test_heartbeat_keeps_the_watchdog_quiet(any_rig: Session) -> None:
+    c = any_rig.client
     c.enable()
     for _ in range(6):
-        continuum.wait(0.5)
+        any_rig.wait(0.5)
         c.heartbeat()
     assert c.status()["state"] != "fault"
 

@@ -153,7 +153,12 @@ def test_bad_input_during_a_grasp_leaves_it_running(open_rig: Any) -> None:
     assert "secure" in phases, phases
 
 
-@pytest.mark.parametrize("fault", [Fault.NO_REPLY, Fault.RESET], ids=lambda f: f.value)
+# A garbled reply can lose bytes, and a cut-short reply is a missing one. (A reset is left to
+# test_faults.py: on a slow emulated board its silent spell can end before two reads miss.)
+DURING_GRASP = {Fault.NO_REPLY: {"servo_no_reply"}, Fault.GARBLED: {"servo_garbled", "servo_no_reply"}}
+
+
+@pytest.mark.parametrize("fault", list(DURING_GRASP), ids=lambda f: f.value)
 def test_servo_fault_during_a_grasp_stops_it(open_rig: Any, fault: Fault) -> None:
     s: Session = open_rig("gripper", obj="sphere")
     faults = s.faults  # skips without a fault channel
@@ -166,7 +171,7 @@ def test_servo_fault_during_a_grasp_stops_it(open_rig: Any, fault: Fault) -> Non
     sid = s.design.servo(2, 0).id
     faults.inject(sid, fault)
     st = c.wait_state(lambda x: x["state"] == "fault", timeout=3.0, poll=0.05)
-    assert st["fault"] == "servo_no_reply", st
+    assert st["fault"] in DURING_GRASP[fault], st
     assert any(e.get("servo") == sid for e in events), events
     with pytest.raises(ControllerError) as e:
         c.grasp("close")

@@ -18,13 +18,13 @@ from miura.transport import open_transport
 from rig import Session
 
 
-def test_hello_reports_the_rig(continuum: Session, target: str) -> None:
-    h = continuum.client.hello_info
+def test_hello_reports_the_rig(any_rig: Session, target: str) -> None:
+    h = any_rig.client.hello_info
     assert h is not None
     assert h.proto == PROTO_MAJOR
-    assert h.segments == continuum.design.segments
+    assert h.segments == any_rig.design.segments
     assert h.max_line >= 256
-    assert h.raw.get("kind") == "continuum"
+    assert h.raw.get("kind") == any_rig.rig.kind
     assert h.fw or target.startswith("can:")  # the version string is not sent on CAN
 
 
@@ -32,14 +32,14 @@ def test_gripper_has_three_fingers(gripper: Session) -> None:
     assert gripper.client.hello_info is not None and gripper.client.hello_info.segments == 3
 
 
-def test_client_refuses_another_major(continuum: Session, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_client_refuses_another_major(any_rig: Session, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(miura.client, "PROTO_MAJOR", PROTO_MAJOR + 1)
     with pytest.raises(VersionMismatch):
-        continuum.client.connect()
+        any_rig.client.connect()
 
 
-def test_requests_without_id_get_replies_without_id(continuum: Session) -> None:
-    r = continuum.client.exchange('{"cmd":"hello"}')
+def test_requests_without_id_get_replies_without_id(any_rig: Session) -> None:
+    r = any_rig.client.exchange('{"cmd":"hello"}')
     assert r["ok"] is True and "id" not in r
 
 

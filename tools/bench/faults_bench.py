@@ -24,7 +24,7 @@ import argparse
 import json
 import random
 import sys
-from collections import Counter, defaultdict
+from collections import Counter
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -41,7 +41,9 @@ KINDS = ("no_reply", "garbled", "stall", "reset", "link_loss", "junk")
 WINDOW_TICKS = 250
 HOLD_TICKS = 2
 POLL_MS = 100
-LEAD_STEP_MS = 200  # the lead-in feeds the watchdog this often, as a host would
+LEAD_STEP_MS = 200
+# Continuum moves from (0, 175) mm: each servo travels a different amount in each.
+MOVE_TARGETS = ((50.0, 125.0), (-45.0, 140.0), (60.0, 110.0), (30.0, 150.0))  # the lead-in feeds the watchdog this often, as a host would
 GOAL_EPS_DEG = 0.05
 
 
@@ -90,7 +92,7 @@ def run_trial(i: int, rng: random.Random) -> Trial:
         if scenario == "move":
             c.move(0, 0.0, 175.0, ms=300)
             c.wait_idle(timeout=3.0)
-            c.move(0, 50.0, 125.0, ms=1500)
+            c.move(0, *rng.choice(MOVE_TARGETS), ms=1500)
             inject_ms = rng.randrange(50, 1200)
         else:
             c.grasp("close")
@@ -178,6 +180,7 @@ def summarise(trials: list[Trial]) -> dict[str, Any]:
             "median_ticks": lat[len(lat) // 2] if lat else None, "worst_ticks": lat[-1] if lat else None,
             "reasons": dict(Counter(t.reason for t in ts if t.detected)),
             "undetected_by_scenario": dict(Counter(t.scenario for t in ts if not t.detected)),
+            "not_stopped": sum(1 for t in ts if t.detected and not t.motion_stopped),
         }
     detected = [t for t in faults if t.detected]
     return {
@@ -208,8 +211,8 @@ def main() -> int:
             json.dump({"summary": s, "trials": [asdict(t) for t in trials]}, f, indent=1)
     for kind, k in s["by_kind"].items():
         print(f"{kind:10s} {k['count']:4d} injected, {k['detected']:4d} detected, {k['within_3_ticks']:4d} within 3 ticks, "
-              f"median {k['median_ticks']} worst {k['worst_ticks']} ticks; reasons {k['reasons']}; "
-              f"undetected {k['undetected_by_scenario']}")
+              f"median {k['median_ticks']} worst {k['worst_ticks']} ticks, {k['not_stopped']} moved after; "
+              f"reasons {k['reasons']}; undetected {k['undetected_by_scenario']}")
     print(f"faults_requests {s['requests']} count")
     print(f"faults_unanswered {s['unanswered']} count")
     print(f"faults_duplicated_replies {s['duplicated']} count")
