@@ -180,7 +180,12 @@ def gripper(open_rig: Opener) -> Session:
 
 
 @pytest.fixture
-def any_rig(open_rig: Opener, hardware_rig: Rig | None) -> Session:
-    """The connected rig, whatever its kind (continuum under simulation): for tests of the link
-    and the controller that hold on every rig."""
-    return open_rig(hardware_rig.kind if hardware_rig is not None else "continuum")
+def rig_kind(hardware_rig: Rig | None) -> str:
+    """The kind of the connected rig (continuum under simulation)."""
+    return hardware_rig.kind if hardware_rig is not None else "continuum"
+
+
+@pytest.fixture
+def any_rig(open_rig: Opener, rig_kind: str) -> Session:
+    """The connected rig, whatever its kind: for tests that hold on every rig."""
+    return open_rig(rig_kind)

@@ -80,6 +80,17 @@ class Session:
     def simulated(self) -> bool:
         return self.sim is not None
 
+    def go(self, far: bool, ms: int) -> int:
+        """A plain motion of the first segment on either kind of rig: to a bent pose (far) or
+        back near the rest pose; the planned ms."""
+        if self.rig.kind == "continuum":
+            return self.client.move(0, *((40.0, 140.0) if far else (0.0, 170.0)), ms=ms)
+        return self.client.bend(0, -40.0 if far else -5.0, ms=ms)  # opening: clear of any object
+
+    def first_servo(self) -> int:
+        """The id of a servo that the first segment's motion drives."""
+        return self.design.servo(0, 1 if self.rig.kind == "continuum" else 0).id
+
     def wait(self, seconds: float) -> None:
         self.client.t.wait(seconds)
 

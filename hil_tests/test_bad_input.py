@@ -25,7 +25,7 @@ BAD = [
     (b'{"id": 14, "cmd": "move", "seg": 0, "y": 100}\n', "bad_arg"),
     (b'{"id": 15, "cmd": "beta", "seg": 0, "beta": [200, 60]}\n', "bad_arg"),
     (b'{"id": 16, "cmd": "beta", "seg": 0, "beta": [60]}\n', "bad_arg"),
-    (b'{"id": 17, "cmd": "move", "seg": 0, "x": 0, "y": 0}\n', "unreachable"),
+    (b'{"id": 17, "cmd": "move", "seg": 0, "x": 0, "y": 0}\n', "unreachable"),  # a gripper: bad_arg
     (b'{"id": 18, "cmd": "move", "seg": 0, "x": 500, "y": 10}\n', "unreachable"),
     (b'{"id": -1, "cmd": "hello"}\n', "bad_arg"),
 ]
@@ -53,18 +53,19 @@ def next_reply(s: Session) -> dict[str, Any]:
 
 
 @pytest.fixture
-def ready(continuum: Session, target: str) -> Session:
-    if target.startswith("can:"):
-        pytest.skip("JSON line framing: CAN carries fixed binary frames (their checks are the firmware's CAN tests)")
-    continuum.client.enable()
-    continuum.client.move(0, 20.0, 160.0, ms=300)
-    continuum.client.wait_idle(timeout=3.0)
-    continuum.wait(0.5)  # the servos settle after the setpoint arrives
-    return continuum
+def ready(any_rig: Session) -> Session:
+    any_rig.needs_json("JSON line framing (CAN frames are checked by the firmware's CAN tests)")
+    any_rig.client.enable()
+    any_rig.go(far=False, ms=300)
+    any_rig.client.wait_idle(timeout=3.0)
+    any_rig.wait(0.5)  # the servos settle after the setpoint arrives
+    return any_rig
 
 
 @pytest.mark.parametrize("line,code", BAD, ids=[c + ":" + l[:28].decode(errors="replace") for l, c in BAD])
 def test_bad_request_is_refused_without_motion(ready: Session, line: bytes, code: str) -> None:
+    if ready.rig.kind == "gripper" and code == "unreachable":
+        code = "bad_arg"  # a finger has no (x, y) target: move itself is refused
     before = snapshot(ready)
     ready.client.t.send_raw(line)
     r = next_reply(ready)

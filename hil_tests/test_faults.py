@@ -15,10 +15,11 @@ from miura.sim.servo import Fault
 from rig import Session
 
 # The fault each injection must produce (a reset is a silent spell, then a limp servo: any
-# servo fault is a correct diagnosis of it).
+# servo fault is a correct diagnosis of it; a garbled reply that lost its last bytes cannot be
+# told from a missing one).
 EXPECTED = {
     Fault.NO_REPLY: {"servo_no_reply"},
-    Fault.GARBLED: {"servo_garbled"},
+    Fault.GARBLED: {"servo_garbled", "servo_no_reply"},
     Fault.STALL: {"servo_stalled"},
     Fault.RESET: {"servo_no_reply", "servo_stalled", "servo_garbled", "servo_out_of_range"},
 }
@@ -30,34 +31,34 @@ def wait_fault(s: Session, seconds: float) -> dict[str, Any]:
 
 @pytest.mark.parametrize("servo", ["zp", "sts"])
 @pytest.mark.parametrize("fault", list(EXPECTED), ids=lambda f: f.value)
-def test_injected_fault_is_reported(open_rig: Any, fault: Fault, servo: str) -> None:
-    s: Session = open_rig("continuum", servo=servo)
+def test_injected_fault_is_reported(open_rig: Any, rig_kind: str, fault: Fault, servo: str) -> None:
+    s: Session = open_rig(rig_kind, servo=servo)
     faults = s.faults  # skips without a fault channel
     c = s.client
     events: list[dict[str, Any]] = []
     c.on_event("fault", events.append)
     c.enable()
-    c.move(0, 0.0, 170.0, ms=300)
+    s.go(far=False, ms=300)
     c.wait_idle(timeout=3.0)
-    sid = s.design.servo(0, 1).id
+    sid = s.first_servo()
     faults.inject(sid, fault)
-    c.move(0, 40.0, 140.0, ms=800)  # the stalled servo must fail to follow
+    s.go(far=True, ms=800)  # a jammed shaft stays behind the setpoint past stall_ms
     st = wait_fault(s, 3.0)
     assert st["fault"] in EXPECTED[fault], st
     bad = [sv for sv in st["servos"] if sv["id"] == sid]
     assert bad and bad[0]["fault"] != "none", st["servos"]  # the culprit is named ...
     assert {"evt": "fault", "reason": st["fault"], "servo": sid} in events, events  # ... and announced
     with pytest.raises(ControllerError) as e:
-        c.move(0, 0.0, 170.0)
+        s.go(far=False, ms=300)
     assert e.value.code == "fault"
 
 
-def test_fault_clears_once_the_cause_is_gone(open_rig: Any) -> None:
-    s: Session = open_rig("continuum")
+def test_fault_clears_once_the_cause_is_gone(open_rig: Any, rig_kind: str) -> None:
+    s: Session = open_rig(rig_kind)
     faults = s.faults
     c = s.client
     c.enable()
-    sid = s.design.servo(0, 2).id
+    sid = s.design.servos[-1].id
     faults.inject(sid, Fault.NO_REPLY)
     wait_fault(s, 3.0)
     faults.inject(sid, Fault.NONE)
@@ -66,7 +67,7 @@ def test_fault_clears_once_the_cause_is_gone(open_rig: Any) -> None:
     st = c.wait_state(lambda st: st["state"] != "fault", timeout=2.0)
     assert st["state"] in ("idle", "disabled")
     c.enable()
-    c.move(0, 0.0, 170.0, ms=300)
+    s.go(far=False, ms=300)
     assert c.wait_idle(timeout=3.0)["state"] == "idle"
 
 
@@ -103,21 +104,21 @@ def test_heartbeat_keeps_the_watchdog_quiet(any_rig: Session) -> None:
     assert c.status()["state"] != "fault"
 
 
-def test_cut_bus_is_a_fault_of_every_servo(open_rig: Any) -> None:
+def test_cut_bus_is_a_fault_of_every_servo(open_rig: Any, rig_kind: str) -> None:
     """The servo bus wire cut mid-move: no servo answers, the controller faults and holds."""
-    s: Session = open_rig("continuum")
+    s: Session = open_rig(rig_kind)
     faults = s.faults
     c = s.client
     c.enable()
-    c.move(0, 0.0, 170.0, ms=300)
+    s.go(far=False, ms=300)
     c.wait_idle(timeout=3.0)
-    c.move(0, 40.0, 140.0, ms=1500)
+    s.go(far=True, ms=1500)
     s.wait(0.2)
     faults.link_loss(2000)
     st = wait_fault(s, 3.0)
     assert st["fault"] == "servo_no_reply", st
     with pytest.raises(ControllerError) as e:
-        c.move(0, 0.0, 170.0)
+        s.go(far=False, ms=300)
     assert e.value.code == "fault"
     faults.link_loss(0)
     s.wait(0.3)
@@ -127,17 +128,17 @@ def test_cut_bus_is_a_fault_of_every_servo(open_rig: Any) -> None:
 
 
 @pytest.mark.parametrize("servo", ["zp", "sts"])
-def test_junk_between_frames_is_survived(open_rig: Any, servo: str) -> None:
+def test_junk_between_frames_is_survived(open_rig: Any, rig_kind: str, servo: str) -> None:
     """Junk bytes on an idle bus (noise, a babbling servo) are flushed: no fault, moves go on."""
-    s: Session = open_rig("continuum", servo=servo)
+    s: Session = open_rig(rig_kind, servo=servo)
     faults = s.faults
     c = s.client
     c.enable()
-    c.move(0, 0.0, 170.0, ms=300)
+    s.go(far=False, ms=300)
     c.wait_idle(timeout=3.0)
     for _ in range(5):
         faults.junk(3)
         s.wait(0.1)
-    c.move(0, 30.0, 150.0, ms=300)
+    s.go(far=True, ms=300)
     st = c.wait_idle(timeout=3.0)
     assert st["state"] == "idle" and st["fault"] == "none", st

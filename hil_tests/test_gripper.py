@@ -153,8 +153,8 @@ def test_bad_input_during_a_grasp_leaves_it_running(open_rig: Any) -> None:
     assert "secure" in phases, phases
 
 
-# A garbled reply can lose bytes, and a cut-short reply is a missing one. (A reset is left to
-# test_faults.py: on a slow emulated board its silent spell can end before two reads miss.)
+# As in test_faults.py, a garbled reply may be a cut-short one. (A reset is left to test_faults.py:
+# on a slow emulated board its silent spell can end before two reads miss.)
 DURING_GRASP = {Fault.NO_REPLY: {"servo_no_reply"}, Fault.GARBLED: {"servo_garbled", "servo_no_reply"}}
 
 
