@@ -18,6 +18,7 @@ or a fault channel, or one the link cannot carry, is skipped with the reason.
 
 from __future__ import annotations
 
+import datetime as dt
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
@@ -47,6 +48,8 @@ def pytest_addoption(parser: pytest.Parser) -> None:
     parser.addoption("--rig", default=None, help="rig file of the connected hardware (hil_tests/rigs/*.toml)")
     parser.addoption("--faults", default=None,
                      help="fault channel of the simulated rig behind --target (the 'faults:' line of miura sim --faults)")
+    parser.addoption("--artifacts", default=None,
+                     help="folder for the trials' run database and figures (default build/hil-artifacts/<UTC time>/)")
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
@@ -77,9 +80,28 @@ def hardware_rig(request: pytest.FixtureRequest, target: str) -> Rig | None:
 
 
 @pytest.fixture(scope="session")
-def artifacts() -> Path:
-    ARTIFACTS.mkdir(parents=True, exist_ok=True)
-    return ARTIFACTS
+def artifacts(request: pytest.FixtureRequest) -> Path:
+    """A folder of this session's own: never one that an earlier session wrote."""
+    given = request.config.getoption("--artifacts")
+    if given:
+        folder = Path(str(given))
+        folder.mkdir(parents=True, exist_ok=True)
+        return folder
+    stamp = dt.datetime.now(dt.timezone.utc).strftime("%Y%m%dT%H%M%SZ")
+    for k in range(1000):
+        folder = ARTIFACTS / (stamp if k == 0 else f"{stamp}-{k}")
+        try:
+            folder.mkdir(parents=True)
+            return folder
+        except FileExistsError:
+            continue
+    raise RuntimeError(f"no free artifacts folder under {ARTIFACTS}")
+
+
+@pytest.fixture(scope="session")
+def run_db(artifacts: Path) -> Path:
+    """The session's run log (miura log list --db PATH)."""
+    return artifacts / "runs.sqlite"
 
 
 @pytest.fixture(scope="session")
