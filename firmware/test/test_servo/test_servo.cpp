@@ -71,7 +71,9 @@ TEST_CASE("zp: read, torque and ping frames; reply parsing") {
     ZpProtocol zp;
     uint8_t b[96];
     CHECK(str(b, zp.encode_read(0, b, sizeof b)) == "#000PRAD!");
-    CHECK(str(b, zp.encode_ping(12, b, sizeof b)) == "#012PVER!");
+    CHECK(str(b, zp.encode_ping(12, b, sizeof b)) == "#012PID!");
+    CHECK(str(b, zp.encode_version(12, b, sizeof b)) == "#012PVER!");
+    CHECK(str(b, zp.encode_mode(12, b, sizeof b)) == "#012PMOD!");
     const uint8_t ids[3] = {1, 2, 3};
     CHECK(str(b, zp.encode_torque(ids, 3, false, b, sizeof b)) == "#001PULK!#002PULK!#003PULK!");
     CHECK(str(b, zp.encode_torque(ids, 1, true, b, sizeof b)) == "#001PULR!");
@@ -97,11 +99,25 @@ TEST_CASE("zp: read, torque and ping frames; reply parsing") {
     }
     const uint8_t noise[] = {'#', '0', 0x00, 0xFF};
     CHECK(zp.parse_read(0, noise, sizeof noise, &r) == ServoParse::garbled);
-    const std::string ver = "#012PV2.31!";
-    CHECK(zp.parse_ping(12, (const uint8_t*)ver.data(), ver.size()) == ServoParse::ok);
-    CHECK(zp.parse_ping(13, (const uint8_t*)ver.data(), ver.size()) == ServoParse::other_id);
-    const std::string nodigits = "#0x2PV2.31!";
+    const std::string pid = "#012P!";
+    CHECK(zp.parse_ping(12, (const uint8_t*)pid.data(), pid.size()) == ServoParse::ok);
+    CHECK(zp.parse_ping(13, (const uint8_t*)pid.data(), pid.size()) == ServoParse::other_id);
+    const std::string nodigits = "#0x2P!";
     CHECK(zp.parse_ping(12, (const uint8_t*)nodigits.data(), nodigits.size()) == ServoParse::garbled);
+    const std::string ver = "#012PV2.31!";
+    char text[kServoVersionMax];
+    CHECK(zp.parse_version(12, (const uint8_t*)ver.data(), ver.size(), text) == ServoParse::ok);
+    CHECK(std::string(text) == "PV2.31");
+    // An acknowledgement is nobody's position: dropped as stale, never a garble.
+    const std::string ack = "#OK!";
+    CHECK(zp.parse_read(12, (const uint8_t*)ack.data(), ack.size(), &r) == ServoParse::other_id);
+    CHECK(zp.frame_len((const uint8_t*)ack.data(), ack.size()) == 4);
+    uint8_t mode = 0;
+    const std::string mod = "#012PMOD4!";
+    CHECK(zp.parse_mode(12, (const uint8_t*)mod.data(), mod.size(), &mode) == ServoParse::ok);
+    CHECK(mode == 4);
+    const std::string mod9 = "#012PMOD9!";
+    CHECK(zp.parse_mode(12, (const uint8_t*)mod9.data(), mod9.size(), &mode) == ServoParse::garbled);
 }
 
 TEST_CASE("zp: framing for resynchronisation") {
@@ -125,11 +141,12 @@ TEST_CASE("sts: frames as the Feetech documentation writes them") {
     // Read 6 bytes from 56 (position, speed, load) of id 1: sum 1+4+2+56+6 = 69, ~ = 0xBA
     CHECK(vec(b, sts.encode_read(1, b, sizeof b)) ==
           std::vector<uint8_t>{0xFF, 0xFF, 0x01, 0x04, 0x02, 0x38, 0x06, 0xBA});
-    // Sync write goal position: id 1 -> 2048 (centre), id 2 -> 1024 (-90 degrees)
+    // Sync write from acceleration (41): acc 0, goal position, time 0, speed 3400 (0x0D48),
+    // id 1 -> 2048 (centre), id 2 -> 1024 (-90 degrees)
     ServoTarget t[2] = {{1, 0}, {2, deg(-90)}};
     CHECK(vec(b, sts.encode_move(t, 2, 20, b, sizeof b)) ==
-          std::vector<uint8_t>{0xFF, 0xFF, 0xFE, 0x0A, 0x83, 0x2A, 0x02, 0x01, 0x00, 0x08, 0x02,
-                               0x00, 0x04, 0x39});
+          std::vector<uint8_t>{0xFF, 0xFF, 0xFE, 0x14, 0x83, 0x29, 0x07, 0x01, 0x00, 0x00, 0x08, 0x00, 0x00,
+                               0x48, 0x0D, 0x02, 0x00, 0x00, 0x04, 0x00, 0x00, 0x48, 0x0D, 0x81});
     // Torque on for ids 1, 2, 3 (register 40, one byte each)
     const uint8_t ids[3] = {1, 2, 3};
     CHECK(vec(b, sts.encode_torque(ids, 3, true, b, sizeof b)) ==
@@ -153,9 +170,11 @@ TEST_CASE("sts vs scs: byte order and sign encodings") {
     CHECK(scs.decode_word(be, 0) == 0x052C);
 
     uint8_t b[96];
-    ServoTarget t{1, 0};  // SCS centre is step 512 = 0x0200, big-endian 02 00
+    // SCS centre is step 512 = 0x0200, big-endian 02 00; no acceleration register, so from
+    // goal position (42): position, time 0, speed 1500 = 05 DC
+    ServoTarget t{1, 0};
     CHECK(vec(b, scs.encode_move(&t, 1, 0, b, sizeof b)) ==
-          std::vector<uint8_t>{0xFF, 0xFF, 0xFE, 0x07, 0x83, 0x2A, 0x02, 0x01, 0x02, 0x00, 0x48});
+          std::vector<uint8_t>{0xFF, 0xFF, 0xFE, 0x0B, 0x83, 0x2A, 0x06, 0x01, 0x02, 0x00, 0x00, 0x00, 0x05, 0xDC, 0x5F});
     ServoTarget neg{1, deg(-200)};  // below SCS step 0
     CHECK(scs.encode_move(&neg, 1, 0, b, sizeof b) == 0);
 }
@@ -207,7 +226,7 @@ TEST_CASE("bus: a ZP read, with the direction pin switched only after the last b
     io.tx_busy_polls = 3;
     io.expect("#001PRAD!", "#001P1600!");
     ServoBus bus;
-    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 10000, 0});
+    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 10000, 0, 0});
     uint32_t now = 0;
     REQUIRE(bus.start_read(1, now));
     CHECK(bus.busy());
@@ -234,7 +253,7 @@ TEST_CASE("bus: own echo is skipped on a single-wire bus") {
     io.echo = true;
     io.expect("#002PRAD!", "#002P1400!");
     ServoBus bus;
-    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, true, 10000, 0});
+    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, true, 10000, 0, 0});
     uint32_t now = 0;
     ServoBusCompletion done{};
     REQUIRE(bus.start_read(2, now));
@@ -247,7 +266,7 @@ TEST_CASE("bus: own echo is skipped on a single-wire bus") {
     ScriptedBus io2;
     io2.echo = true;
     io2.expect("#002PRAD!", "#002P1400!");
-    naive.servo_bus_begin(&io2, &zp, ServoBusConfig{115200, false, 10000, 0});
+    naive.servo_bus_begin(&io2, &zp, ServoBusConfig{115200, false, 10000, 0, 0});
     REQUIRE(naive.start_read(2, now));
     REQUIRE(run(naive, &now, &done, 20000));
     CHECK(done.result == BusResult::garbled);
@@ -258,9 +277,10 @@ TEST_CASE("bus: partial writes are continued on later polls") {
     ScriptedBus io;
     io.write_limit = 3;
     ServoTarget t[2] = {{1, 0}, {2, deg(-90)}};
-    io.expect_bytes({0xFF, 0xFF, 0xFE, 0x0A, 0x83, 0x2A, 0x02, 0x01, 0x00, 0x08, 0x02, 0x00, 0x04, 0x39});
+    io.expect_bytes({0xFF, 0xFF, 0xFE, 0x14, 0x83, 0x29, 0x07, 0x01, 0x00, 0x00, 0x08, 0x00, 0x00,
+                     0x48, 0x0D, 0x02, 0x00, 0x00, 0x04, 0x00, 0x00, 0x48, 0x0D, 0x81});
     ServoBus bus;
-    bus.servo_bus_begin(&io, &sts, ServoBusConfig{1000000, false, 2000, 0});
+    bus.servo_bus_begin(&io, &sts, ServoBusConfig{1000000, false, 2000, 0, 0});
     uint32_t now = 0;
     ServoBusCompletion done{};
     REQUIRE(bus.start_move(t, 2, 20, now));
@@ -279,7 +299,7 @@ TEST_CASE("bus: no reply times out, with retries, within a bounded time") {
     io.expect("#005PRAD!", "");
     io.expect("#005PRAD!", "");
     ServoBus bus;
-    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 8000, 2});
+    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 8000, 2, 0});
     uint32_t now = 0;
     ServoBusCompletion done{};
     REQUIRE(bus.start_read(5, now));
@@ -296,7 +316,7 @@ TEST_CASE("bus: a garbled reply is retried and a good one accepted") {
     io.expect("#001PRAD!", "#001P15Z0!");
     io.expect("#001PRAD!", "#001P1500!");
     ServoBus bus;
-    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 8000, 1});
+    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 8000, 1, 0});
     uint32_t now = 0;
     ServoBusCompletion done{};
     REQUIRE(bus.start_read(1, now));
@@ -306,14 +326,14 @@ TEST_CASE("bus: a garbled reply is retried and a good one accepted") {
 
     ScriptedBus io2;
     io2.expect("#001PRAD!", "#001P15Z0!");
-    bus.servo_bus_begin(&io2, &zp, ServoBusConfig{115200, false, 8000, 0});
+    bus.servo_bus_begin(&io2, &zp, ServoBusConfig{115200, false, 8000, 0, 0});
     REQUIRE(bus.start_read(1, now));
     REQUIRE(run(bus, &now, &done, 40000));
     CHECK(done.result == BusResult::garbled);
     // A truncated reply that never completes is garbled too, not "no reply".
     ScriptedBus io3;
     io3.expect("#001PRAD!", "#001P15");
-    bus.servo_bus_begin(&io3, &zp, ServoBusConfig{115200, false, 8000, 0});
+    bus.servo_bus_begin(&io3, &zp, ServoBusConfig{115200, false, 8000, 0, 0});
     REQUIRE(bus.start_read(1, now));
     REQUIRE(run(bus, &now, &done, 40000));
     CHECK(done.result == BusResult::garbled);
@@ -325,7 +345,7 @@ TEST_CASE("bus: a stale byte before the query is dropped") {
     io.inject(fakes::bytes("!#9"));
     io.expect("#001PRAD!", "#001P1500!");
     ServoBus bus;
-    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 8000, 0});
+    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 8000, 0, 0});
     uint32_t now = 0;
     ServoBusCompletion done{};
     REQUIRE(bus.start_read(1, now));
@@ -360,7 +380,7 @@ TEST_CASE("bus: a late reply to the previous query, then the right one (ZP)") {
     io.expect("#001PRAD!", "");
     io.expect("#002PRAD!", "500!#001P1500!#002P1600!");
     ServoBus bus;
-    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 8000, 0});
+    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 8000, 0, 0});
     uint32_t now = 0;
     ServoBusCompletion done{};
     REQUIRE(bus.start_read(1, now));
@@ -389,7 +409,7 @@ TEST_CASE("bus: a late reply to the previous query, then the right one (STS)") {
     const auto ours = sts_status(2, {0x00, 0x0C, 0x00, 0x00, 0x05, 0x00});
     io.expect_bytes(sts_read_query(2), cat(late, ours));
     ServoBus bus;
-    bus.servo_bus_begin(&io, &sts, ServoBusConfig{1000000, false, 2000, 0});
+    bus.servo_bus_begin(&io, &sts, ServoBusConfig{1000000, false, 2000, 0, 0});
     uint32_t now = 0;
     ServoBusCompletion done{};
     REQUIRE(bus.start_read(2, now));
@@ -408,7 +428,7 @@ TEST_CASE("bus: leading junk in the window is skipped up to the frame start") {
     ScriptedBus io;
     io.expect("#003PRAD!", std::string("\x00\xFF~P1!", 6) + "#003P1400!");
     ServoBus bus;
-    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 8000, 0});
+    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 8000, 0, 0});
     uint32_t now = 0;
     ServoBusCompletion done{};
     REQUIRE(bus.start_read(3, now));
@@ -422,7 +442,7 @@ TEST_CASE("bus: leading junk in the window is skipped up to the frame start") {
     ScriptedBus io2;
     const auto ours = sts_status(1, {0x00, 0x08, 0x00, 0x00, 0x00, 0x00});
     io2.expect_bytes(sts_read_query(1), cat({0x00, 0x12, 0xFF}, ours));  // FF FF FF 01 ..
-    bus.servo_bus_begin(&io2, &sts, ServoBusConfig{1000000, false, 2000, 0});
+    bus.servo_bus_begin(&io2, &sts, ServoBusConfig{1000000, false, 2000, 0, 0});
     REQUIRE(bus.start_read(1, now));
     REQUIRE(run(bus, &now, &done, 5000, 10));
     CHECK(done.result == BusResult::ok);
@@ -437,7 +457,7 @@ TEST_CASE("bus: only other servos answering is no reply, not garbled, at the dea
     io.expect("#004PRAD!", "#001P1500!");
     io.expect("#004PRAD!", "#002PV1.0!");  // a late ping answer is stale just the same
     ServoBus bus;
-    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 8000, 1});
+    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 8000, 1, 0});
     uint32_t now = 0;
     ServoBusCompletion done{};
     REQUIRE(bus.start_read(4, now));
@@ -452,7 +472,7 @@ TEST_CASE("bus: only other servos answering is no reply, not garbled, at the dea
     FeetechProtocol sts(feetech_format_sts());
     ScriptedBus io2;
     io2.expect_bytes(sts_read_query(4), sts_status(1, {0x00, 0x08, 0x00, 0x00, 0x00, 0x00}));
-    bus.servo_bus_begin(&io2, &sts, ServoBusConfig{1000000, false, 2000, 0});
+    bus.servo_bus_begin(&io2, &sts, ServoBusConfig{1000000, false, 2000, 0, 0});
     REQUIRE(bus.start_read(4, now));
     REQUIRE(run(bus, &now, &done, 5000, 10));
     CHECK(done.result == BusResult::no_reply);
@@ -465,7 +485,7 @@ TEST_CASE("bus: a corrupt reply from the servo asked is still garbled") {
     // A stale answer first must not hide the corrupt one that follows.
     io.expect("#003PRAD!", "#001P1500!#003P15Z0!");
     ServoBus bus;
-    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 8000, 0});
+    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 8000, 0, 0});
     uint32_t now = 0;
     ServoBusCompletion done{};
     REQUIRE(bus.start_read(3, now));
@@ -480,7 +500,7 @@ TEST_CASE("bus: a corrupt reply from the servo asked is still garbled") {
     auto bad = sts_status(3, {0x00, 0x08, 0x00, 0x00, 0x00, 0x00});
     bad.back() ^= 0x55;  // checksum wrong
     io2.expect_bytes(sts_read_query(3), cat(sts_status(1, {0x00, 0x08, 0x00, 0x00, 0x00, 0x00}), bad));
-    bus.servo_bus_begin(&io2, &sts, ServoBusConfig{1000000, false, 2000, 0});
+    bus.servo_bus_begin(&io2, &sts, ServoBusConfig{1000000, false, 2000, 0, 0});
     REQUIRE(bus.start_read(3, now));
     REQUIRE(run(bus, &now, &done, 5000, 10));
     CHECK(done.result == BusResult::garbled);
@@ -489,7 +509,7 @@ TEST_CASE("bus: a corrupt reply from the servo asked is still garbled") {
     // A frame from the servo asked that never ends fills the buffer: garbled, not a hang.
     ScriptedBus io3;
     io3.expect("#003PRAD!", "#003P" + std::string(120, '5'));
-    bus.servo_bus_begin(&io3, &zp, ServoBusConfig{115200, false, 8000, 0});
+    bus.servo_bus_begin(&io3, &zp, ServoBusConfig{115200, false, 8000, 0, 0});
     REQUIRE(bus.start_read(3, now));
     REQUIRE(run(bus, &now, &done, 20000));
     CHECK(done.result == BusResult::garbled);
@@ -500,7 +520,7 @@ TEST_CASE("bus: a transmitter that never finishes fails the transaction") {
     ScriptedBus io;
     io.tx_busy_polls = 1000000;
     ServoBus bus;
-    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 8000, 3});
+    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 8000, 3, 0});
     uint32_t now = 0;
     ServoBusCompletion done{};
     REQUIRE(bus.start_read(1, now));
@@ -514,7 +534,7 @@ TEST_CASE("bus: wire time") {
     ServoBus bus;
     ZpProtocol zp;
     ScriptedBus io;
-    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 8000, 0});
+    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 8000, 0, 0});
     CHECK(bus.wire_us(1) == 87);
     CHECK(bus.wire_us(47) == 4080);  // the three-servo move frame: about 4 ms
 }
@@ -522,14 +542,20 @@ TEST_CASE("bus: wire time") {
 TEST_CASE("scheduler: torque first, then grouped moves taking turns with round-robin reads") {
     ZpProtocol zp;
     ScriptedBus io;
-    // Torque is sent twice (nothing acknowledges it), then the move, then reads in turn.
-    io.expect("#001PULR!#002PULR!");
-    io.expect("#001PULR!#002PULR!");
+    // Torque is sent twice (not every firmware acknowledges it), one servo per frame (an
+    // acknowledging one answers #OK!: two commands in one burst would collide with it), then
+    // the move, the modes nobody knows yet, then reads in turn.
+    io.expect("#001PULR!");
+    io.expect("#002PULR!");
+    io.expect("#001PULR!", "#OK!");
+    io.expect("#002PULR!", "#OK!");
     io.expect("{#001P1600T0010!#002P1400T0010!}");
+    io.expect("#001PMOD!", "#001PMOD1!");
+    io.expect("#002PMOD!", "#002PMOD3!");
     io.expect("#001PRAD!", "#001P1598!");
     io.expect("#002PRAD!", "#002P1401!");
     ServoBus bus;
-    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 10000, 0});
+    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 10000, 0, 0});
     ServoScheduler sch;
     const uint8_t ids[2] = {1, 2};
     sch.sched_begin(&bus, 2, ids);
@@ -548,33 +574,112 @@ TEST_CASE("scheduler: torque first, then grouped moves taking turns with round-r
     CHECK(sch.feedback(0).online);
     CHECK(sch.feedback(0).q == ZpProtocol::zp_q_from_pulse(1598));
     CHECK(sch.feedback(1).q == ZpProtocol::zp_q_from_pulse(1401));
+    CHECK(sch.feedback(0).mode == 1);
+    CHECK(sch.feedback(1).mode == 3);
+    CHECK(bus.junk_bytes() == 8);  // the two acknowledgements
+}
+
+TEST_CASE("bus: a frame without reply is followed by the configured gap") {
+    ZpProtocol zp;
+    ScriptedBus io;
+    io.expect("#001P1600T0020!", "#OK!");
+    io.expect("#001PRAD!", "#001P1600!");
+    ServoBus bus;
+    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 10000, 0, 20000});
+    const ServoTarget t{1, ZpProtocol::zp_q_from_pulse(1600)};
+    uint32_t now = 0;
+    ServoBusCompletion done{};
+    REQUIRE(bus.start_move(&t, 1, 20, now));
+    REQUIRE(run(bus, &now, &done, 5000));
+    CHECK(done.op == BusOp::move);
+    const uint32_t sent = now;
+    // Reported at once, but nothing else goes out until the gap has passed.
+    CHECK(bus.busy());
+    CHECK_FALSE(bus.start_read(1, now));
+    while (bus.busy() && now - sent < 30000) {
+        now += 100;
+        bus.poll(now, &done);
+    }
+    CHECK(now - sent >= 20000);
+    CHECK(now - sent <= 20200);
+    REQUIRE(bus.start_read(1, now));
+    REQUIRE(run(bus, &now, &done, 20000));
+    CHECK(done.result == BusResult::ok);
+    CHECK(bus.junk_bytes() == 4);  // #OK! inside the gap
+    CHECK(io.mismatches == 0);
+}
+
+TEST_CASE("scheduler: with a bus gap, every servo is queried once between two moves") {
+    ZpProtocol zp;
+    ScriptedBus io;
+    io.expect("{#001P1600T0010!#002P1400T0010!}");
+    io.expect("#001PMOD!", "#001PMOD1!");
+    io.expect("#002PMOD!", "#002PMOD1!");
+    io.expect("{#001P1601T0020!#002P1400T0020!}");
+    io.expect("#001PRAD!", "#001P1598!");
+    io.expect("#002PRAD!", "#002P1401!");
+    io.expect("{#001P1601T0020!#002P1400T0020!}");
+    ServoBus bus;
+    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 10000, 0, 20000});
+    ServoScheduler sch;
+    const uint8_t ids[2] = {1, 2};
+    sch.sched_begin(&bus, 2, ids);
+    qang_t q[2] = {ZpProtocol::zp_q_from_pulse(1600), ZpProtocol::zp_q_from_pulse(1400)};
+    sch.sched_set_targets(q);
+    uint32_t now = 0;
+    int reads = 0;
+    for (int k = 0; k < 2000 && reads < 2; ++k, now += 100) {
+        SchedReport r{};
+        sch.sched_poll(now, &r);
+        if (r.news == SchedNews::read) ++reads;
+        // New setpoints every poll: still no move before both servos have been read.
+        q[0] = ZpProtocol::zp_q_from_pulse(1600 + (k & 1));
+        sch.sched_set_targets(q);
+    }
+    CHECK(reads == 2);
+    CAPTURE(io.written_str());
+    CHECK(sch.move_frames() == 3);
+    CHECK(io.mismatches == 0);
 }
 
 TEST_CASE("scheduler: a scan pings every id once and reports what answered") {
     FeetechProtocol sts(feetech_format_sts());
     ScriptedBus io;
     for (int id = 0; id <= 3; ++id) {
-        std::vector<uint8_t> ping = {0xFF, 0xFF, static_cast<uint8_t>(id), 0x02, 0x01,
-                                     static_cast<uint8_t>(~(id + 3))};
+        const uint8_t u = static_cast<uint8_t>(id);
+        std::vector<uint8_t> ping = {0xFF, 0xFF, u, 0x02, 0x01, static_cast<uint8_t>(~(id + 3))};
         std::vector<uint8_t> ans;
-        if (id == 1 || id == 3) ans = {0xFF, 0xFF, static_cast<uint8_t>(id), 0x02, 0x00, static_cast<uint8_t>(~(id + 2))};
+        if (id == 1 || id == 3) ans = {0xFF, 0xFF, u, 0x02, 0x00, static_cast<uint8_t>(~(id + 2))};
         io.expect_bytes(ping, ans);
+        if (ans.empty()) continue;
+        // Each servo found is asked its version (registers 0-1) and mode (33).
+        io.expect_bytes({0xFF, 0xFF, u, 0x04, 0x02, 0x00, 0x02, static_cast<uint8_t>(~(id + 8))},
+                        {0xFF, 0xFF, u, 0x04, 0x00, 0x03, static_cast<uint8_t>(id + 5),
+                         static_cast<uint8_t>(~(id + 4 + 3 + id + 5))});
+        io.expect_bytes({0xFF, 0xFF, u, 0x04, 0x02, 0x21, 0x01, static_cast<uint8_t>(~(id + 40))},
+                        {0xFF, 0xFF, u, 0x03, 0x00, 0x00, static_cast<uint8_t>(~(id + 3))});
     }
     ServoBus bus;
-    bus.servo_bus_begin(&io, &sts, ServoBusConfig{1000000, false, 1000, 3});
+    bus.servo_bus_begin(&io, &sts, ServoBusConfig{1000000, false, 1000, 3, 0});
     ServoScheduler sch;
     sch.sched_begin(&bus, 0, nullptr);
     REQUIRE(sch.sched_scan(3));
     CHECK_FALSE(sch.sched_scan(3));
     std::vector<int> found;
+    std::vector<std::string> versions;
     int done = -1;
     for (uint32_t now = 0; now < 100000 && done < 0; now += 50) {
         SchedReport r{};
         sch.sched_poll(now, &r);
-        if (r.news == SchedNews::scan_found) found.push_back(r.id);
+        if (r.news == SchedNews::scan_found) {
+            found.push_back(r.id);
+            versions.push_back(r.text);
+            CHECK(r.mode == 0);
+        }
         if (r.news == SchedNews::scan_done) done = r.count;
     }
     CHECK(found == std::vector<int>{1, 3});
+    CHECK(versions == std::vector<std::string>{"3.6", "3.8"});
     CHECK(done == 2);
     CHECK(io.mismatches == 0);
     CHECK(io.done());  // one ping per id: no retries during a scan

@@ -92,6 +92,10 @@ void config_defaults(Config* c, RigKind kind) {
     d.grasp_ms = 10000;
     d.watchdog_ms = 1000;
     d.telemetry_ms = 0;
+    // A ZP servo misses a query sent within ~15 ms of a move (bench log: 20 ms fixed it).
+    d.bus_gap_us = d.bus == BusKind::zp ? 20000 : 0;
+    d.follow_err = deg_q(10);
+    d.follow_ms = 500;
     *c = d;
 }
 
@@ -138,6 +142,8 @@ bool config_validate(const Config& c, const char** bad_field) {
         bad = "contact_load";
     } else if (c.preload < 0 || c.preload > deg_q(90)) {
         bad = "preload";
+    } else if (c.follow_ms != 0 && c.follow_err <= 0) {
+        bad = "follow_err";
     } else if (c.stall_ms < 50) {
         bad = "stall_ms";
     } else if (c.grasp_ms < 500) {

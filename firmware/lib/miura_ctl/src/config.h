@@ -16,7 +16,7 @@
 
 // Bumped whenever the stored layout or the meaning of a field changes; a stored image with
 // another version is not trusted and the defaults are used (grbl's rule).
-#define MIURA_CONFIG_VERSION 1
+#define MIURA_CONFIG_VERSION 2
 
 namespace miura {
 
@@ -58,12 +58,19 @@ struct Config {
     qang_t vel_max;          // folding-angle velocity limit, rad/s
     qang_t acc_max;          // folding-angle acceleration limit, rad/s^2
     qang_t contact_err;      // ZP (no load feedback): servo position error meaning contact, rad
-    int16_t contact_load;    // STS/SCS: |load| meaning contact, servo units (0..1000 = 0..100 %)
+    // STS/SCS: |load| meaning contact, servo units. Load is the motor drive duty the servo
+    // applies (0..1000 = 0..100 % of the supply voltage), not a fraction of stall torque: 500
+    // is half the supply across the motor, which a blocked STS3215 reaches at a fraction of
+    // its stall torque.
+    int16_t contact_load;
     qang_t preload;          // extra closing past the contact pose, finger bend Theta, rad
     uint16_t stall_ms;       // how long a servo may stay stalled before it is relieved / faulted
     uint16_t grasp_ms;       // full grasp cycle (pre-grasp .. release), ms
     uint16_t watchdog_ms;    // 0 = off
     uint16_t telemetry_ms;   // 0 = off
+    uint16_t bus_gap_us;     // quiet after a frame without reply (move, torque), us
+    qang_t follow_err;       // servo angle error, rad, a servo may not exceed for follow_ms
+    uint16_t follow_ms;      // 0 = no following check
 };
 
 // Fills *c with the defaults of the given rig kind from model_constants_gen.h.

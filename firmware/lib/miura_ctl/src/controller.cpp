@@ -1,6 +1,7 @@
 #include "controller.h"
 
 #include "motion/seg_map.h"
+#include "servo/servo_status.h"
 #include "settings/settings.h"
 
 namespace miura {
@@ -91,7 +92,7 @@ Err Controller::apply_config(const Config& c, bool initial) {
     design_ = d;
     rig_ = rig;
     period_us_ = 1000000u / cfg_.loop_hz;
-    const ServoBusConfig bc{cfg_.bus_baud, cfg_.bus_echo, cfg_.reply_timeout_us, cfg_.retries};
+    const ServoBusConfig bc{cfg_.bus_baud, cfg_.bus_echo, cfg_.reply_timeout_us, cfg_.retries, cfg_.bus_gap_us};
     if (!same) {
         if (cfg_.bus == BusKind::scs) ft_ = FeetechProtocol(feetech_format_scs());
         else ft_ = FeetechProtocol(feetech_format_sts());
@@ -156,11 +157,16 @@ void Controller::tick(uint32_t now_ms) {
         case SchedNews::read:
             on_read(r.index, now_ms);
             break;
+        case SchedNews::mode:
+            on_mode(r.index);
+            break;
         case SchedNews::scan_found: {
             Event e{};
             e.kind = EventKind::scan_result;
             e.servo_id = r.id;
             e.seg = -1;
+            e.mode = r.mode;
+            e.text = r.text;
             events_->emit(e);
             break;
         }
@@ -217,6 +223,12 @@ void Controller::on_read(uint8_t i, uint32_t now_ms) {
         servo_fault(i, ServoFault::out_of_range);
         return;
     }
+    if (servo_status_fault(f.status)) {
+        // The servo's own protection speaks (overheat, overload, ...): not driven any more.
+        sched_.sched_hold_servo(i);
+        servo_fault(i, ServoFault::status);
+        return;
+    }
     if (!safety_.enabled()) {
         s.cond = false;
         return;
@@ -232,6 +244,30 @@ void Controller::on_read(uint8_t i, uint32_t now_ms) {
     if (cond && !s.cond) s.cond_since_ms = now_ms;
     s.cond = cond;
     if (cond && !grasp_owned && now_ms - s.cond_since_ms > cfg_.stall_ms) servo_fault(i, ServoFault::stalled);
+    check_following(i, f.q, now_ms);
+}
+
+// A servo far from its setpoint for long, while its contact sense says nothing pushes back,
+// is not following: it ignores its goals, runs slow, or has stopped. Where the contact sense
+// is this same position error (ZP), the condition is contact and stall_ms decides instead.
+void Controller::check_following(uint8_t i, qang_t q, uint32_t now_ms) {
+    ServoRt& s = srv_[i];
+    const bool lag = cfg_.follow_ms != 0 && !s.cond && qabs(s.set_q - q) > cfg_.follow_err;
+    if (lag && !s.lagging) s.lag_since_ms = now_ms;
+    s.lagging = lag;
+    if (lag && now_ms - s.lag_since_ms > cfg_.follow_ms) servo_fault(i, ServoFault::not_following);
+}
+
+void Controller::on_mode(uint8_t i) {
+    if (i >= cfg_.nservo) return;
+    const ServoFeedback& f = sched_.feedback(i);
+    if (f.last != BusResult::ok) return;  // the position reads judge the link
+    ServoRt& s = srv_[i];
+    if (f.mode != protocol()->mode_expected()) {
+        servo_fault(i, ServoFault::mode);
+    } else if (s.fault == ServoFault::mode && !safety_.enabled()) {
+        s.fault = ServoFault::none;  // set right with a vendor's tool while disabled
+    }
 }
 
 void Controller::servo_fault(uint8_t i, ServoFault f) {
@@ -241,10 +277,13 @@ void Controller::servo_fault(uint8_t i, ServoFault f) {
     if (f == ServoFault::garbled) r = FaultReason::servo_garbled;
     if (f == ServoFault::stalled) r = FaultReason::servo_stalled;
     if (f == ServoFault::out_of_range) r = FaultReason::servo_out_of_range;
-    trip(r, cfg_.servo[i].id);
+    if (f == ServoFault::not_following) r = FaultReason::servo_not_following;
+    if (f == ServoFault::status) r = FaultReason::servo_status;
+    if (f == ServoFault::mode) r = FaultReason::servo_mode;
+    trip(r, cfg_.servo[i].id, srv_[i].set_q - sched_.feedback(i).q);
 }
 
-void Controller::trip(FaultReason r, uint8_t servo_id) {
+void Controller::trip(FaultReason r, uint8_t servo_id, qang_t error) {
     if (!safety_.safety_trip(r)) return;
     const bool was_grasp = grasp_.phase() != GraspPhase::none;
     grasp_.grasp_abort();
@@ -253,6 +292,7 @@ void Controller::trip(FaultReason r, uint8_t servo_id) {
     e.kind = EventKind::fault;
     e.fault = r;
     e.servo_id = servo_id;
+    e.error = error;
     e.seg = -1;
     events_->emit(e);
     if (was_grasp) emit_phase(GraspPhase::none);
@@ -353,7 +393,7 @@ void Controller::grasp_step(uint32_t now_ms) {
         for (uint8_t i = 0; i < cfg_.nservo; ++i)
             if (cfg_.servo[i].seg == stalled) {
                 srv_[i].fault = ServoFault::stalled;
-                trip(FaultReason::servo_stalled, cfg_.servo[i].id);
+                trip(FaultReason::servo_stalled, cfg_.servo[i].id, srv_[i].set_q - sched_.feedback(i).q);
                 break;
             }
     }
@@ -389,9 +429,14 @@ Err Controller::enable() {
     if (!began_) return Err::fault;
     if (safety_.faulted()) return Err::fault;
     if (safety_.enabled()) return Err::ok;
-    // Start from where the tube is: every servo must have answered and be healthy.
-    for (uint8_t i = 0; i < cfg_.nservo; ++i)
-        if (!sched_.feedback(i).online || srv_[i].fault != ServoFault::none) return Err::fault;
+    // Start from where the tube is: every servo must have answered, be healthy, and be in the
+    // mode the driver's angle scaling is written for (a mode not read yet is not known good).
+    for (uint8_t i = 0; i < cfg_.nservo; ++i) {
+        const ServoFeedback& f = sched_.feedback(i);
+        if (f.online && f.mode != protocol()->mode_expected() && srv_[i].fault == ServoFault::none)
+            srv_[i].fault = ServoFault::mode;
+        if (!f.online || srv_[i].fault != ServoFault::none) return Err::fault;
+    }
     update_estimates();
     for (uint8_t j = 0; j < cfg_.nseg; ++j) {
         if (!seg_[j].est_ok) return Err::fault;
@@ -403,6 +448,7 @@ Err Controller::enable() {
     for (uint8_t i = 0; i < cfg_.nservo; ++i) {
         srv_[i].set_q = sched_.feedback(i).q;
         srv_[i].cond = false;
+        srv_[i].lagging = false;
     }
     safety_.safety_enable(now_ms_);
     sched_.sched_torque(true);
@@ -438,6 +484,7 @@ Err Controller::clear() {
     for (uint8_t i = 0; i < cfg_.nservo; ++i) {
         srv_[i].fault = ServoFault::none;
         srv_[i].cond = false;
+        srv_[i].lagging = false;
     }
     sched_.sched_reset_faults();
     if (!safety_.faulted()) return Err::ok;
@@ -636,6 +683,7 @@ void Controller::status(Status* s) const {
         v.fault = static_cast<uint8_t>(srv_[i].fault);
         v.online = f.online;
         v.misses = f.fail_streak;
+        v.err = f.status;
     }
     if (safety_.faulted()) s->state = State::fault;
     else if (!safety_.enabled()) s->state = State::disabled;

@@ -67,6 +67,8 @@ private:
         bool cond;             // contact condition (error or load beyond threshold)
         uint32_t cond_since_ms;
         uint32_t seen_reads;
+        bool lagging;          // beyond follow_err, without the contact condition
+        uint32_t lag_since_ms;
     };
     struct SegRt {
         bool moving;
@@ -84,8 +86,11 @@ private:
     // vel: velocity limit of this move, rad/s; 0 = cfg_.vel_max.
     void plan_internal(uint8_t seg, qang_t b1, qang_t b2, int32_t ms, qang_t vel);
     void on_read(uint8_t i, uint32_t now_ms);
+    void on_mode(uint8_t i);
+    void check_following(uint8_t i, qang_t q, uint32_t now_ms);
     void servo_fault(uint8_t i, ServoFault f);
-    void trip(FaultReason r, uint8_t servo_id);
+    // error: the servo's position error, for the fault event.
+    void trip(FaultReason r, uint8_t servo_id, qang_t error = 0);
     void hold_all();
     void abort_grasp();
     void loop_step(uint32_t now_ms);

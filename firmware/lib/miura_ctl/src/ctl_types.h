@@ -24,6 +24,9 @@ enum class FaultReason : uint8_t {
     servo_out_of_range,
     bus,        // the bus driver could not send (TX never completed)
     config,     // the configuration could not be applied
+    servo_not_following,  // a servo stayed beyond follow_err from its setpoint, without load
+    servo_status,         // a Feetech servo reported error bits (servo/servo_status.h)
+    servo_mode,           // a servo is not in the mode the driver is written for
 };
 
 enum class GraspPhase : uint8_t { none, pregrasp, acquire, secure, hold, release, open };
@@ -31,7 +34,7 @@ enum class GraspPhase : uint8_t { none, pregrasp, acquire, secure, hold, release
 enum class GraspAction : uint8_t { close, open, release };
 
 // Per-servo fault, in ServoStatus.fault.
-enum class ServoFault : uint8_t { none, no_reply, garbled, stalled, out_of_range };
+enum class ServoFault : uint8_t { none, no_reply, garbled, stalled, out_of_range, not_following, status, mode };
 
 // One grasp request's parameters; -1 = the configuration's value. The overrides hold for this
 // cycle only (the configuration never changes).
@@ -74,6 +77,7 @@ struct ServoStatus {
     uint8_t fault;      // ServoFault
     bool online;        // has answered since begin/clear
     uint16_t misses;    // consecutive queries without a good reply
+    uint8_t err;        // the servo's own status bits (Feetech), 0 on ZP
 };
 
 struct Status {
@@ -92,8 +96,8 @@ struct Status {
 
 enum class EventKind : uint8_t {
     grasp_phase,   // phase
-    fault,         // fault, servo_id (0xFF when not a servo's)
-    scan_result,   // servo_id answered the scan
+    fault,         // fault, servo_id (0xFF when not a servo's), error
+    scan_result,   // servo_id answered the scan, with mode and text (its version)
     scan_done,     // value = number of servos found
     telemetry,     // status points at a snapshot, valid during emit() only
     contact,       // seg, flag = contact now on/off
@@ -110,6 +114,9 @@ struct Event {
     bool flag;
     int32_t value;
     const Status* status;
+    qang_t error;        // fault: the servo's position error, setpoint - feedback
+    uint8_t mode;        // scan_result
+    const char* text;    // scan_result: version, valid during emit() only
 };
 
 class EventSink {

@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 PROTO_MAJOR: int = 1
-PROTO_MINOR: int = 1
+PROTO_MINOR: int = 2
 PROTO_MAX_LINE: int = 256
 PROTO_MAX_REPLY: int = 1280
 PROTO_MAX_TOKENS: int = 130
@@ -403,7 +403,10 @@ COMMANDS: dict[str, dict[str, Any]] = {
      "servo_stalled",
      "servo_out_of_range",
      "bus",
-     "config"
+     "config",
+     "servo_not_following",
+     "servo_status",
+     "servo_mode"
     ],
     "can": "u8"
    },
@@ -504,13 +507,21 @@ COMMANDS: dict[str, dict[str, Any]] = {
        "no_reply",
        "garbled",
        "stalled",
-       "out_of_range"
+       "out_of_range",
+       "not_following",
+       "status",
+       "mode"
       ],
       "can": "u8"
      },
      {
       "name": "online",
       "type": "bool",
+      "can": "u8"
+     },
+     {
+      "name": "err",
+      "type": "int",
       "can": "u8"
      }
     ]
@@ -816,6 +827,27 @@ COMMANDS: dict[str, dict[str, Any]] = {
     "min": 0,
     "max": 60000,
     "key": 30
+   },
+   {
+    "name": "bus_gap_us",
+    "type": "int",
+    "min": 0,
+    "max": 65535,
+    "key": 31
+   },
+   {
+    "name": "follow_err",
+    "type": "deg",
+    "min": "0",
+    "max": "180",
+    "key": 32
+   },
+   {
+    "name": "follow_ms",
+    "type": "int",
+    "min": 0,
+    "max": 65535,
+    "key": 33
    },
    {
     "name": "servos",
@@ -1145,6 +1177,30 @@ COMMANDS: dict[str, dict[str, Any]] = {
     "optional": True
    },
    {
+    "name": "bus_gap_us",
+    "type": "int",
+    "min": 0,
+    "max": 65535,
+    "key": 31,
+    "optional": True
+   },
+   {
+    "name": "follow_err",
+    "type": "deg",
+    "min": "0",
+    "max": "180",
+    "key": 32,
+    "optional": True
+   },
+   {
+    "name": "follow_ms",
+    "type": "int",
+    "min": 0,
+    "max": 65535,
+    "key": 33,
+    "optional": True
+   },
+   {
     "name": "servo_id",
     "type": "int",
     "min": 0,
@@ -1259,7 +1315,10 @@ EVENTS: dict[str, dict[str, Any]] = {
      "servo_stalled",
      "servo_out_of_range",
      "bus",
-     "config"
+     "config",
+     "servo_not_following",
+     "servo_status",
+     "servo_mode"
     ],
     "can": "u8"
    },
@@ -1267,6 +1326,11 @@ EVENTS: dict[str, dict[str, Any]] = {
     "name": "servo",
     "type": "int",
     "can": "u8"
+   },
+   {
+    "name": "error",
+    "type": "deg",
+    "can": "i24"
    }
   ]
  },
@@ -1277,6 +1341,16 @@ EVENTS: dict[str, dict[str, Any]] = {
     "name": "servo",
     "type": "int",
     "can": "u8"
+   },
+   {
+    "name": "mode",
+    "type": "int",
+    "can": "u8"
+   },
+   {
+    "name": "version",
+    "type": "str",
+    "can": "none"
    }
   ]
  },
@@ -1356,7 +1430,10 @@ EVENTS: dict[str, dict[str, Any]] = {
      "servo_stalled",
      "servo_out_of_range",
      "bus",
-     "config"
+     "config",
+     "servo_not_following",
+     "servo_status",
+     "servo_mode"
     ],
     "can": "u8"
    },
@@ -1457,13 +1534,21 @@ EVENTS: dict[str, dict[str, Any]] = {
        "no_reply",
        "garbled",
        "stalled",
-       "out_of_range"
+       "out_of_range",
+       "not_following",
+       "status",
+       "mode"
       ],
       "can": "u8"
      },
      {
       "name": "online",
       "type": "bool",
+      "can": "u8"
+     },
+     {
+      "name": "err",
+      "type": "int",
       "can": "u8"
      }
     ]
@@ -1692,6 +1777,27 @@ CONFIG_FIELDS: list[dict[str, Any]] = [
   "min": 0,
   "max": 60000,
   "key": 30
+ },
+ {
+  "name": "bus_gap_us",
+  "type": "int",
+  "min": 0,
+  "max": 65535,
+  "key": 31
+ },
+ {
+  "name": "follow_err",
+  "type": "deg",
+  "min": "0",
+  "max": "180",
+  "key": 32
+ },
+ {
+  "name": "follow_ms",
+  "type": "int",
+  "min": 0,
+  "max": 65535,
+  "key": 33
  },
  {
   "name": "servo_id",

@@ -270,8 +270,12 @@ size_t can_encode_event(uint8_t node, const Event& e, CanFrame* out, size_t max)
     case EventKind::fault:
         o.put_int("reason", static_cast<uint8_t>(e.fault));
         o.put_int("servo", e.servo_id);
+        o.put_deg("error", e.error);
         break;
-    case EventKind::scan_result: o.put_int("servo", e.servo_id); break;
+    case EventKind::scan_result:
+        o.put_int("servo", e.servo_id);
+        o.put_int("mode", e.mode);
+        break;
     case EventKind::scan_done: o.put_int("count", e.value); break;
     case EventKind::telemetry:
         if (e.status == nullptr) return 0;

@@ -7,9 +7,9 @@
 namespace miura {
 
 static_assert(PROTO_ENUM_STATUS_STATE_COUNT == static_cast<int>(State::disabled) + 1, "State names");
-static_assert(PROTO_ENUM_STATUS_FAULT_COUNT == static_cast<int>(FaultReason::config) + 1, "FaultReason names");
+static_assert(PROTO_ENUM_STATUS_FAULT_COUNT == static_cast<int>(FaultReason::servo_mode) + 1, "FaultReason names");
 static_assert(PROTO_ENUM_STATUS_PHASE_COUNT == static_cast<int>(GraspPhase::open) + 1, "GraspPhase names");
-static_assert(PROTO_ENUM_STATUS_SERVOS_FAULT_COUNT == static_cast<int>(ServoFault::out_of_range) + 1, "ServoFault names");
+static_assert(PROTO_ENUM_STATUS_SERVOS_FAULT_COUNT == static_cast<int>(ServoFault::mode) + 1, "ServoFault names");
 static_assert(PROTO_ENUM_HELLO_KIND_COUNT == static_cast<int>(RigKind::gripper) + 1, "RigKind names");
 
 bool proto_seg_ok(ProtoCtx& ctx, int32_t seg, ProtoOut& out) {
@@ -121,6 +121,7 @@ void proto_put_status(ProtoOut& out, const Status& s) {
         out.put_int("load", v.load);
         out.put_enum("fault", proto_enum_status_servos_fault, PROTO_ENUM_STATUS_SERVOS_FAULT_COUNT, v.fault);
         out.put_bool("online", v.online);
+        out.put_int("err", v.err);
         out.item_end();
     }
     out.list_end();

@@ -18,10 +18,13 @@ size_t ProtoEventWriter::format(const Event& e, char* buf, size_t cap) const {
         out.begin_event(evt_name(ProtoEvt::fault));
         out.put_enum("reason", proto_enum_evt_fault_reason, PROTO_ENUM_EVT_FAULT_REASON_COUNT, static_cast<uint8_t>(e.fault));
         out.put_int("servo", e.servo_id);
+        out.put_deg("error", e.error);
         break;
     case EventKind::scan_result:
         out.begin_event(evt_name(ProtoEvt::scan_result));
         out.put_int("servo", e.servo_id);
+        out.put_int("mode", e.mode);
+        out.put_str("version", e.text != nullptr ? e.text : "");
         break;
     case EventKind::scan_done:
         out.begin_event(evt_name(ProtoEvt::scan_done));

@@ -28,6 +28,7 @@ static const char proto_str_beta_rest[] MIURA_ROM = "beta_rest";
 static const char proto_str_bus[] MIURA_ROM = "bus";
 static const char proto_str_bus_baud[] MIURA_ROM = "bus_baud";
 static const char proto_str_bus_echo[] MIURA_ROM = "bus_echo";
+static const char proto_str_bus_gap_us[] MIURA_ROM = "bus_gap_us";
 static const char proto_str_busy[] MIURA_ROM = "busy";
 static const char proto_str_calibrate[] MIURA_ROM = "calibrate";
 static const char proto_str_calibrated[] MIURA_ROM = "calibrated";
@@ -49,9 +50,13 @@ static const char proto_str_disabled[] MIURA_ROM = "disabled";
 static const char proto_str_done[] MIURA_ROM = "done";
 static const char proto_str_enable[] MIURA_ROM = "enable";
 static const char proto_str_enabled[] MIURA_ROM = "enabled";
+static const char proto_str_err[] MIURA_ROM = "err";
+static const char proto_str_error[] MIURA_ROM = "error";
 static const char proto_str_fault[] MIURA_ROM = "fault";
 static const char proto_str_fingers[] MIURA_ROM = "fingers";
 static const char proto_str_fk[] MIURA_ROM = "fk";
+static const char proto_str_follow_err[] MIURA_ROM = "follow_err";
+static const char proto_str_follow_ms[] MIURA_ROM = "follow_ms";
 static const char proto_str_fw[] MIURA_ROM = "fw";
 static const char proto_str_garbled[] MIURA_ROM = "garbled";
 static const char proto_str_grasp[] MIURA_ROM = "grasp";
@@ -72,12 +77,14 @@ static const char proto_str_loop_hz[] MIURA_ROM = "loop_hz";
 static const char proto_str_m[] MIURA_ROM = "m";
 static const char proto_str_max_line[] MIURA_ROM = "max_line";
 static const char proto_str_minor[] MIURA_ROM = "minor";
+static const char proto_str_mode[] MIURA_ROM = "mode";
 static const char proto_str_move[] MIURA_ROM = "move";
 static const char proto_str_moving[] MIURA_ROM = "moving";
 static const char proto_str_ms[] MIURA_ROM = "ms";
 static const char proto_str_n[] MIURA_ROM = "n";
 static const char proto_str_no_reply[] MIURA_ROM = "no_reply";
 static const char proto_str_none[] MIURA_ROM = "none";
+static const char proto_str_not_following[] MIURA_ROM = "not_following";
 static const char proto_str_nseg[] MIURA_ROM = "nseg";
 static const char proto_str_nservo[] MIURA_ROM = "nservo";
 static const char proto_str_ok[] MIURA_ROM = "ok";
@@ -117,9 +124,12 @@ static const char proto_str_segs[] MIURA_ROM = "segs";
 static const char proto_str_servo[] MIURA_ROM = "servo";
 static const char proto_str_servo_garbled[] MIURA_ROM = "servo_garbled";
 static const char proto_str_servo_id[] MIURA_ROM = "servo_id";
+static const char proto_str_servo_mode[] MIURA_ROM = "servo_mode";
 static const char proto_str_servo_no_reply[] MIURA_ROM = "servo_no_reply";
+static const char proto_str_servo_not_following[] MIURA_ROM = "servo_not_following";
 static const char proto_str_servo_out_of_range[] MIURA_ROM = "servo_out_of_range";
 static const char proto_str_servo_stalled[] MIURA_ROM = "servo_stalled";
+static const char proto_str_servo_status[] MIURA_ROM = "servo_status";
 static const char proto_str_servos[] MIURA_ROM = "servos";
 static const char proto_str_side[] MIURA_ROM = "side";
 static const char proto_str_sign[] MIURA_ROM = "sign";
@@ -142,6 +152,7 @@ static const char proto_str_unknown_cmd[] MIURA_ROM = "unknown_cmd";
 static const char proto_str_unreachable[] MIURA_ROM = "unreachable";
 static const char proto_str_uptime_ms[] MIURA_ROM = "uptime_ms";
 static const char proto_str_vel_max[] MIURA_ROM = "vel_max";
+static const char proto_str_version[] MIURA_ROM = "version";
 static const char proto_str_watchdog[] MIURA_ROM = "watchdog";
 static const char proto_str_watchdog_ms[] MIURA_ROM = "watchdog_ms";
 static const char proto_str_x[] MIURA_ROM = "x";
@@ -230,6 +241,9 @@ static const ProtoArgSpec proto_args_config_set[] MIURA_ROM = {
     {{proto_str_grasp_ms}, ProtoType::int_, true, 2, false, 1, {0LL, 0}, {65535LL, 0}, 0, 65535, nullptr, 0},
     {{proto_str_watchdog_ms}, ProtoType::int_, true, 2, false, 1, {0LL, 0}, {60000LL, 0}, 0, 60000, nullptr, 0},
     {{proto_str_telemetry_ms}, ProtoType::int_, true, 2, false, 1, {0LL, 0}, {60000LL, 0}, 0, 60000, nullptr, 0},
+    {{proto_str_bus_gap_us}, ProtoType::int_, true, 2, false, 1, {0LL, 0}, {65535LL, 0}, 0, 65535, nullptr, 0},
+    {{proto_str_follow_err}, ProtoType::deg, true, 3, true, 1, {0, 0}, {18LL, 1}, 0, 843314857, nullptr, 0},
+    {{proto_str_follow_ms}, ProtoType::int_, true, 2, false, 1, {0LL, 0}, {65535LL, 0}, 0, 65535, nullptr, 0},
     {{proto_str_servo_id}, ProtoType::int_, true, 2, false, 1, {0LL, 0}, {254LL, 0}, 0, 254, nullptr, 0},
     {{proto_str_seg}, ProtoType::int_, true, 2, false, 1, {0LL, 0}, {2LL, 0}, 0, 2, nullptr, 0},
     {{proto_str_side}, ProtoType::int_, true, 2, false, 1, {0LL, 0}, {2LL, 0}, 0, 2, nullptr, 0},
@@ -278,6 +292,7 @@ static const ProtoFieldSpec proto_reply_status_servos[] MIURA_ROM = {
     {{proto_str_load}, ProtoType::int_, 2, true, nullptr, 0},
     {{proto_str_fault}, ProtoType::enum_, 1, false, nullptr, 0},
     {{proto_str_online}, ProtoType::bool_, 1, false, nullptr, 0},
+    {{proto_str_err}, ProtoType::int_, 1, false, nullptr, 0},
 };
 static const ProtoFieldSpec proto_reply_status[] MIURA_ROM = {
     {{proto_str_state}, ProtoType::enum_, 1, false, nullptr, 0},
@@ -288,7 +303,7 @@ static const ProtoFieldSpec proto_reply_status[] MIURA_ROM = {
     {{proto_str_uptime_ms}, ProtoType::int_, 4, false, nullptr, 0},
     {{proto_str_overruns}, ProtoType::int_, 4, false, nullptr, 0},
     {{proto_str_segs}, ProtoType::list_, 1, false, proto_reply_status_segs, 6},
-    {{proto_str_servos}, ProtoType::list_, 1, false, proto_reply_status_servos, 5},
+    {{proto_str_servos}, ProtoType::list_, 1, false, proto_reply_status_servos, 6},
 };
 static const ProtoFieldSpec proto_reply_heartbeat[] MIURA_ROM = {
     {{proto_str_uptime_ms}, ProtoType::int_, 4, false, nullptr, 0},
@@ -339,6 +354,9 @@ static const ProtoFieldSpec proto_reply_config_get[] MIURA_ROM = {
     {{proto_str_grasp_ms}, ProtoType::int_, 2, false, nullptr, 0},
     {{proto_str_watchdog_ms}, ProtoType::int_, 2, false, nullptr, 0},
     {{proto_str_telemetry_ms}, ProtoType::int_, 2, false, nullptr, 0},
+    {{proto_str_bus_gap_us}, ProtoType::int_, 2, false, nullptr, 0},
+    {{proto_str_follow_err}, ProtoType::deg, 3, true, nullptr, 0},
+    {{proto_str_follow_ms}, ProtoType::int_, 2, false, nullptr, 0},
     {{proto_str_servos}, ProtoType::list_, 1, false, proto_reply_config_get_servos, 7},
 };
 static const ProtoFieldSpec proto_evtf_grasp[] MIURA_ROM = {
@@ -347,9 +365,12 @@ static const ProtoFieldSpec proto_evtf_grasp[] MIURA_ROM = {
 static const ProtoFieldSpec proto_evtf_fault[] MIURA_ROM = {
     {{proto_str_reason}, ProtoType::enum_, 1, false, nullptr, 0},
     {{proto_str_servo}, ProtoType::int_, 1, false, nullptr, 0},
+    {{proto_str_error}, ProtoType::deg, 3, true, nullptr, 0},
 };
 static const ProtoFieldSpec proto_evtf_scan_result[] MIURA_ROM = {
     {{proto_str_servo}, ProtoType::int_, 1, false, nullptr, 0},
+    {{proto_str_mode}, ProtoType::int_, 1, false, nullptr, 0},
+    {{proto_str_version}, ProtoType::str_, 0, false, nullptr, 0},
 };
 static const ProtoFieldSpec proto_evtf_scan_done[] MIURA_ROM = {
     {{proto_str_count}, ProtoType::int_, 1, false, nullptr, 0},
@@ -379,6 +400,7 @@ static const ProtoFieldSpec proto_evtf_status_servos[] MIURA_ROM = {
     {{proto_str_load}, ProtoType::int_, 2, true, nullptr, 0},
     {{proto_str_fault}, ProtoType::enum_, 1, false, nullptr, 0},
     {{proto_str_online}, ProtoType::bool_, 1, false, nullptr, 0},
+    {{proto_str_err}, ProtoType::int_, 1, false, nullptr, 0},
 };
 static const ProtoFieldSpec proto_evtf_status[] MIURA_ROM = {
     {{proto_str_state}, ProtoType::enum_, 1, false, nullptr, 0},
@@ -389,7 +411,7 @@ static const ProtoFieldSpec proto_evtf_status[] MIURA_ROM = {
     {{proto_str_uptime_ms}, ProtoType::int_, 4, false, nullptr, 0},
     {{proto_str_overruns}, ProtoType::int_, 4, false, nullptr, 0},
     {{proto_str_segs}, ProtoType::list_, 1, false, proto_evtf_status_segs, 6},
-    {{proto_str_servos}, ProtoType::list_, 1, false, proto_evtf_status_servos, 5},
+    {{proto_str_servos}, ProtoType::list_, 1, false, proto_evtf_status_servos, 6},
 };
 
 const ProtoCmdSpec proto_cmd_specs[PROTO_CMD_COUNT] MIURA_ROM = {
@@ -410,16 +432,16 @@ const ProtoCmdSpec proto_cmd_specs[PROTO_CMD_COUNT] MIURA_ROM = {
     {{proto_str_telemetry}, 0x0F, 1, proto_args_telemetry, 1, proto_reply_telemetry, false},
     {{proto_str_calibrate}, 0x10, 1, proto_args_calibrate, 0, nullptr, false},
     {{proto_str_scan}, 0x11, 0, nullptr, 0, nullptr, false},
-    {{proto_str_config_get}, 0x12, 0, nullptr, 31, proto_reply_config_get, true},
-    {{proto_str_config_set}, 0x13, 38, proto_args_config_set, 0, nullptr, true},
+    {{proto_str_config_get}, 0x12, 0, nullptr, 34, proto_reply_config_get, true},
+    {{proto_str_config_set}, 0x13, 41, proto_args_config_set, 0, nullptr, true},
     {{proto_str_config_save}, 0x14, 0, nullptr, 0, nullptr, false},
     {{proto_str_config_load}, 0x15, 0, nullptr, 0, nullptr, false},
 };
 
 const ProtoEvtSpec proto_evt_specs[PROTO_EVT_COUNT] MIURA_ROM = {
     {{proto_str_grasp}, 0x70, 1, proto_evtf_grasp},
-    {{proto_str_fault}, 0x71, 2, proto_evtf_fault},
-    {{proto_str_scan_result}, 0x72, 1, proto_evtf_scan_result},
+    {{proto_str_fault}, 0x71, 3, proto_evtf_fault},
+    {{proto_str_scan_result}, 0x72, 3, proto_evtf_scan_result},
     {{proto_str_scan_done}, 0x73, 1, proto_evtf_scan_done},
     {{proto_str_contact}, 0x74, 2, proto_evtf_contact},
     {{proto_str_done}, 0x75, 1, proto_evtf_done},
@@ -445,14 +467,14 @@ const RomStr proto_limit_names[PROTO_LIMIT_COUNT] MIURA_ROM = {{proto_str_origin
 const RomStr proto_enum_hello_kind[2] MIURA_ROM = {{proto_str_continuum}, {proto_str_gripper}};
 const RomStr proto_enum_grasp_action[3] MIURA_ROM = {{proto_str_close}, {proto_str_open}, {proto_str_release}};
 const RomStr proto_enum_status_state[5] MIURA_ROM = {{proto_str_idle}, {proto_str_moving}, {proto_str_grasping}, {proto_str_fault}, {proto_str_disabled}};
-const RomStr proto_enum_status_fault[8] MIURA_ROM = {{proto_str_none}, {proto_str_watchdog}, {proto_str_servo_no_reply}, {proto_str_servo_garbled}, {proto_str_servo_stalled}, {proto_str_servo_out_of_range}, {proto_str_bus}, {proto_str_config}};
+const RomStr proto_enum_status_fault[11] MIURA_ROM = {{proto_str_none}, {proto_str_watchdog}, {proto_str_servo_no_reply}, {proto_str_servo_garbled}, {proto_str_servo_stalled}, {proto_str_servo_out_of_range}, {proto_str_bus}, {proto_str_config}, {proto_str_servo_not_following}, {proto_str_servo_status}, {proto_str_servo_mode}};
 const RomStr proto_enum_status_phase[7] MIURA_ROM = {{proto_str_none}, {proto_str_pregrasp}, {proto_str_acquire}, {proto_str_secure}, {proto_str_hold}, {proto_str_release}, {proto_str_open}};
-const RomStr proto_enum_status_servos_fault[5] MIURA_ROM = {{proto_str_none}, {proto_str_no_reply}, {proto_str_garbled}, {proto_str_stalled}, {proto_str_out_of_range}};
+const RomStr proto_enum_status_servos_fault[8] MIURA_ROM = {{proto_str_none}, {proto_str_no_reply}, {proto_str_garbled}, {proto_str_stalled}, {proto_str_out_of_range}, {proto_str_not_following}, {proto_str_status}, {proto_str_mode}};
 const RomStr proto_enum_config_set_kind[2] MIURA_ROM = {{proto_str_continuum}, {proto_str_gripper}};
 const RomStr proto_enum_config_set_routing[2] MIURA_ROM = {{proto_str_antagonistic}, {proto_str_single}};
 const RomStr proto_enum_config_set_bus[3] MIURA_ROM = {{proto_str_zp}, {proto_str_sts}, {proto_str_scs}};
 const RomStr proto_enum_evt_grasp_phase[7] MIURA_ROM = {{proto_str_none}, {proto_str_pregrasp}, {proto_str_acquire}, {proto_str_secure}, {proto_str_hold}, {proto_str_release}, {proto_str_open}};
-const RomStr proto_enum_evt_fault_reason[8] MIURA_ROM = {{proto_str_none}, {proto_str_watchdog}, {proto_str_servo_no_reply}, {proto_str_servo_garbled}, {proto_str_servo_stalled}, {proto_str_servo_out_of_range}, {proto_str_bus}, {proto_str_config}};
+const RomStr proto_enum_evt_fault_reason[11] MIURA_ROM = {{proto_str_none}, {proto_str_watchdog}, {proto_str_servo_no_reply}, {proto_str_servo_garbled}, {proto_str_servo_stalled}, {proto_str_servo_out_of_range}, {proto_str_bus}, {proto_str_config}, {proto_str_servo_not_following}, {proto_str_servo_status}, {proto_str_servo_mode}};
 const RomStr proto_evt_names[PROTO_EVT_COUNT] MIURA_ROM = {{proto_str_grasp}, {proto_str_fault}, {proto_str_scan_result}, {proto_str_scan_done}, {proto_str_contact}, {proto_str_done}, {proto_str_calibrated}, {proto_str_status}};
 const uint8_t proto_evt_can[PROTO_EVT_COUNT] MIURA_ROM = {0x70, 0x71, 0x72, 0x73, 0x74, 0x75, 0x76, 0x77};
 
@@ -511,13 +533,16 @@ const ProtoConfigField proto_config_fields[PROTO_CONFIG_COUNT] MIURA_ROM = {
     {{proto_str_grasp_ms}, 28, false, 28},
     {{proto_str_watchdog_ms}, 29, false, 29},
     {{proto_str_telemetry_ms}, 30, false, 30},
-    {{proto_str_servo_id}, 64, true, 31},
-    {{proto_str_seg}, 65, true, 32},
-    {{proto_str_side}, 66, true, 33},
-    {{proto_str_sign}, 67, true, 34},
-    {{proto_str_q0}, 68, true, 35},
-    {{proto_str_q_min}, 69, true, 36},
-    {{proto_str_q_max}, 70, true, 37},
+    {{proto_str_bus_gap_us}, 31, false, 31},
+    {{proto_str_follow_err}, 32, false, 32},
+    {{proto_str_follow_ms}, 33, false, 33},
+    {{proto_str_servo_id}, 64, true, 34},
+    {{proto_str_seg}, 65, true, 35},
+    {{proto_str_side}, 66, true, 36},
+    {{proto_str_sign}, 67, true, 37},
+    {{proto_str_q0}, 68, true, 38},
+    {{proto_str_q_min}, 69, true, 39},
+    {{proto_str_q_max}, 70, true, 40},
 };
 
 int32_t proto_config_read(const Config& c, uint8_t field, uint8_t srv) {
@@ -553,13 +578,16 @@ int32_t proto_config_read(const Config& c, uint8_t field, uint8_t srv) {
     case 27: return static_cast<int32_t>(c.grasp_ms);
     case 28: return static_cast<int32_t>(c.watchdog_ms);
     case 29: return static_cast<int32_t>(c.telemetry_ms);
-    case 30: return static_cast<int32_t>(c.servo[srv].id);
-    case 31: return static_cast<int32_t>(c.servo[srv].seg);
-    case 32: return static_cast<int32_t>(c.servo[srv].side);
-    case 33: return static_cast<int32_t>(c.servo[srv].sign);
-    case 34: return static_cast<int32_t>(c.servo[srv].q0);
-    case 35: return static_cast<int32_t>(c.servo[srv].q_min);
-    case 36: return static_cast<int32_t>(c.servo[srv].q_max);
+    case 30: return static_cast<int32_t>(c.bus_gap_us);
+    case 31: return static_cast<int32_t>(c.follow_err);
+    case 32: return static_cast<int32_t>(c.follow_ms);
+    case 33: return static_cast<int32_t>(c.servo[srv].id);
+    case 34: return static_cast<int32_t>(c.servo[srv].seg);
+    case 35: return static_cast<int32_t>(c.servo[srv].side);
+    case 36: return static_cast<int32_t>(c.servo[srv].sign);
+    case 37: return static_cast<int32_t>(c.servo[srv].q0);
+    case 38: return static_cast<int32_t>(c.servo[srv].q_min);
+    case 39: return static_cast<int32_t>(c.servo[srv].q_max);
     default: return 0;
     }
 }
@@ -597,13 +625,16 @@ void proto_config_write(Config& c, uint8_t field, uint8_t srv, int32_t raw) {
     case 27: c.grasp_ms = static_cast<decltype(c.grasp_ms)>(raw); break;
     case 28: c.watchdog_ms = static_cast<decltype(c.watchdog_ms)>(raw); break;
     case 29: c.telemetry_ms = static_cast<decltype(c.telemetry_ms)>(raw); break;
-    case 30: c.servo[srv].id = static_cast<decltype(c.servo[srv].id)>(raw); break;
-    case 31: c.servo[srv].seg = static_cast<decltype(c.servo[srv].seg)>(raw); break;
-    case 32: c.servo[srv].side = static_cast<decltype(c.servo[srv].side)>(raw); break;
-    case 33: c.servo[srv].sign = static_cast<decltype(c.servo[srv].sign)>(raw); break;
-    case 34: c.servo[srv].q0 = static_cast<decltype(c.servo[srv].q0)>(raw); break;
-    case 35: c.servo[srv].q_min = static_cast<decltype(c.servo[srv].q_min)>(raw); break;
-    case 36: c.servo[srv].q_max = static_cast<decltype(c.servo[srv].q_max)>(raw); break;
+    case 30: c.bus_gap_us = static_cast<decltype(c.bus_gap_us)>(raw); break;
+    case 31: c.follow_err = static_cast<decltype(c.follow_err)>(raw); break;
+    case 32: c.follow_ms = static_cast<decltype(c.follow_ms)>(raw); break;
+    case 33: c.servo[srv].id = static_cast<decltype(c.servo[srv].id)>(raw); break;
+    case 34: c.servo[srv].seg = static_cast<decltype(c.servo[srv].seg)>(raw); break;
+    case 35: c.servo[srv].side = static_cast<decltype(c.servo[srv].side)>(raw); break;
+    case 36: c.servo[srv].sign = static_cast<decltype(c.servo[srv].sign)>(raw); break;
+    case 37: c.servo[srv].q0 = static_cast<decltype(c.servo[srv].q0)>(raw); break;
+    case 38: c.servo[srv].q_min = static_cast<decltype(c.servo[srv].q_min)>(raw); break;
+    case 39: c.servo[srv].q_max = static_cast<decltype(c.servo[srv].q_max)>(raw); break;
     default: break;
     }
 }

@@ -10,14 +10,14 @@
 #include "miura_rom.h"
 
 #define PROTO_MAJOR 1
-#define PROTO_MINOR 1
+#define PROTO_MINOR 2
 #define PROTO_MAX_LINE 256
 #define PROTO_MAX_REPLY 1280
 #define PROTO_MAX_TOKENS 130
 #define PROTO_ID_MAX 2147483647
 #define PROTO_MS_MAX 600000
 #define PROTO_LIMIT_COUNT 11
-#define PROTO_MAX_ARGS 38
+#define PROTO_MAX_ARGS 41
 #define PROTO_CMD_COUNT 21
 #define PROTO_CAN_NODE_BITS 4
 #define PROTO_CAN_REPLY_BASE 0x40
@@ -145,7 +145,7 @@ namespace grasp { enum : uint8_t { action, ms, preload, open, close, fingers, sp
 namespace watchdog { enum : uint8_t { ms }; }
 namespace telemetry { enum : uint8_t { ms }; }
 namespace calibrate { enum : uint8_t { seg }; }
-namespace config_set { enum : uint8_t { servo, n, m, a0, b0, a1, b1, beta_min, beta_max, kind, nseg, nservo, pulley_r, base_radius, routing, beta_rest, bus, bus_baud, bus_echo, reply_timeout_us, retries, loop_hz, vel_max, acc_max, contact_err, contact_load, preload, stall_ms, grasp_ms, watchdog_ms, telemetry_ms, servo_id, seg, side, sign, q0, q_min, q_max }; }
+namespace config_set { enum : uint8_t { servo, n, m, a0, b0, a1, b1, beta_min, beta_max, kind, nseg, nservo, pulley_r, base_radius, routing, beta_rest, bus, bus_baud, bus_echo, reply_timeout_us, retries, loop_hz, vel_max, acc_max, contact_err, contact_load, preload, stall_ms, grasp_ms, watchdog_ms, telemetry_ms, bus_gap_us, follow_err, follow_ms, servo_id, seg, side, sign, q0, q_min, q_max }; }
 }  // namespace proto_arg
 
 // Name tables of the enums that replies and events carry (index = C enum value).
@@ -155,12 +155,12 @@ extern const RomStr proto_enum_grasp_action[3];
 #define PROTO_ENUM_GRASP_ACTION_COUNT 3
 extern const RomStr proto_enum_status_state[5];
 #define PROTO_ENUM_STATUS_STATE_COUNT 5
-extern const RomStr proto_enum_status_fault[8];
-#define PROTO_ENUM_STATUS_FAULT_COUNT 8
+extern const RomStr proto_enum_status_fault[11];
+#define PROTO_ENUM_STATUS_FAULT_COUNT 11
 extern const RomStr proto_enum_status_phase[7];
 #define PROTO_ENUM_STATUS_PHASE_COUNT 7
-extern const RomStr proto_enum_status_servos_fault[5];
-#define PROTO_ENUM_STATUS_SERVOS_FAULT_COUNT 5
+extern const RomStr proto_enum_status_servos_fault[8];
+#define PROTO_ENUM_STATUS_SERVOS_FAULT_COUNT 8
 extern const RomStr proto_enum_config_set_kind[2];
 #define PROTO_ENUM_CONFIG_SET_KIND_COUNT 2
 extern const RomStr proto_enum_config_set_routing[2];
@@ -169,8 +169,8 @@ extern const RomStr proto_enum_config_set_bus[3];
 #define PROTO_ENUM_CONFIG_SET_BUS_COUNT 3
 extern const RomStr proto_enum_evt_grasp_phase[7];
 #define PROTO_ENUM_EVT_GRASP_PHASE_COUNT 7
-extern const RomStr proto_enum_evt_fault_reason[8];
-#define PROTO_ENUM_EVT_FAULT_REASON_COUNT 8
+extern const RomStr proto_enum_evt_fault_reason[11];
+#define PROTO_ENUM_EVT_FAULT_REASON_COUNT 11
 
 // Handlers: each is defined beside its PROTO_DECL_COMMAND in a proto_cmd_*.cpp file.
 struct ProtoCtx;
@@ -201,7 +201,7 @@ ProtoErr proto_handle_config_load(ProtoCtx&, const ProtoArgs&, ProtoOut&);
 extern const ProtoHandler proto_handlers[PROTO_CMD_COUNT];
 
 // Configuration fields (config_get / config_set): index = position in this table.
-#define PROTO_CONFIG_COUNT 37
+#define PROTO_CONFIG_COUNT 40
 struct ProtoConfigField {
     RomStr name;
     uint8_t key;      // CAN key/value field number

@@ -49,6 +49,16 @@ bool ServoBus::start_ping(uint8_t id, uint32_t now_us) {
     return start(BusOp::ping, id, proto_->encode_ping(id, tx_, kFrameMax), now_us);
 }
 
+bool ServoBus::start_version(uint8_t id, uint32_t now_us) {
+    if (busy() || proto_ == nullptr) return false;
+    return start(BusOp::version, id, proto_->encode_version(id, tx_, kFrameMax), now_us);
+}
+
+bool ServoBus::start_mode(uint8_t id, uint32_t now_us) {
+    if (busy() || proto_ == nullptr) return false;
+    return start(BusOp::mode, id, proto_->encode_mode(id, tx_, kFrameMax), now_us);
+}
+
 bool ServoBus::start(BusOp op, uint8_t id, size_t len, uint32_t now_us) {
     if (len == 0 || io_ == nullptr) return false;
     op_ = op;
@@ -56,7 +66,7 @@ bool ServoBus::start(BusOp op, uint8_t id, size_t len, uint32_t now_us) {
     tx_len_ = len;
     attempt_ = 0;
     // A scan asks 255 ids, most of them absent: one attempt each keeps it near 2 s on ZP.
-    retries_ = (op == BusOp::read) ? cfg_.retries : 0;
+    retries_ = (op == BusOp::read || op == BusOp::mode || op == BusOp::version) ? cfg_.retries : 0;
     send_attempt(now_us);
     return true;
 }
@@ -101,8 +111,7 @@ void ServoBus::scan_rx() {
         }
         const size_t n = proto_->frame_len(rx_, rx_len_);
         const size_t m = n > 0 ? n : rx_len_;
-        const ServoParse p = (op_ == BusOp::read) ? proto_->parse_read(id_, rx_, m, &reading_)
-                                                  : proto_->parse_ping(id_, rx_, m);
+        const ServoParse p = parse(rx_, m);
         if (p == ServoParse::other_id && n > 0) {
             // A late answer to an earlier query: ours may still follow, within the deadline.
             ++stale_;
@@ -120,8 +129,17 @@ void ServoBus::scan_rx() {
     }
 }
 
+ServoParse ServoBus::parse(const uint8_t* buf, size_t len) {
+    switch (op_) {
+    case BusOp::read: return proto_->parse_read(id_, buf, len, &reading_);
+    case BusOp::version: return proto_->parse_version(id_, buf, len, text_);
+    case BusOp::mode: return proto_->parse_mode(id_, buf, len, &mode_);
+    default: return proto_->parse_ping(id_, buf, len);
+    }
+}
+
 void ServoBus::pump_rx() {
-    const bool query = (op_ == BusOp::read || op_ == BusOp::ping);
+    const bool query = this->query() && phase_ != Phase::gap;
     uint8_t buf[16];
     // Once the reply is decided, the rest stays in the UART for the next flush.
     for (int guard = 0; guard < 8 && verdict_ == ServoParse::incomplete; ++guard) {
@@ -135,7 +153,7 @@ void ServoBus::pump_rx() {
                 if (buf[i] != tx_[tx_len_ - echo_left_]) echo_bad_ = true;
                 --echo_left_;
             } else if (!query) {
-                ++junk_;  // nothing answers a move or torque frame: stale
+                ++junk_;  // a move or torque frame: an acknowledgement, or stale
             } else {
                 if (rx_len_ >= kFrameMax) scan_rx();  // make room by dropping junk first
                 if (rx_len_ < kFrameMax) rx_[rx_len_++] = buf[i];
@@ -147,7 +165,7 @@ void ServoBus::pump_rx() {
 }
 
 bool ServoBus::finish(BusResult r, uint32_t now_us, ServoBusCompletion* done) {
-    const bool query = (op_ == BusOp::read || op_ == BusOp::ping);
+    const bool query = this->query();
     if (query && r != BusResult::ok && r != BusResult::tx_fail && attempt_ < retries_) {
         ++attempt_;
         send_attempt(now_us);
@@ -157,6 +175,14 @@ bool ServoBus::finish(BusResult r, uint32_t now_us, ServoBusCompletion* done) {
     done->result = r;
     done->id = id_;
     done->reading = reading_;
+    done->mode = mode_;
+    done->text = text_;
+    if (!query && r == BusResult::ok && cfg_.gap_us > 0) {
+        // Reported now; the bus stays busy until the gap is over.
+        phase_ = Phase::gap;
+        t0_us_ = now_us;
+        return true;
+    }
     phase_ = Phase::idle;
     op_ = BusOp::none;
     return true;
@@ -164,6 +190,14 @@ bool ServoBus::finish(BusResult r, uint32_t now_us, ServoBusCompletion* done) {
 
 bool ServoBus::poll(uint32_t now_us, ServoBusCompletion* done) {
     if (phase_ == Phase::idle) return false;
+    if (phase_ == Phase::gap) {
+        pump_rx();
+        if (now_us - t0_us_ >= cfg_.gap_us) {
+            phase_ = Phase::idle;
+            op_ = BusOp::none;
+        }
+        return false;
+    }
     const uint32_t tx_limit = wire_us(tx_len_) * 2 + kTxSlackUs;
     if (phase_ == Phase::tx) {
         tx_off_ += io_->write(tx_ + tx_off_, tx_len_ - tx_off_);
@@ -186,7 +220,7 @@ bool ServoBus::poll(uint32_t now_us, ServoBusCompletion* done) {
             return false;
         }
         io_->set_direction(false);
-        if (op_ == BusOp::move || op_ == BusOp::torque) return finish(BusResult::ok, now_us, done);
+        if (!query()) return finish(BusResult::ok, now_us, done);
         phase_ = Phase::rx;
         t0_us_ = now_us;
     }

@@ -5,6 +5,11 @@
 // before a query are flushed, and inside the reply window the engine resynchronises on frame
 // starts and drops whole replies from other servos (stale, counted, not a garble), listening
 // on until the same deadline. Only a frame from the servo asked can make a read fail as garbled.
+// A frame that asks no reply (move, torque) is followed by a configured quiet gap in which
+// nothing is sent: a ZP servo misses a query that comes right after a move (a published bench
+// log: a read straight after a position command timed out, ~20 ms later it was answered), and
+// an acknowledging ZP firmware answers torque commands with #OK! in that gap. Bytes arriving
+// in it are dropped and counted as junk.
 // poll() only ever does what is possible right now, so the servo loop and the command link
 // never wait for the bus.
 #pragma once
@@ -17,7 +22,7 @@
 
 namespace miura {
 
-enum class BusOp : uint8_t { none, move, torque, read, ping };
+enum class BusOp : uint8_t { none, move, torque, read, ping, version, mode };
 enum class BusResult : uint8_t { ok, no_reply, garbled, tx_fail };
 
 struct ServoBusConfig {
@@ -25,6 +30,7 @@ struct ServoBusConfig {
     bool echo;                  // the wiring returns every TX byte to RX
     uint32_t reply_timeout_us;  // from the end of TX to the whole reply
     uint8_t retries;            // extra attempts of a read before it fails (pings: none)
+    uint32_t gap_us;            // quiet after a frame without reply (move, torque)
 };
 
 struct ServoBusCompletion {
@@ -32,6 +38,8 @@ struct ServoBusCompletion {
     BusResult result;
     uint8_t id;             // read/ping: the servo asked
     ServoReading reading;   // read ok: what it answered
+    uint8_t mode;           // mode ok: the servo's operating mode
+    const char* text;       // version ok: the version text, valid until the next start_*
 };
 
 class ServoBus {
@@ -46,8 +54,12 @@ public:
     bool start_torque(const uint8_t* ids, size_t n, bool on, uint32_t now_us);
     bool start_read(uint8_t id, uint32_t now_us);
     bool start_ping(uint8_t id, uint32_t now_us);
+    bool start_version(uint8_t id, uint32_t now_us);
+    bool start_mode(uint8_t id, uint32_t now_us);
 
     bool busy() const { return phase_ != Phase::idle; }
+    uint32_t gap_us() const { return cfg_.gap_us; }
+    const ServoProtocol* protocol() const { return proto_; }
 
     // Advances the transaction; true when one finished during this call, with *done filled.
     bool poll(uint32_t now_us, ServoBusCompletion* done);
@@ -64,11 +76,13 @@ public:
     uint32_t junk_bytes() const { return junk_; }
 
 private:
-    enum class Phase : uint8_t { idle, tx, tx_drain, rx };
+    enum class Phase : uint8_t { idle, tx, tx_drain, rx, gap };
 
     bool start(BusOp op, uint8_t id, size_t len, uint32_t now_us);
     void send_attempt(uint32_t now_us);
     bool finish(BusResult r, uint32_t now_us, ServoBusCompletion* done);
+    bool query() const { return op_ != BusOp::move && op_ != BusOp::torque; }
+    ServoParse parse(const uint8_t* buf, size_t len);
     void pump_rx();
     void scan_rx();
     void drop_rx(size_t n);
@@ -93,6 +107,8 @@ private:
     uint32_t junk_ = 0;
     uint32_t t0_us_ = 0;       // start of the current phase
     ServoReading reading_{};
+    uint8_t mode_ = 0;
+    char text_[kServoVersionMax] = {};
 };
 
 }  // namespace miura

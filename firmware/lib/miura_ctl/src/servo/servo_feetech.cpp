@@ -8,7 +8,10 @@ constexpr uint8_t kInstPing = 0x01;
 constexpr uint8_t kInstRead = 0x02;
 constexpr uint8_t kInstSyncWrite = 0x83;
 constexpr uint8_t kBroadcast = 0xFE;
+constexpr uint8_t kRegVersion = 0;   // firmware major 0, minor 1
+constexpr uint8_t kRegMode = 33;
 constexpr uint8_t kRegTorque = 40;
+constexpr uint8_t kRegAcc = 41;      // STS only; then goal position 42, time 44, speed 46
 constexpr uint8_t kRegGoal = 42;
 constexpr uint8_t kRegPresent = 56;   // position 56, speed 58, load 60
 constexpr uint8_t kPresentLen = 6;
@@ -50,11 +53,13 @@ ServoParse check_reply(uint8_t id, const uint8_t* buf, size_t len, size_t nparam
 }  // namespace
 
 FeetechFormat feetech_format_sts() {
-    return FeetechFormat{false, true, 4096, 2 * QANG_PI, 2048, 4095};
+    // 3400 steps/s is above an STS3215's top speed (about 3000 steps/s unloaded at 12 V).
+    return FeetechFormat{false, true, 4096, 2 * QANG_PI, 2048, 4095, true, 3400};
 }
 
 FeetechFormat feetech_format_scs() {
-    return FeetechFormat{true, false, 1024, 5 * (QANG_PI / 3), 512, 1023};
+    // 1500: the vendor's own examples call it the SCS maximum speed.
+    return FeetechFormat{true, false, 1024, 5 * (QANG_PI / 3), 512, 1023, false, 1500};
 }
 
 int32_t FeetechProtocol::step_from_q(qang_t q) const {
@@ -82,72 +87,89 @@ int32_t FeetechProtocol::decode_word(const uint8_t* p, int sign_bit) const {
     return w;
 }
 
+void FeetechProtocol::put_word(uint8_t* p, uint16_t w) const {
+    const uint8_t hi = static_cast<uint8_t>(w >> 8), lo = static_cast<uint8_t>(w);
+    p[0] = f_.big_endian ? hi : lo;
+    p[1] = f_.big_endian ? lo : hi;
+}
+
 size_t FeetechProtocol::sync_write(uint8_t addr, uint8_t dlen, const uint8_t* ids,
-                                   const uint16_t* words, size_t n, uint8_t* buf,
+                                   const uint8_t* data, size_t n, uint8_t* buf,
                                    size_t cap) const {
-    if (n == 0 || n > kMaxServos || (dlen != 1 && dlen != 2)) return 0;
-    const size_t len = 8 + n * (1 + dlen);  // FF FF FE LEN 83 ADDR DLEN [ID D..]* CHK
-    if (len > cap) return 0;
+    if (n == 0 || n > kMaxServos || dlen == 0) return 0;
+    const size_t len = 8 + n * (1u + dlen);  // FF FF FE LEN 83 ADDR DLEN [ID D..]* CHK
+    if (len > cap || len - 4 > 0xFF) return 0;
     size_t k = 0;
     buf[k++] = 0xFF;
     buf[k++] = 0xFF;
     buf[k++] = kBroadcast;
-    buf[k++] = static_cast<uint8_t>((dlen + 1) * n + 4);
+    buf[k++] = static_cast<uint8_t>((dlen + 1u) * n + 4);
     buf[k++] = kInstSyncWrite;
     buf[k++] = addr;
     buf[k++] = dlen;
     for (size_t i = 0; i < n; ++i) {
         if (ids[i] > max_id()) return 0;
         buf[k++] = ids[i];
-        if (dlen == 1) {
-            buf[k++] = static_cast<uint8_t>(words[i]);
-        } else if (f_.big_endian) {
-            buf[k++] = static_cast<uint8_t>(words[i] >> 8);
-            buf[k++] = static_cast<uint8_t>(words[i]);
-        } else {
-            buf[k++] = static_cast<uint8_t>(words[i]);
-            buf[k++] = static_cast<uint8_t>(words[i] >> 8);
-        }
+        for (size_t j = 0; j < dlen; ++j) buf[k++] = data[i * dlen + j];
     }
     return finish(buf, k + 1);
 }
 
 size_t FeetechProtocol::encode_move(const ServoTarget* t, size_t n, uint16_t time_ms,
                                     uint8_t* buf, size_t cap) const {
-    // Goal position only: the trajectory is ours, the servo should follow each setpoint at
-    // its own full speed, so goal time and speed keep their power-on value 0 (= maximum).
+    // The trajectory is ours: each setpoint is followed at the servo's top speed, so the goal
+    // time is 0 and the interval between setpoints (time_ms) is not the servo's business.
     (void)time_ms;
     if (n == 0 || n > kMaxServos) return 0;
+    constexpr uint8_t kMoveLen = 7;  // [acc] pos time speed
+    const uint8_t dlen = f_.has_acc ? kMoveLen : kMoveLen - 1;
     uint8_t ids[kMaxServos];
-    uint16_t words[kMaxServos];
+    uint8_t data[kMaxServos * kMoveLen];
     const int32_t lo = f_.pos_sign_bit ? -32767 : 0;
     for (size_t i = 0; i < n; ++i) {
         const int32_t s = step_from_q(t[i].q);
         if (s < lo || s > f_.step_max) return 0;
         ids[i] = t[i].id;
-        words[i] = encode_word(s, f_.pos_sign_bit ? 15 : 0);
+        uint8_t* d = data + i * dlen;
+        if (f_.has_acc) *d++ = 0;
+        put_word(d, encode_word(s, f_.pos_sign_bit ? 15 : 0));
+        put_word(d + 2, 0);
+        put_word(d + 4, f_.speed_full);
     }
-    return sync_write(kRegGoal, 2, ids, words, n, buf, cap);
+    return sync_write(f_.has_acc ? kRegAcc : kRegGoal, dlen, ids, data, n, buf, cap);
 }
 
 size_t FeetechProtocol::encode_torque(const uint8_t* ids, size_t n, bool on, uint8_t* buf,
                                       size_t cap) const {
     if (n == 0 || n > kMaxServos) return 0;
-    uint16_t words[kMaxServos];
-    for (size_t i = 0; i < n; ++i) words[i] = on ? 1 : 0;
-    return sync_write(kRegTorque, 1, ids, words, n, buf, cap);
+    uint8_t data[kMaxServos];
+    for (size_t i = 0; i < n; ++i) data[i] = on ? 1 : 0;
+    return sync_write(kRegTorque, 1, ids, data, n, buf, cap);
 }
 
-size_t FeetechProtocol::encode_read(uint8_t id, uint8_t* buf, size_t cap) const {
+size_t FeetechProtocol::read_regs(uint8_t id, uint8_t addr, uint8_t count, uint8_t* buf,
+                                  size_t cap) const {
     if (id > max_id() || cap < 8) return 0;
     buf[0] = 0xFF;
     buf[1] = 0xFF;
     buf[2] = id;
     buf[3] = 4;
     buf[4] = kInstRead;
-    buf[5] = kRegPresent;
-    buf[6] = kPresentLen;
+    buf[5] = addr;
+    buf[6] = count;
     return finish(buf, 8);
+}
+
+size_t FeetechProtocol::encode_read(uint8_t id, uint8_t* buf, size_t cap) const {
+    return read_regs(id, kRegPresent, kPresentLen, buf, cap);
+}
+
+size_t FeetechProtocol::encode_version(uint8_t id, uint8_t* buf, size_t cap) const {
+    return read_regs(id, kRegVersion, 2, buf, cap);
+}
+
+size_t FeetechProtocol::encode_mode(uint8_t id, uint8_t* buf, size_t cap) const {
+    return read_regs(id, kRegMode, 1, buf, cap);
 }
 
 size_t FeetechProtocol::encode_ping(uint8_t id, uint8_t* buf, size_t cap) const {
@@ -192,6 +214,31 @@ ServoParse FeetechProtocol::parse_read(uint8_t id, const uint8_t* buf, size_t le
 
 ServoParse FeetechProtocol::parse_ping(uint8_t id, const uint8_t* buf, size_t len) const {
     return check_reply(id, buf, len, 0);
+}
+
+ServoParse FeetechProtocol::parse_version(uint8_t id, const uint8_t* buf, size_t len,
+                                          char* text) const {
+    const ServoParse r = check_reply(id, buf, len, 2);
+    if (r != ServoParse::ok) return r;
+    // "major.minor", each 0..255: at most 8 characters.
+    size_t k = 0;
+    for (int part = 0; part < 2; ++part) {
+        const uint8_t v = buf[5 + part];
+        if (v >= 100) text[k++] = static_cast<char>('0' + v / 100);
+        if (v >= 10) text[k++] = static_cast<char>('0' + v / 10 % 10);
+        text[k++] = static_cast<char>('0' + v % 10);
+        if (part == 0) text[k++] = '.';
+    }
+    text[k] = 0;
+    return ServoParse::ok;
+}
+
+ServoParse FeetechProtocol::parse_mode(uint8_t id, const uint8_t* buf, size_t len,
+                                       uint8_t* mode) const {
+    const ServoParse r = check_reply(id, buf, len, 1);
+    if (r != ServoParse::ok) return r;
+    *mode = buf[5];
+    return ServoParse::ok;
 }
 
 }  // namespace miura

@@ -17,9 +17,14 @@ struct ServoTarget {
 
 struct ServoReading {
     qang_t q;
-    int16_t load;    // signed, 0..1000 of stall; 0 when the family has no load feedback
-    uint8_t status;  // the servo's own error byte (Feetech), 0 on ZP
+    // Signed, 0..1000. Feetech: the motor drive duty in 0.1 % of the supply voltage (the PWM
+    // the servo applies), not a fraction of stall torque. 0 when the family has no load feedback.
+    int16_t load;
+    uint8_t status;  // the servo's own error byte (Feetech, servo_status.h), 0 on ZP
 };
+
+// Longest firmware version text kept from a servo (ZP banners run to 34 characters), NUL included.
+constexpr size_t kServoVersionMax = 40;
 
 // other_id: a complete, well-formed reply from a servo other than the one asked (a late answer
 // to an earlier query on the shared bus). It says nothing about the servo asked, so the bus
@@ -41,6 +46,9 @@ public:
     virtual size_t encode_read(uint8_t id, uint8_t* buf, size_t cap) const = 0;
     // Presence query (scan).
     virtual size_t encode_ping(uint8_t id, uint8_t* buf, size_t cap) const = 0;
+    // Firmware version and operating mode queries (scan, and the mode before enable).
+    virtual size_t encode_version(uint8_t id, uint8_t* buf, size_t cap) const = 0;
+    virtual size_t encode_mode(uint8_t id, uint8_t* buf, size_t cap) const = 0;
 
     // Framing, for the bus to resynchronise on a line that carries leftovers of earlier
     // exchanges. frame_sync: offset of the first byte that can start a reply frame (len when
@@ -55,6 +63,18 @@ public:
     virtual ServoParse parse_read(uint8_t id, const uint8_t* buf, size_t len,
                                   ServoReading* out) const = 0;
     virtual ServoParse parse_ping(uint8_t id, const uint8_t* buf, size_t len) const = 0;
+    // text: NUL-terminated, at most kServoVersionMax bytes with the NUL.
+    virtual ServoParse parse_version(uint8_t id, const uint8_t* buf, size_t len,
+                                     char* text) const = 0;
+    virtual ServoParse parse_mode(uint8_t id, const uint8_t* buf, size_t len,
+                                  uint8_t* mode) const = 0;
+
+    // The operating mode the angle scaling of this driver is written for; a servo in another
+    // mode would turn the wrong way or by the wrong angle, so enable refuses it.
+    virtual uint8_t mode_expected() const = 0;
+    // Torque commands that a servo may acknowledge must go one servo per frame, with the bus'
+    // gap after each, so that an answer never collides with the next command (ZP #OK!).
+    virtual bool torque_grouped() const = 0;
 
     virtual bool has_load() const = 0;
     virtual uint8_t max_id() const = 0;

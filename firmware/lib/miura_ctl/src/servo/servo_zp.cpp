@@ -7,7 +7,9 @@ namespace {
 constexpr int32_t kPulseCentre = 1500;
 constexpr int32_t kPulseMin = 500;
 constexpr int32_t kPulseMax = 2500;
-constexpr size_t kReplyMax = 24;   // longest reply we wait for before calling it garbled
+// Longest reply we wait for before calling it garbled: the longest known version banner
+// (34 characters) with room to spare.
+constexpr size_t kReplyMax = 48;
 
 // 270 degrees in Q3.28: the span of kPulseMax - kPulseMin.
 constexpr int64_t kSpanQang = 3 * static_cast<int64_t>(QANG_PI) / 2;
@@ -54,6 +56,26 @@ int find_end(const uint8_t* buf, size_t len, bool* bad) {
     }
     if (len >= kReplyMax) *bad = true;
     return -1;
+}
+
+// "#OK!", the acknowledgement some firmwares send to torque and setting commands.
+bool is_ack(const uint8_t* buf, size_t len) {
+    return len >= 4 && buf[0] == '#' && buf[1] == 'O' && buf[2] == 'K' && buf[3] == '!';
+}
+
+// The common checks of a reply to a query of servo id: incomplete, garbled, other_id (a late
+// reply of another servo, or an acknowledgement), or ok with *end at the closing '!'.
+ServoParse check_reply(uint8_t id, const uint8_t* buf, size_t len, int* end) {
+    if (is_ack(buf, len)) return ServoParse::other_id;
+    bool bad = false;
+    *end = find_end(buf, len, &bad);
+    if (bad) return ServoParse::garbled;
+    if (*end < 0) return ServoParse::incomplete;
+    const int from = *end >= 4 ? frame_id(buf) : -1;
+    if (from < 0) return ServoParse::garbled;
+    // Printable "#iii...!" from someone else: ZP has no checksum, so the id digits are all
+    // that tell a late answer of another servo from ours.
+    return from == id ? ServoParse::ok : ServoParse::other_id;
 }
 
 }  // namespace
@@ -130,7 +152,15 @@ size_t ZpProtocol::encode_read(uint8_t id, uint8_t* buf, size_t cap) const {
 }
 
 size_t ZpProtocol::encode_ping(uint8_t id, uint8_t* buf, size_t cap) const {
+    return put_cmd(id, "PID", buf, cap);
+}
+
+size_t ZpProtocol::encode_version(uint8_t id, uint8_t* buf, size_t cap) const {
     return put_cmd(id, "PVER", buf, cap);
+}
+
+size_t ZpProtocol::encode_mode(uint8_t id, uint8_t* buf, size_t cap) const {
+    return put_cmd(id, "PMOD", buf, cap);
 }
 
 size_t ZpProtocol::frame_sync(const uint8_t* buf, size_t len) const {
@@ -155,15 +185,9 @@ size_t ZpProtocol::frame_len(const uint8_t* buf, size_t len) const {
 
 ServoParse ZpProtocol::parse_read(uint8_t id, const uint8_t* buf, size_t len,
                                   ServoReading* out) const {
-    bool bad = false;
-    const int end = find_end(buf, len, &bad);
-    if (bad) return ServoParse::garbled;
-    if (end < 0) return ServoParse::incomplete;
-    const int from = end >= 4 ? frame_id(buf) : -1;
-    if (from < 0) return ServoParse::garbled;
-    // Printable "#iii...!" from someone else: ZP has no checksum, so the id digits are all
-    // that tell a late answer of another servo from ours.
-    if (from != id) return ServoParse::other_id;
+    int end = -1;
+    const ServoParse r = check_reply(id, buf, len, &end);
+    if (r != ServoParse::ok) return r;
     // Exactly #iiiPdddd!
     if (end != 9 || buf[4] != 'P') return ServoParse::garbled;
     int32_t pulse = 0;
@@ -179,14 +203,35 @@ ServoParse ZpProtocol::parse_read(uint8_t id, const uint8_t* buf, size_t len,
 }
 
 ServoParse ZpProtocol::parse_ping(uint8_t id, const uint8_t* buf, size_t len) const {
-    bool bad = false;
-    const int end = find_end(buf, len, &bad);
-    if (bad) return ServoParse::garbled;
-    if (end < 0) return ServoParse::incomplete;
-    // The version text differs between firmware releases; the id is what counts.
-    const int from = end >= 4 ? frame_id(buf) : -1;
-    if (from < 0) return ServoParse::garbled;
-    return from == id ? ServoParse::ok : ServoParse::other_id;
+    int end = -1;
+    const ServoParse r = check_reply(id, buf, len, &end);
+    if (r != ServoParse::ok) return r;
+    return (end == 5 && buf[4] == 'P') ? ServoParse::ok : ServoParse::garbled;  // #iiiP!
+}
+
+ServoParse ZpProtocol::parse_version(uint8_t id, const uint8_t* buf, size_t len,
+                                     char* text) const {
+    int end = -1;
+    const ServoParse r = check_reply(id, buf, len, &end);
+    if (r != ServoParse::ok) return r;
+    // Whatever stands between the id and '!': its layout differs between firmwares.
+    size_t k = 0;
+    for (int i = 4; i < end && k + 1 < kServoVersionMax; ++i) text[k++] = static_cast<char>(buf[i]);
+    text[k] = 0;
+    return ServoParse::ok;
+}
+
+ServoParse ZpProtocol::parse_mode(uint8_t id, const uint8_t* buf, size_t len,
+                                  uint8_t* mode) const {
+    int end = -1;
+    const ServoParse r = check_reply(id, buf, len, &end);
+    if (r != ServoParse::ok) return r;
+    // Exactly #iiiPMODn!, n = 1..8
+    if (end != 9 || buf[4] != 'P' || buf[5] != 'M' || buf[6] != 'O' || buf[7] != 'D' ||
+        buf[8] < '1' || buf[8] > '8')
+        return ServoParse::garbled;
+    *mode = static_cast<uint8_t>(buf[8] - '0');
+    return ServoParse::ok;
 }
 
 }  // namespace miura

@@ -9,8 +9,8 @@ constexpr uint8_t kMagic1 = 'C';
 constexpr size_t kHeader = 6;
 constexpr size_t kCrc = 4;
 // Design 8*4, kind..nservo 3, servos 6*16, pulley..beta_rest 13, bus..retries 9,
-// loop..telemetry 28: see put_config.
-constexpr size_t kPayload = 32 + 3 + MIURA_MAX_SERVO * 16 + 13 + 9 + 28;
+// loop..telemetry 28, gap..follow 8: see put_config.
+constexpr size_t kPayload = 32 + 3 + MIURA_MAX_SERVO * 16 + 13 + 9 + 28 + 8;
 constexpr size_t kImage = kHeader + kPayload + kCrc;
 
 struct Writer {
@@ -83,6 +83,9 @@ void put_config(Writer& w, const Config& c) {
     w.u16(c.grasp_ms);
     w.u16(c.watchdog_ms);
     w.u16(c.telemetry_ms);
+    w.u16(c.bus_gap_us);
+    w.i32(c.follow_err);
+    w.u16(c.follow_ms);
 }
 
 void get_config(Reader& r, Config* c) {
@@ -125,6 +128,9 @@ void get_config(Reader& r, Config* c) {
     c->grasp_ms = r.u16();
     c->watchdog_ms = r.u16();
     c->telemetry_ms = r.u16();
+    c->bus_gap_us = r.u16();
+    c->follow_err = r.i32();
+    c->follow_ms = r.u16();
 }
 
 }  // namespace
