@@ -16,9 +16,12 @@ namespace fakes {
 class EventLog final : public miura::EventSink {
 public:
     std::vector<miura::Event> ev;
+    std::vector<std::string> texts;  // each event's text (scan_result version), "" for none
     void emit(const miura::Event& e) override {
         miura::Event c = e;
         c.status = nullptr;  // only valid during emit
+        texts.push_back(e.text != nullptr ? e.text : "");
+        c.text = nullptr;
         ev.push_back(c);
     }
     int count(miura::EventKind k) const {
@@ -67,6 +70,7 @@ struct Rig {
             SimServo s;
             s.q = q_rad(c.servo[i].q0);
             s.goal = s.q;
+            s.mode = bk == SimServoBus::Kind::zp ? 1 : 0;
             bus.servo[c.servo[i].id] = s;
         }
         ctl.begin(clock, bus, storage, events);

@@ -31,6 +31,14 @@ struct SimServo {
     double load = 0;         // -1..1
     int reads = 0;
     int moves = 0;
+    int mode = 1;            // ZP PMOD (1 = 270 degrees forward); Feetech register 33 (0 = servo)
+    uint8_t status = 0;      // Feetech status bits it reports
+    bool ignore_goals = false;  // accepts goals, never moves (STS goal speed 0 with phase bit 3 clear)
+    double speed_scale = 1;     // of the bus' speed: 0.5 = a servo at half speed
+    bool has_stop = false;      // stops for good once it reaches stop_q (a slipping horn)
+    double stop_q = 0;
+    uint32_t moved_us = 0;      // time of its last move command (ZP dead window)
+    int missed = 0;             // queries it missed inside the dead window
 };
 
 class SimServoBus final : public miura::HalfDuplex {
@@ -44,6 +52,10 @@ public:
     std::map<int, SimServo> servo;
     double speed = 6.0;        // rad/s each servo can turn
     uint32_t reply_delay_us;   // the servo's turn-around before its reply starts
+    // ZP: a query within this long after a move command to a servo goes unanswered (a bench
+    // log: a read right after a position command timed out, 20 ms later it was answered).
+    uint32_t dead_after_move_us = 15000;
+    bool zp_ack = false;       // ZP torque commands answered with #OK!
     int frames = 0;
     int move_frames = 0;
     int read_frames = 0;
@@ -112,6 +124,10 @@ private:
                 s.load = 0;
                 continue;
             }
+            if (s.ignore_goals || (s.has_stop && fabs(s.q - s.stop_q) < 1e-9)) {
+                s.load = 0.05;
+                continue;
+            }
             double target = s.goal;
             bool blocked = false;
             if (s.has_block) {
@@ -125,7 +141,11 @@ private:
                 }
             }
             const double d = target - s.q;
-            const double lim = speed * dt;
+            double lim = speed * s.speed_scale * dt;
+            if (s.has_stop && ((d > 0 && s.q < s.stop_q && s.q + lim >= s.stop_q) ||
+                               (d < 0 && s.q > s.stop_q && s.q - lim <= s.stop_q))) {
+                lim = fabs(s.stop_q - s.q);
+            }
             s.q += d > lim ? lim : (d < -lim ? -lim : d);
             if (blocked && fabs(s.q - target) < 1e-9) {
                 double l = s.stuck_load ? 0.9 : 0.05 + s.stiffness * fabs(s.goal - s.block_q);
@@ -160,20 +180,35 @@ private:
             it->second.goal = zp_q(std::stoi(body.substr(1, 4)));
             note_goal(it->second.goal);
             it->second.moves++;
+            it->second.moved_us = clock_->us;
             return;
         }
         if (body == "PULK" || body == "PULR") {
-            if (it != servo.end()) it->second.torque = (body == "PULR");
+            if (it == servo.end()) return;
+            it->second.torque = (body == "PULR");
+            it->second.moved_us = clock_->us;
+            if (zp_ack) {
+                const std::string ok = "#OK!";
+                send_reply(ok.begin(), ok.end());
+            }
             return;
         }
-        if (body == "PRAD" || body == "PVER") {
+        if (body == "PRAD" || body == "PVER" || body == "PID" || body == "PMOD") {
             ++read_frames;
             if (it == servo.end() || it->second.mute) return;
             SimServo& s = it->second;
+            if (clock_->us - s.moved_us < dead_after_move_us && s.moves > 0) {
+                ++s.missed;
+                return;
+            }
             s.reads++;
-            char out[32];
+            char out[48];
             if (body == "PVER") {
-                snprintf(out, sizeof out, "#%03dPV1.0!", id);
+                snprintf(out, sizeof out, "#%03d@ ZL-ZServo_AD_CBM V2.1.16STG!\r\n", id);
+            } else if (body == "PID") {
+                snprintf(out, sizeof out, "#%03dP!", id);
+            } else if (body == "PMOD") {
+                snprintf(out, sizeof out, "#%03dPMOD%d!", id, s.mode);
             } else {
                 const double q = isnan(s.force_q) ? s.q : s.force_q;
                 snprintf(out, sizeof out, "#%03dP%04d!", id, zp_pulse(q));
@@ -259,9 +294,14 @@ private:
             for (size_t k = 7; k + dlen < f.size(); k += 1 + dlen) {
                 auto it = servo.find(f[k]);
                 if (it == servo.end()) continue;
-                if (addr == 42 && dlen == 2) {
+                // STS: acceleration, position, time, speed from 41; SCS: position, time,
+                // speed from 42. Speed 0 would leave the servo to its phase register.
+                const bool sts = kind_ == Kind::sts;
+                if ((sts && addr == 41 && dlen == 7) || (!sts && addr == 42 && dlen == 6)) {
                     ++move_frames;
-                    const int st = word(&f[k + 1], kind_ == Kind::sts ? 15 : 0);
+                    const uint8_t* d = &f[k + 1 + (sts ? 1 : 0)];
+                    const int st = word(d, sts ? 15 : 0);
+                    if (word(d + 4, 15) == 0) ++bad_frames;
                     it->second.goal = (st - centre()) * span() / steps();
                     note_goal(it->second.goal);
                     it->second.moves++;
@@ -278,7 +318,11 @@ private:
         if (it == servo.end() || it->second.mute) return;
         SimServo& s = it->second;
         if (inst == 0x01) {
-            reply(id, {});
+            reply(id, {}, s.status);
+        } else if (inst == 0x02 && f[5] == 0 && f[6] == 2) {
+            reply(id, {3, 6}, s.status);
+        } else if (inst == 0x02 && f[5] == 33 && f[6] == 1) {
+            reply(id, {static_cast<uint8_t>(s.mode)}, s.status);
         } else if (inst == 0x02 && f[5] == 56 && f[6] == 6) {
             s.reads++;
             const double q = isnan(s.force_q) ? s.q : s.force_q;
@@ -286,7 +330,7 @@ private:
             put_word(p, static_cast<int>(lround(centre() + q * steps() / span())), kind_ == Kind::sts ? 15 : 0);
             put_word(p, 0, 15);
             put_word(p, static_cast<int>(lround(s.load * 1000)), 10);
-            reply(id, p);
+            reply(id, p, s.status);
         } else {
             ++bad_frames;
         }

@@ -254,18 +254,43 @@ TEST_CASE("controller: bus schedule - grouped writes, reads spread over ticks at
     r.run_ms(1000);
     int reads = 0;
     for (auto& kv : r.bus.servo) reads += kv.second.reads;
-    // ZP at 115200: a read holds the bus ~1.5 ms + reply; with moves interleaved the total
-    // is bounded by the wire: at most ~100/s, and every servo gets its share.
-    CHECK(reads >= 20);
+    // ZP at 115200: a read holds the bus ~1.5 ms + the servo's 6 ms turn-around; a move
+    // 4 ms and then the 20 ms gap, paid once per round of three reads: ~47 ms a round, so
+    // ~60 reads/s and ~20 moves/s, and every servo gets its share.
+    MESSAGE("ZP feedback reads/s with the gap: " << reads << ", moves/s: " << r.bus.servo[1].moves);
+    CHECK(reads >= 50);
     CHECK(reads <= 120);
     for (auto& kv : r.bus.servo) CHECK(kv.second.reads >= reads / 3 - 2);
+    for (auto& kv : r.bus.servo) CHECK(kv.second.missed == 0);  // never inside a dead window
     // Every servo's target went out in the same frames: each frame carries all three.
     const int per_servo = r.bus.servo[1].moves;
-    CHECK(per_servo > 20);
+    CHECK(per_servo >= 15);
     CHECK(r.bus.servo[2].moves == per_servo);
     CHECK(r.bus.servo[3].moves == per_servo);
     CHECK(r.bus.move_frames - frames0 >= 3 * per_servo - 3);  // sim counts a servo per entry
     CHECK(r.bus.bad_frames == 0);
+}
+
+TEST_CASE("controller: without the ZP gap, reads after moves fall into the servo's dead window") {
+    // The same rig with bus_gap_us = 0: the read right after a move is never answered, and
+    // the controller latches servo_no_reply within a fraction of a second of moving.
+    Rig r(RigKind::gripper, SimServoBus::Kind::zp, [](Config& c) { c.bus_gap_us = 0; });
+    REQUIRE(r.enable() == Err::ok);
+    int32_t planned = 0;
+    REQUIRE(r.ctl.bend(0, deg(50), 2000, &planned) == Err::ok);
+    r.run_ms(300);
+    CHECK(r.state() == State::fault);
+    CHECK(r.st().fault == FaultReason::servo_no_reply);
+    int missed = 0;
+    for (auto& kv : r.bus.servo) missed += kv.second.missed;
+    CHECK(missed > 0);
+    // With the default gap the same move runs through.
+    Rig g;
+    REQUIRE(g.enable() == Err::ok);
+    REQUIRE(g.ctl.bend(0, deg(50), 2000, &planned) == Err::ok);
+    g.run_ms(2500);
+    CHECK(g.state() == State::idle);
+    CHECK(g.st().fault == FaultReason::none);
 }
 
 TEST_CASE("controller: the loop runs at its configured rate and counts overruns") {
