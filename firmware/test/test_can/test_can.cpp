@@ -124,8 +124,8 @@ TEST_CASE("status is a multi-frame reply laid out by the generated table") {
     const std::vector<uint8_t> b = body(ask(rig, "0C1:"));
     // status, state, fault, phase, enabled, config_defaulted, uptime u32, overruns u32,
     // segs: count + 3 x (2 x i24 beta, 2 x i24 target, i24 x, i24 y, contact, moving),
-    // servos: count + 3 x (id, i24 pos, i16 load, fault, online)
-    REQUIRE(b.size() == 1 + 5 + 8 + 1 + 3 * 20 + 1 + 3 * 8);
+    // servos: count + 3 x (id, i24 pos, i16 load, fault, online, err)
+    REQUIRE(b.size() == 1 + 5 + 8 + 1 + 3 * 20 + 1 + 3 * 9);
     CHECK(b[0] == 0);
     CHECK(b[1] == static_cast<uint8_t>(State::disabled));
     CHECK(b[5] == 1);  // config_defaulted
@@ -147,7 +147,7 @@ TEST_CASE("config key/value: a set is validated and all or nothing") {
     CHECK(ask(rig, "131:1500050000 00") == std::vector<std::string>{"531:800415"});
     CHECK(rig.ctl.config().loop_hz == hz);
     // sign = 2 is outside [-1, 1]: refused before the controller sees it.
-    CHECK(ask(rig, "131:4300 02000000") == std::vector<std::string>{"531:8004" + std::string("22")});
+    CHECK(ask(rig, "131:4300 02000000") == std::vector<std::string>{"531:8004" + std::string("25")});
     // A servo field of a servo the rig does not have.
     CHECK(ask(rig, "121:4405") == std::vector<std::string>{"521:800400"});
 }

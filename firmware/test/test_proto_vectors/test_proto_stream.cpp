@@ -121,7 +121,9 @@ TEST_CASE("a scan replies at once and reports every servo as events") {
         for (const std::string& l : rig.events.lines) all += l;
         rig.events.lines.clear();
     }
-    CHECK(all.find("{\"evt\":\"scan_result\",\"servo\":1}") != std::string::npos);
-    CHECK(all.find("{\"evt\":\"scan_result\",\"servo\":3}") != std::string::npos);
+    // Each servo with its mode and version banner (the test bus answers as the logged ZP firmware).
+    const std::string banner = ",\"mode\":1,\"version\":\"@ ZL-ZServo_AD_CBM V2.1.16STG\"}";
+    CHECK(all.find("{\"evt\":\"scan_result\",\"servo\":1" + banner) != std::string::npos);
+    CHECK(all.find("{\"evt\":\"scan_result\",\"servo\":3" + banner) != std::string::npos);
     CHECK(all.find("{\"evt\":\"scan_done\",\"count\":3}") != std::string::npos);
 }
