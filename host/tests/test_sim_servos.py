@@ -9,7 +9,11 @@ from miura.sim.servo import Fault, SimServo
 
 
 def zp_bus(*ids: int) -> zp.ZpBus:
-    return zp.ZpBus([SimServo(sid=i) for i in ids], latency_s=0.003)
+    """Servos as the command sheet describes them, without the logged firmware's quirks."""
+    bus = zp.ZpBus([SimServo(sid=i) for i in ids], latency_s=0.003)
+    for i in ids:
+        bus.quirks[i] = zp.ZpQuirks(dead_after_move_s=0.0, crlf=False, version="PV1.10")
+    return bus
 
 
 def run(bus: zp.ZpBus | sts.StsBus, t_end: float, dt: float = 0.001) -> None:

@@ -52,6 +52,11 @@ class SimServo:
     reset_count: int = 0
     rest_angle: float = 0.0  # where the tube's elastic return pulls a limp shaft
     limp_rate_dps: float = 60.0
+    # Quirks of a servo that does not follow (the not_following fault): it accepts goals and
+    # never moves, moves at a fraction of its speed, or stops for good at an angle it reaches.
+    ignore_goals: bool = False
+    speed_scale: float = 1.0
+    stop_at_deg: float | None = None
     _last_t: float = field(default=0.0, repr=False)
 
     def clamp(self, deg: float) -> float:
@@ -59,7 +64,7 @@ class SimServo:
 
     def command_move(self, deg: float, ms: float, now: float) -> None:
         """A move to `deg` taking `ms` milliseconds (stretched if faster than the servo can go)."""
-        if self.fault is Fault.STALL:
+        if self.fault is Fault.STALL or self.ignore_goals:
             # A jammed servo still accepts the command; it just cannot follow it.
             self.goal = self.clamp(deg)
             return
@@ -68,7 +73,8 @@ class SimServo:
         self.start_angle = self.angle
         self.t0 = now
         travel = abs(self.goal - self.start_angle)
-        self.duration = max(ms / 1000.0, travel / self.max_speed_dps)
+        speed = self.max_speed_dps * self.speed_scale
+        self.duration = max(ms / 1000.0, travel / speed) if speed > 0 else float("inf")
         self.speed_dps = 0.0
         self.paused = False
 
@@ -133,6 +139,13 @@ class SimServo:
             self.t0 += dt  # a paused move resumes where it left off
             return
         want = self.wanted(now)
+        stop = self.stop_at_deg
+        if stop is not None and min(self.angle, want) <= stop <= max(self.angle, want):
+            # Reaches the angle where it gives up (a slipping horn): there for good, no load.
+            self.angle, self.goal, self.duration = stop, stop, 0.0
+            self.ignore_goals = True
+            self.stalled, self.load = False, 0.0
+            return
         got = constraint(self.angle, want) if constraint else want
         self.stalled = abs(got - want) > 0.05
         self.load = 0.0 if not self.stalled else (1.0 if want > got else -1.0)

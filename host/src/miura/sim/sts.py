@@ -7,26 +7,43 @@ sync write 0x83 (addr, len, then id + data per servo; no reply). 16-bit register
 little-endian; position, speed and load carry their sign in a sign bit (bit 15, bit 15, bit 10),
 not in two's complement. Broadcast id 0xFE never answers.
 
-4096 steps a turn, 2048 = centre = 0 degrees. Status error bits: 0x20 overload (stall).
+4096 steps a turn, 2048 = centre = 0 degrees. Status bits (the ERR byte and register 65), per
+the published memory table: input voltage 0x01, magnetic encoder 0x02, overheat 0x04,
+overcurrent 0x08, overload 0x20. A jammed servo (Fault.STALL) reports overload; a shaft held by
+an object in a grasp does not (its overload protection, registers 35-36, is not modelled).
+Present load is the motor drive duty, 0..1000 = 0..100 % of the supply voltage.
+
+As the memory table has them, and unlike an idealised servo:
+- goal speed 0 means "as fast as it can" only with bit 3 of the phase register (18) set; with
+  it clear (the simulator's default, `phase=0`) a goal written with speed 0 is not moved to.
+- replies leave after the return delay, register 7 in 2 us units: 250 (500 us) from the factory.
+Per servo, `status_bits` forces status bits (a test's overheat or encoder error).
 """
 
 from __future__ import annotations
 
 from miura.sim.bus import ServoBus
-from miura.sim.servo import SimServo
+from miura.sim.servo import Fault, SimServo
 
 BROADCAST = 0xFE
-PING, READ, WRITE, REG_WRITE, ACTION, RESET, SYNC_WRITE = 0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x83
+PING, READ, WRITE, REG_WRITE, ACTION, RESET, SYNC_READ, SYNC_WRITE = 0x01, 0x02, 0x03, 0x04, 0x05, 0x06, 0x82, 0x83
 STEPS_PER_TURN = 4096
 CENTRE = 2048
+ERR_VOLTAGE = 0x01
+ERR_ENCODER = 0x02
+ERR_OVERHEAT = 0x04
+ERR_OVERCURRENT = 0x08
 ERR_OVERLOAD = 0x20
-ERR_ANGLE = 0x02
+PHASE_SPEED0_MAX = 0x08  # phase register bit 3: goal speed 0 = maximum (else: stop)
+FACTORY_RETURN_DELAY = 250  # 2 us units: 500 us
 
 # Register addresses (STS memory table).
 REG_FW_MAJOR, REG_FW_MINOR = 0, 1
 REG_ID = 5
 REG_RETURN_DELAY = 7
 REG_MIN_ANGLE, REG_MAX_ANGLE = 9, 11
+REG_PHASE = 18
+REG_MODE = 33
 REG_TORQUE_ENABLE = 40
 REG_ACCEL = 41
 REG_GOAL_POS = 42
@@ -77,18 +94,23 @@ def deg_to_steps(deg: float) -> int:
 class StsBus(ServoBus):
     byte_time_s = 10 / 1_000_000
 
-    def __init__(self, servos: list[SimServo], latency_s: float = 0.001, seed: int = 0) -> None:
-        super().__init__(servos, latency_s, seed)
+    def __init__(self, servos: list[SimServo], latency_s: float | None = None, seed: int = 0,
+                 phase: int = 0) -> None:
+        # latency_s overrides every servo's return delay (register 7) when given.
+        super().__init__(servos, 0.0 if latency_s is None else latency_s, seed)
+        self.fixed_latency = latency_s is not None
+        self.phase = phase
+        self.status_bits: dict[int, int] = {}
         self.regs: dict[int, bytearray] = {s.sid: self._power_on_regs(s) for s in servos}
         self._registered: dict[int, tuple[int, bytes]] = {}
         self._seen_resets: dict[int, int] = {s.sid: 0 for s in servos}
 
-    @staticmethod
-    def _power_on_regs(s: SimServo) -> bytearray:
+    def _power_on_regs(self, s: SimServo) -> bytearray:
         r = bytearray(N_REGS)
         r[REG_FW_MAJOR], r[REG_FW_MINOR] = 3, 6
         r[REG_ID] = s.sid
-        r[REG_RETURN_DELAY] = 0
+        r[REG_RETURN_DELAY] = FACTORY_RETURN_DELAY
+        r[REG_PHASE] = self.phase
         r[REG_MIN_ANGLE : REG_MIN_ANGLE + 2] = max(0, deg_to_steps(s.min_deg)).to_bytes(2, "little")
         r[REG_MAX_ANGLE : REG_MAX_ANGLE + 2] = min(4095, deg_to_steps(s.max_deg)).to_bytes(2, "little")
         r[REG_VOLTAGE], r[REG_TEMPERATURE] = 120, 30
@@ -127,9 +149,24 @@ class StsBus(ServoBus):
             self.frames_seen += 1
             self._instruction(body[0], body[2], body[3:], now)
 
+    def _reply(self, servo: SimServo, data: bytes, now: float) -> None:
+        if not self.fixed_latency:
+            self.latency_s = self.regs[servo.sid][REG_RETURN_DELAY] * 2e-6
+        super()._reply(servo, data, now)
+
     def _instruction(self, sid: int, instr: int, params: bytes, now: float) -> None:
         if instr == SYNC_WRITE:
             self._sync_write(params, now)
+            return
+        if instr == SYNC_READ and len(params) >= 2:
+            # Each listed servo answers in turn, as if read on its own.
+            for one in params[2:]:
+                s = self.target(one, now)
+                if s is not None:
+                    self._refresh(s)
+                    reply = self._execute(s, READ, params[:2], now)
+                    if reply is not None:
+                        self._reply(s, packet(s.sid, self._error(s), reply), now)
             return
         targets = [s for s in self.servos.values() if s.responsive(now)] if sid == BROADCAST else []
         if sid != BROADCAST:
@@ -195,12 +232,14 @@ class StsBus(ServoBus):
             lo = int.from_bytes(r[REG_MIN_ANGLE : REG_MIN_ANGLE + 2], "little")
             hi = int.from_bytes(r[REG_MAX_ANGLE : REG_MAX_ANGLE + 2], "little")
             goal = min(hi, max(lo, goal)) if hi > lo else goal
-            speed = int.from_bytes(r[REG_GOAL_SPEED : REG_GOAL_SPEED + 2], "little")
+            speed = decode_signed(int.from_bytes(r[REG_GOAL_SPEED : REG_GOAL_SPEED + 2], "little"), 15)
             ms = int.from_bytes(r[REG_GOAL_TIME : REG_GOAL_TIME + 2], "little")
             if ms:
                 s.command_move(steps_to_deg(goal), ms, now)
+            elif speed or r[REG_PHASE] & PHASE_SPEED0_MAX:
+                s.command_speed_move(steps_to_deg(goal), abs(speed) * DEG_PER_STEP, now)
             else:
-                s.command_speed_move(steps_to_deg(goal), speed * DEG_PER_STEP, now)
+                s.stop()  # speed 0 with phase bit 3 clear: the shaft stays where it is
             r[REG_TORQUE_ENABLE] = 1
 
     def _refresh(self, s: SimServo) -> None:
@@ -223,6 +262,6 @@ class StsBus(ServoBus):
         current = int(abs(s.load) * 500)
         r[REG_CURRENT : REG_CURRENT + 2] = current.to_bytes(2, "little")
 
-    @staticmethod
-    def _error(s: SimServo) -> int:
-        return ERR_OVERLOAD if s.stalled else 0
+    def _error(self, s: SimServo) -> int:
+        jammed = ERR_OVERLOAD if s.stalled and s.fault is Fault.STALL else 0
+        return jammed | self.status_bits.get(s.sid, 0)

@@ -7,8 +7,8 @@ Frames the simulator understands (III = id 000-254, 255 = every servo, which nev
 | `#000P1500T1000!` | move to pulse 1500 us in 1000 ms (T optional, T0000 = full speed) | none |
 | `{#000P1500T1000!#001P1600T1000!}` | several moves started together | none |
 | `#000PRAD!` | read position | `#000P1500!` |
-| `#000PVER!` | firmware version | `#000PV1.10!` |
-| `#000PID!` | read id (also with 255 on a one-servo bus) | `#000P!` |
+| `#000PVER!` | firmware version | `#000@ ZL-ZServo_AD_CBM V2.1.16STG!` (per servo: `ZpQuirks.version`) |
+| `#000PID!` | presence / read id (also with 255 on a one-servo bus) | `#000P!` |
 | `#000PID001!` | change id | none |
 | `#000PULK!` / `#000PULR!` | torque off (limp) / torque on, holding | none |
 | `#000PDST!` `#000PDPT!` `#000PDCT!` | stop / pause / continue the move | none |
@@ -21,11 +21,23 @@ Frames the simulator understands (III = id 000-254, 255 = every servo, which nev
 Pulse 500-2500 us spans 270 degrees, 1500 = centre = 0 degrees. The protocol has no checksum
 and no load feedback; only queries are answered, and a frame the servo does not recognise gets
 no answer either.
+
+What real servos do differently, per servo (`ZpQuirks`; the defaults are those of the published
+bench log of a ZP10D-class servo, firmware CBM V2.1.16STG, on a CH340 adapter):
+- `dead_after_move_s`: a query that comes within this time after a move or torque command is
+  not answered (the log: a read right after a position command timed out; 20 ms later it was
+  answered). Default 15 ms.
+- `crlf`: replies end with CR LF. Default on.
+- `ack`: torque and setting commands answer `#OK!`, as the command sheet says; the logged
+  firmware says nothing. Default off.
+- `version`: the text between the id and `!` of the PVER reply.
+The mode (`mode`, PMOD) is per servo too; 1 is the factory mode.
 """
 
 from __future__ import annotations
 
 import re
+from dataclasses import dataclass
 
 from miura.sim.bus import ServoBus
 from miura.sim.servo import SimServo
@@ -34,9 +46,20 @@ BROADCAST = 255
 PULSE_MIN, PULSE_MAX, PULSE_CENTRE = 500, 2500, 1500
 DEG_PER_US = 270.0 / 2000.0
 MAX_FRAME = 40  # longer than any valid frame: junk is dropped rather than buffered forever
-VERSION = "V1.10"
+BANNER = "@ ZL-ZServo_AD_CBM V2.1.16STG"
+
+
+@dataclass
+class ZpQuirks:
+    """How one simulated ZP servo differs from the command sheet (see the module doc)."""
+
+    dead_after_move_s: float = 0.015
+    crlf: bool = True
+    ack: bool = False
+    version: str = BANNER
 
 _MOVE = re.compile(rb"P(\d{4})(?:T(\d{4}))?")
+_QUERIES = (b"PRAD", b"PVER", b"PID", b"PMOD", b"PRTV")
 _CMD = re.compile(rb"(\d{3})(.*)", re.S)
 
 
@@ -55,6 +78,9 @@ class ZpBus(ServoBus):
         super().__init__(servos, latency_s, seed)
         self.mode: dict[int, int] = {s.sid: 1 for s in servos}
         self.centre_offset: dict[int, float] = {s.sid: 0.0 for s in servos}
+        self.quirks: dict[int, ZpQuirks] = {s.sid: ZpQuirks() for s in servos}
+        self._commanded: dict[int, float] = {}  # servo id -> time of its last move or torque command
+        self.missed = 0  # queries that fell into a dead window
 
     def _consume(self, buf: bytearray, now: float) -> None:
         while True:
@@ -100,13 +126,21 @@ class ZpBus(ServoBus):
             self._execute(servo, body, now, answer=True)
 
     def _execute(self, s: SimServo, body: bytes, now: float, answer: bool) -> None:
+        q = self.quirks.setdefault(s.sid, ZpQuirks())
+        query = body in _QUERIES
+        if query and now - self._commanded.get(s.sid, -1.0) < q.dead_after_move_s:
+            self.missed += 1
+            return
         reply = self._apply(s, body, now)
         if reply is None:
-            if not _MOVE.fullmatch(body):
-                self.frames_bad += 1
+            self.frames_bad += 1
             return
+        if _MOVE.fullmatch(body) or body in (b"PULK", b"PULR"):
+            self._commanded[s.sid] = now
+        if not reply and not query and q.ack and not _MOVE.fullmatch(body):
+            reply = b"#OK!"
         if answer and reply:
-            self._reply(s, reply, now)
+            self._reply(s, reply + (b"\r\n" if q.crlf else b""), now)
 
     def _apply(self, s: SimServo, body: bytes, now: float) -> bytes | None:
         """Act on one command; the reply (b"" = none) or None when the command is unknown."""
@@ -121,7 +155,7 @@ class ZpBus(ServoBus):
             pulse = deg_to_pulse(s.angle - self.centre_offset[s.sid])
             return b"#%03dP%04d!" % (s.sid, min(9999, max(0, pulse)))
         if body == b"PVER":
-            return b"#%03dP%s!" % (s.sid, VERSION.encode())
+            return b"#%03d%s!" % (s.sid, self.quirks[s.sid].version.encode())
         if body == b"PID":
             return b"#%03dP!" % s.sid
         if re.fullmatch(rb"PID\d{3}", body):
@@ -131,6 +165,7 @@ class ZpBus(ServoBus):
             del self.servos[s.sid]
             self.mode[new] = self.mode.pop(s.sid)
             self.centre_offset[new] = self.centre_offset.pop(s.sid)
+            self.quirks[new] = self.quirks.pop(s.sid, ZpQuirks())
             s.sid = new
             self.servos[new] = s
             return ack
