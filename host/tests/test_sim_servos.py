@@ -112,7 +112,8 @@ def test_zp_reset_is_silent_then_limp() -> None:
 
 
 def sts_bus(*ids: int) -> sts.StsBus:
-    return sts.StsBus([SimServo(sid=i) for i in ids], latency_s=0.001)
+    """Servos whose phase register makes goal speed 0 the maximum (these frames write none)."""
+    return sts.StsBus([SimServo(sid=i) for i in ids], latency_s=0.001, phase=sts.PHASE_SPEED0_MAX)
 
 
 def test_sts_checksum_and_packet() -> None:
