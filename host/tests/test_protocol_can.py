@@ -88,7 +88,7 @@ def test_absent_optionals_carry_the_sentinel_and_json_only_fields_are_refused() 
 
 def test_status_round_trips_through_frames() -> None:
     seg = {"beta": [60.0, 61.5], "target": [70.0, 80.0], "x": -12.5, "y": 150.25, "contact": True, "moving": False}
-    srv = {"id": 7, "pos": -30.0, "load": -120, "fault": "stalled", "online": True}
+    srv = {"id": 7, "pos": -30.0, "load": -120, "fault": "stalled", "online": True, "err": 0x24}
     st = {"state": "grasping", "fault": "none", "phase": "secure", "enabled": True, "config_defaulted": False,
           "uptime_ms": 123456789, "overruns": 3, "segs": [seg, seg, seg], "servos": [srv, srv, srv]}
     body = b"\x00" + encode_fields(G.COMMANDS["status"]["reply"], st)

@@ -14,6 +14,8 @@ miura.sim.link_server: each request runs until its reply, {"sim":"advance","ms":
 
     miura --design my.toml sim --time lockstep
 
+--bus-log FILE: every byte between controller and servos, timestamped (miura.sim.bus_log).
+
 --design FILE: the plant and servos are the file's design, and the controller (which boots with
 the packaged design's defaults) is configured to it over its link before the port is printed
 (miura.config_sync.push_design: config_set, then config_get must hold the design's values).
@@ -70,7 +72,8 @@ def world_config(args: argparse.Namespace) -> WorldConfig:
     obj = args.object if args.object else ("sphere" if rig == "gripper" else None)
     if rig != "gripper" and args.object:
         raise UsageError("objects are for the gripper rig only")
-    return WorldConfig(rig=rig, servo=servo, custom_design=custom, obj=obj, imperfections=imp, seed=args.seed)
+    return WorldConfig(rig=rig, servo=servo, custom_design=custom, obj=obj, imperfections=imp, seed=args.seed,
+                       bus_log=getattr(args, "bus_log", None))
 
 
 def _configure(client: Client, design: Design) -> None:
@@ -198,4 +201,7 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     p.add_argument("--storage", metavar="FILE", help="keep the controller's settings (its EEPROM) in FILE across runs")
     p.add_argument("--imperfect", action="store_true", help="backlash, tendon stretch, settling error, noise")
     p.add_argument("--seed", type=int, default=0, help="seed of every random imperfection")
+    p.add_argument("--bus-log", metavar="FILE",
+                   help="write every byte on the simulated servo bus to FILE, with times and directions "
+                        "(plain text, see README 'Servo bus logs')")
     p.set_defaults(func=_serve)

@@ -159,6 +159,7 @@ class LockstepSim:
         if self._h is not None:
             self.lib.sil_destroy(self._h)
             self._h = None
+        self.world.close()
 
     def __enter__(self) -> LockstepSim:
         return self

@@ -147,6 +147,7 @@ class RealtimeSim:
         for f in (self.proc.stdout, self.proc.stderr) if self.proc else ():
             if f is not None:
                 f.close()
+        self.world.close()
 
     def __enter__(self) -> RealtimeSim:
         return self

@@ -39,6 +39,7 @@ FACTORY_RETURN_DELAY = 250  # 2 us units: 500 us
 
 # Register addresses (STS memory table).
 REG_FW_MAJOR, REG_FW_MINOR = 0, 1
+REG_MODEL = 3
 REG_ID = 5
 REG_RETURN_DELAY = 7
 REG_MIN_ANGLE, REG_MAX_ANGLE = 9, 11
@@ -108,6 +109,7 @@ class StsBus(ServoBus):
     def _power_on_regs(self, s: SimServo) -> bytearray:
         r = bytearray(N_REGS)
         r[REG_FW_MAJOR], r[REG_FW_MINOR] = 3, 6
+        r[REG_MODEL], r[REG_MODEL + 1] = 9, 3  # servo version (the model the SDK's ping reads); any nonzero
         r[REG_ID] = s.sid
         r[REG_RETURN_DELAY] = FACTORY_RETURN_DELAY
         r[REG_PHASE] = self.phase

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 
 from miura.model.design import Design, load_design
 from miura.sim.bus import ServoBus
+from miura.sim.bus_log import BusLog
 from miura.sim.objects import SimObject, make_object
 from miura.sim.payload import Payload
 from miura.sim.plant import Imperfections, Plant
@@ -36,6 +37,7 @@ class WorldConfig:
     payload_g: float | None = None
     latency_s: float | None = None  # servo reply latency; None = the family's default
     seed: int = 0
+    bus_log: str | None = None  # file for every byte on the servo bus (miura.sim.bus_log)
 
     def design(self) -> Design:
         if self.rig not in RIGS:
@@ -64,6 +66,7 @@ class World:
         self.payload = Payload(cfg.payload_g) if cfg.payload_g else None
         self.plant = Plant(self.design, self.bus.servos, cfg.imperfections, self.obj, self.payload)
         self.now = 0.0
+        self.log = BusLog(cfg.bus_log, cfg.servo) if cfg.bus_log else None
 
     def step(self, now: float) -> None:
         if now > self.now:
@@ -72,11 +75,21 @@ class World:
 
     def bus_feed(self, data: bytes, now: float) -> None:
         self.step(now)
+        if self.log is not None:
+            self.log.record(now, "tx", data)
         self.bus.feed(data, now)
 
     def bus_take(self, now: float) -> bytes:
         self.step(now)
-        return self.bus.take(now)
+        out = self.bus.take(now)
+        if self.log is not None:
+            self.log.record(now, "rx", out)
+        return out
+
+    def close(self) -> None:
+        if self.log is not None:
+            self.log.close()
+            self.log = None
 
     def inject(self, sid: int, fault: Fault | str) -> None:
         self.bus.servos[sid].inject(Fault(fault), self.now)
