@@ -16,7 +16,8 @@ from rig import Session
 EXPECTED = {
     Fault.NO_REPLY: {"servo_no_reply"},
     Fault.GARBLED: {"servo_garbled"},
-    Fault.STALL: {"servo_stalled"},
+    # A jammed STS servo's own overload protection trips first (status bit 5): servo_status.
+    Fault.STALL: {"servo_stalled", "servo_status"},
     Fault.RESET: {"servo_no_reply", "servo_stalled", "servo_garbled", "servo_out_of_range"},
 }
 
@@ -41,9 +42,12 @@ def test_injected_fault_is_reported(open_rig: Any, fault: Fault, servo: str) -> 
     c.move(0, 40.0, 140.0, ms=800)  # the stalled servo must fail to follow
     st = wait_fault(s, 3.0)
     assert st["fault"] in EXPECTED[fault], st
+    if fault is Fault.STALL:
+        assert st["fault"] == ("servo_stalled" if servo == "zp" else "servo_status"), st
     bad = [sv for sv in st["servos"] if sv["id"] == sid]
     assert bad and bad[0]["fault"] != "none", st["servos"]  # the culprit is named ...
-    assert {"evt": "fault", "reason": st["fault"], "servo": sid} in events, events  # ... and announced
+    announced = [{k: e[k] for k in ("evt", "reason", "servo")} for e in events]
+    assert {"evt": "fault", "reason": st["fault"], "servo": sid} in announced, events  # ... and announced
     with pytest.raises(ControllerError) as e:
         c.move(0, 0.0, 170.0)
     assert e.value.code == "fault"

@@ -162,13 +162,13 @@ class StsBus(ServoBus):
             return
         if instr == SYNC_READ and len(params) >= 2:
             # Each listed servo answers in turn, as if read on its own.
-            for one in params[2:]:
-                s = self.target(one, now)
-                if s is not None:
-                    self._refresh(s)
-                    reply = self._execute(s, READ, params[:2], now)
-                    if reply is not None:
-                        self._reply(s, packet(s.sid, self._error(s), reply), now)
+            for each in params[2:]:
+                listed = self.target(each, now)
+                if listed is not None:
+                    self._refresh(listed)
+                    answer = self._execute(listed, READ, params[:2], now)
+                    if answer is not None:
+                        self._reply(listed, packet(listed.sid, self._error(listed), answer), now)
             return
         targets = [s for s in self.servos.values() if s.responsive(now)] if sid == BROADCAST else []
         if sid != BROADCAST:

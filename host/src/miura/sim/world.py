@@ -58,8 +58,11 @@ class World:
             SimServo(sid=s.id, min_deg=s.min_deg, max_deg=s.max_deg, angle=s.zero_deg, goal=s.zero_deg, torque=False)
             for s in self.design.servos
         ]
-        lat = {} if cfg.latency_s is None else {"latency_s": cfg.latency_s}
-        self.bus: ServoBus = (ZpBus if cfg.servo == "zp" else StsBus)(self.servo_list, seed=cfg.seed, **lat)
+        self.bus: ServoBus
+        if cfg.servo == "zp":
+            self.bus = ZpBus(self.servo_list, seed=cfg.seed, **({} if cfg.latency_s is None else {"latency_s": cfg.latency_s}))
+        else:
+            self.bus = StsBus(self.servo_list, latency_s=cfg.latency_s, seed=cfg.seed)
         self.obj: SimObject | None = None
         if cfg.obj and self.design.kind == "gripper":
             self.obj = make_object(cfg.obj)
