@@ -57,9 +57,7 @@ struct Rig {
         miura::Config c{};
         miura::config_defaults(&c, kind);
         if (bk != SimServoBus::Kind::zp) {
-            c.bus = bk == SimServoBus::Kind::sts ? miura::BusKind::sts : miura::BusKind::scs;
-            c.bus_baud = 1000000;
-            c.reply_timeout_us = 2000;
+            miura::config_bus_defaults(&c, bk == SimServoBus::Kind::sts ? miura::BusKind::sts : miura::BusKind::scs);
             // The defaults' range is the ZP one; the Feetech families' is clipped to theirs.
         }
         if (tweak) tweak(c);

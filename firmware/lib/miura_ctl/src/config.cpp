@@ -78,9 +78,8 @@ void config_defaults(Config* c, RigKind kind) {
     }
 #undef MIURA_X_SERVO
     // Controller tunables (ours, not the model's).
-    d.bus_baud = d.bus == BusKind::zp ? 115200 : 1000000;
+    config_bus_defaults(&d, d.bus);
     d.bus_echo = false;
-    d.reply_timeout_us = d.bus == BusKind::zp ? 10000 : 2000;  // ZP hosts wait about 8 ms
     d.retries = 1;
     d.loop_hz = 100;
     d.vel_max = deg_q(60);
@@ -92,11 +91,19 @@ void config_defaults(Config* c, RigKind kind) {
     d.grasp_ms = 10000;
     d.watchdog_ms = 1000;
     d.telemetry_ms = 0;
-    // A ZP servo misses a query sent within ~15 ms of a move (bench log: 20 ms fixed it).
-    d.bus_gap_us = d.bus == BusKind::zp ? 20000 : 0;
     d.follow_err = deg_q(10);
     d.follow_ms = 500;
     *c = d;
+}
+
+void config_bus_defaults(Config* c, BusKind bus) {
+    c->bus = bus;
+    c->bus_baud = bus == BusKind::zp ? 115200 : 1000000;
+    // ZP hosts wait about 8 ms; a Feetech servo answers after its return delay, 500 us from
+    // the factory (register 7 = 250), plus the reply's wire time and a USB adapter's latency.
+    c->reply_timeout_us = bus == BusKind::zp ? 10000 : 2000;
+    // A ZP servo misses a query sent within ~15 ms of a move (bench log: 20 ms fixed it).
+    c->bus_gap_us = bus == BusKind::zp ? 20000 : 0;
 }
 
 RigKind config_default_kind() { return rig_kind_of(MIURA_DEFAULT_RIG_KIND); }

@@ -76,6 +76,9 @@ struct Config {
 // Fills *c with the defaults of the given rig kind from model_constants_gen.h.
 void config_defaults(Config* c, RigKind kind);
 
+// The bus settings that go with a servo family: bus, baud, reply timeout and gap.
+void config_bus_defaults(Config* c, BusKind bus);
+
 // The rig kind of the default design (gripper.toml): what a blank EEPROM starts as.
 RigKind config_default_kind();
 

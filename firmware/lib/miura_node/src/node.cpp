@@ -13,8 +13,7 @@ bool Node::begin(Clock& clock, HalfDuplex& bus, Storage& storage, ProtoSink& sin
     if (st.config_defaulted) {
         Config c;
         config_defaults(&c, d.rig);
-        c.bus = d.bus;
-        if (d.bus == BusKind::sts) c.bus_baud = 1000000;
+        config_bus_defaults(&c, d.bus);
         if (d.reply_timeout_us != 0u) c.reply_timeout_us = d.reply_timeout_us;
         // Defaults of a known rig always validate; a refusal would leave the firmware default.
         ctl_.config_set(c);
