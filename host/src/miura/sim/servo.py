@@ -138,6 +138,9 @@ class SimServo:
         if self.paused:
             self.t0 += dt  # a paused move resumes where it left off
             return
+        if self.ignore_goals:
+            self.stalled, self.load = False, 0.0  # holds where it is, pushing on nothing
+            return
         want = self.wanted(now)
         stop = self.stop_at_deg
         if stop is not None and min(self.angle, want) <= stop <= max(self.angle, want):
