@@ -108,6 +108,26 @@ def _status(args: argparse.Namespace) -> int:
     return _run(args, body)
 
 
+def _scan(args: argparse.Namespace) -> int:
+    """Starts a scan and waits for its end: each servo found with its mode and version."""
+    def body(c: Client) -> tuple[dict[str, Any], str]:
+        found: list[dict[str, Any]] = []
+        done: dict[str, Any] = {}
+        c.on_event("scan_result", found.append)
+        c.on_event("scan_done", done.update)
+        c.request("scan")
+        deadline = c.t.now() + args.scan_timeout
+        while not done and c.t.now() < deadline:
+            c.poll_events(0.1)
+        if not done:
+            raise ClientError(f"the scan did not finish within {args.scan_timeout:g} s")
+        servos = [{k: e[k] for k in ("servo", "mode", "version") if k in e} for e in found]
+        lines = [f"servo {s['servo']}: mode {s.get('mode')}, version {s.get('version', '')!r}" for s in servos]
+        lines.append(f"{done.get('count', len(servos))} servo(s) found")
+        return {"servos": servos, "count": done.get("count", len(servos))}, "\n".join(lines)
+    return _run(args, body)
+
+
 def _hello(args: argparse.Namespace) -> int:
     def body(c: Client) -> tuple[dict[str, Any], str]:
         assert c.hello_info is not None
@@ -208,7 +228,8 @@ def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) ->
     add("stop", "hold every segment where it is", _simple("stop", "stopped"))
     add("clear", "leave the fault state", _simple("clear", "cleared"))
     add("heartbeat", "feed the watchdog", _simple("heartbeat", "alive"))
-    add("scan", "scan the servo bus (results come as events)", _simple("scan", "scan started"))
+    scan = add("scan", "scan the servo bus: every servo found, with its mode and firmware version", _scan)
+    scan.add_argument("--scan-timeout", type=float, default=15.0, help="seconds to wait for the scan to end (default 15)")
 
     p = add("move", "move a segment's tip to (x, y) mm", _move)
     p.add_argument("seg", type=int)
