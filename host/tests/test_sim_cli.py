@@ -207,7 +207,7 @@ def test_miura_sim_runs_a_custom_design_through_the_controller(tmp_path: Path) -
             assert sorted(s["id"] for s in st["servos"]) == [7, 9] and all(s["online"] for s in st["servos"])
             c.enable()
             c.move(0, 20.0, 150.0, ms=400)
-            st = c.wait_idle(timeout=10.0)
+            st = c.wait_settled(timeout=10.0)  # ZP feedback lags the trajectory by a bus round
             assert st["state"] == "idle"
             assert (st["segs"][0]["x"], st["segs"][0]["y"]) == pytest.approx((20.0, 150.0), abs=0.5)
         finally:

@@ -251,6 +251,22 @@ class Client:
         """Wait until the controller leaves moving/grasping; the final status."""
         return self.wait_state(lambda s: s.get("state") not in ("moving", "grasping"), timeout, poll)
 
+    def wait_settled(self, timeout: float = 10.0, poll: float = 0.02, tol_deg: float = 0.01) -> dict[str, Any]:
+        """wait_idle, then until the servos' feedback stops changing (no folding angle moves more
+        than tol_deg between two polls): `idle` means the trajectory has ended, and the servos'
+        feedback lags it by a bus round (ZP, with its gap after moves: some 50 ms)."""
+        deadline = self.t.now() + timeout
+        st = self.wait_idle(timeout, poll)
+        last = [b for seg in st.get("segs", []) for b in seg.get("beta", [])]
+        while self.t.now() < deadline:
+            self.t.wait(poll)
+            st = self.status()
+            now = [b for seg in st.get("segs", []) for b in seg.get("beta", [])]
+            if st.get("state") != "idle" or all(abs(a - b) <= tol_deg for a, b in zip(now, last)):
+                return st
+            last = now
+        return st
+
     def play(self, requests: Iterable[dict[str, Any]], sample: Callable[[float], None] | None = None,
              period: float = 0.01) -> None:
         """Send timed motion requests ({"cmd": "beta", ..., "ms": N}) back to back, each when the

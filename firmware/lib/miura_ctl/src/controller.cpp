@@ -430,12 +430,12 @@ Err Controller::enable() {
     if (safety_.faulted()) return Err::fault;
     if (safety_.enabled()) return Err::ok;
     // Start from where the tube is: every servo must have answered, be healthy, and be in the
-    // mode the driver's angle scaling is written for (a mode not read yet is not known good).
+    // mode the driver's angle scaling is written for (a mode not read yet is not known good;
+    // a wrong one is already the servo's fault, from on_mode).
     for (uint8_t i = 0; i < cfg_.nservo; ++i) {
         const ServoFeedback& f = sched_.feedback(i);
-        if (f.online && f.mode != protocol()->mode_expected() && srv_[i].fault == ServoFault::none)
-            srv_[i].fault = ServoFault::mode;
-        if (!f.online || srv_[i].fault != ServoFault::none) return Err::fault;
+        if (!f.online || srv_[i].fault != ServoFault::none || f.mode != protocol()->mode_expected())
+            return Err::fault;
     }
     update_estimates();
     for (uint8_t j = 0; j < cfg_.nseg; ++j) {

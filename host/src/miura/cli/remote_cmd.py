@@ -89,7 +89,7 @@ def _reply(r: dict[str, Any]) -> dict[str, Any]:
 def _motion(args: argparse.Namespace, c: Client, r: dict[str, Any], what: str) -> tuple[dict[str, Any], str]:
     text = f"{what}: planned {r.get('ms')} ms"
     if getattr(args, "wait", False):
-        st = c.wait_idle(timeout=max(5.0, 2.0 + r.get("ms", 0) / 1000.0 * 2))
+        st = c.wait_settled(timeout=max(5.0, 2.0 + r.get("ms", 0) / 1000.0 * 2))
         r = {**r, "status": st}
         text += "\n" + _fmt_status(st)
     return _reply(r), text

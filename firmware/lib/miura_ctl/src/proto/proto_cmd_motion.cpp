@@ -23,8 +23,18 @@ static ProtoErr motion_reply(Err e, int32_t planned, RomStr unreachable, ProtoOu
     return ProtoErr::ok;
 }
 
+static const char kWrongMode[] MIURA_ROM =
+    "a servo is not in the mode the driver is written for (ZP PMOD 1, Feetech register 33 = 0): status names it";
+
 static ProtoErr cmd_enable(ProtoCtx& ctx, const ProtoArgs&, ProtoOut& out) {
-    return proto_from_err(ctx.ctl->enable(), out);
+    const Err e = ctx.ctl->enable();
+    if (e == Err::fault) {
+        Status st{};
+        ctx.ctl->status(&st);
+        for (uint8_t i = 0; i < st.nservo && i < MIURA_MAX_SERVO; ++i)
+            if (st.servo[i].fault == static_cast<uint8_t>(ServoFault::mode)) return out.fail(ProtoErr::fault, RomStr{kWrongMode});
+    }
+    return proto_from_err(e, out);
 }
 PROTO_DECL_COMMAND(enable, cmd_enable)
 
