@@ -38,7 +38,7 @@ def test_enable_refuses_a_zp_servo_in_another_mode() -> None:
         c = Client(t)
         c.connect()
         t.sim.world.bus.mode[2] = 3  # 180 degrees
-        t.wait(1.5)  # the modes are asked again every second while disabled
+        t.wait(3.5)  # while disabled, one servo's mode is asked again every second
         with pytest.raises(ControllerError) as e:
             c.enable()
         assert e.value.code == "fault" and "mode" in e.value.msg

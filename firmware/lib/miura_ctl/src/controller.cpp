@@ -111,6 +111,7 @@ Err Controller::apply_config(const Config& c, bool initial) {
         // Tunables only: the bus keeps running; timeouts and retries take effect now.
         if (!bus_.busy()) bus_.servo_bus_begin(io_, protocol(), bc);
     }
+    bus_.set_gap_us(cfg_.bus_gap_us);  // in force at once, busy bus or not
     next_step_us_ = clock_ != nullptr ? clock_->now_us() : 0;
     return Err::ok;
 }

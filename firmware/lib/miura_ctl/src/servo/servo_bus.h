@@ -59,6 +59,8 @@ public:
 
     bool busy() const { return phase_ != Phase::idle; }
     uint32_t gap_us() const { return cfg_.gap_us; }
+    // Takes effect from the next frame; safe at any time (a gap in progress keeps its start).
+    void set_gap_us(uint32_t us) { cfg_.gap_us = us; }
     const ServoProtocol* protocol() const { return proto_; }
 
     // Advances the transaction; true when one finished during this call, with *done filled.
