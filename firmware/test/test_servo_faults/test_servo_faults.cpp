@@ -165,3 +165,21 @@ TEST_CASE("servo faults: a ZP scan reports each servo's version banner and mode"
     }
     CHECK(found == 3);
 }
+
+TEST_CASE("servo faults: SCS servos have no mode register to ask; they enable and scan without one") {
+    Rig r(RigKind::gripper, SimServoBus::Kind::scs);
+    r.bus.servo[1].mode = 7;  // whatever register 33 holds on an SCS, it is never read
+    REQUIRE(r.enable() == Err::ok);
+    REQUIRE(r.ctl.disable() == Err::ok);
+    REQUIRE(r.ctl.scan_start() == Err::ok);
+    CHECK(r.run_until([&] { return r.events.count(EventKind::scan_done) == 1; }, 10000));
+    int found = 0;
+    for (size_t i = 0; i < r.events.ev.size(); ++i) {
+        const Event& e = r.events.ev[i];
+        if (e.kind != EventKind::scan_result) continue;
+        ++found;
+        CHECK(e.mode == kModeUnknown);
+        CHECK(r.events.texts[i] == "3.6");
+    }
+    CHECK(found == 3);
+}

@@ -54,12 +54,12 @@ ServoParse check_reply(uint8_t id, const uint8_t* buf, size_t len, size_t nparam
 
 FeetechFormat feetech_format_sts() {
     // 3400 steps/s is above an STS3215's top speed (about 3000 steps/s unloaded at 12 V).
-    return FeetechFormat{false, true, 4096, 2 * QANG_PI, 2048, 4095, true, 3400};
+    return FeetechFormat{false, true, 4096, 2 * QANG_PI, 2048, 4095, true, 3400, true};
 }
 
 FeetechFormat feetech_format_scs() {
     // 1500: the vendor's own examples call it the SCS maximum speed.
-    return FeetechFormat{true, false, 1024, 5 * (QANG_PI / 3), 512, 1023, false, 1500};
+    return FeetechFormat{true, false, 1024, 5 * (QANG_PI / 3), 512, 1023, false, 1500, false};
 }
 
 int32_t FeetechProtocol::step_from_q(qang_t q) const {
@@ -169,7 +169,7 @@ size_t FeetechProtocol::encode_version(uint8_t id, uint8_t* buf, size_t cap) con
 }
 
 size_t FeetechProtocol::encode_mode(uint8_t id, uint8_t* buf, size_t cap) const {
-    return read_regs(id, kRegMode, 1, buf, cap);
+    return f_.has_mode ? read_regs(id, kRegMode, 1, buf, cap) : 0;
 }
 
 size_t FeetechProtocol::encode_ping(uint8_t id, uint8_t* buf, size_t cap) const {

@@ -8,8 +8,8 @@
 // Read 0x02 of present position (56) .. load (60) answers position, speed and load at once.
 // Load is the motor drive duty, 0..1000 = 0..100 % of the supply voltage.
 // STS: little-endian, sign in bit 15 (position) or bit 10 (load). SCS: big-endian, position
-// unsigned, load sign in bit 10. Version: registers 0-1 (major, minor); mode: register 33
-// (0 = position servo, the only one this driver commands).
+// unsigned, load sign in bit 10. Version: registers 0-1 (major, minor); mode (STS only):
+// register 33 (0 = position servo, the only one this driver commands).
 #pragma once
 
 #include "servo_proto.h"
@@ -25,6 +25,7 @@ struct FeetechFormat {
     uint16_t step_max;    // highest commandable step
     bool has_acc;         // STS: register 41 is the acceleration of a move
     uint16_t speed_full;  // goal speed that is at or above the servo's top speed
+    bool has_mode;        // STS: register 33 is the operating mode (SCS: not asked)
 };
 
 FeetechFormat feetech_format_sts();  // STS3215 and kin: 4096 steps a turn, centre 2048

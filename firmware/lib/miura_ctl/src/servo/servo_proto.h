@@ -46,7 +46,8 @@ public:
     virtual size_t encode_read(uint8_t id, uint8_t* buf, size_t cap) const = 0;
     // Presence query (scan).
     virtual size_t encode_ping(uint8_t id, uint8_t* buf, size_t cap) const = 0;
-    // Firmware version and operating mode queries (scan, and the mode before enable).
+    // Firmware version and operating mode queries (scan, and the mode before enable); 0 from
+    // encode_mode: the family has no mode to ask, and its servos are taken as mode_expected().
     virtual size_t encode_version(uint8_t id, uint8_t* buf, size_t cap) const = 0;
     virtual size_t encode_mode(uint8_t id, uint8_t* buf, size_t cap) const = 0;
 

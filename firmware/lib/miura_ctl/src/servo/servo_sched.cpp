@@ -94,7 +94,10 @@ bool ServoScheduler::start_scan(uint32_t now_us) {
     const uint8_t id = static_cast<uint8_t>(scan_id_);
     switch (scan_step_) {
     case ScanStep::version: return bus_->start_version(id, now_us);
-    case ScanStep::mode: return bus_->start_mode(id, now_us);
+    case ScanStep::mode:
+        if (bus_->start_mode(id, now_us)) return true;
+        found_pending_ = true;  // no mode to ask: reported as found on the next poll
+        return false;
     case ScanStep::ping: break;
     }
     return bus_->start_ping(id, now_us);
@@ -127,13 +130,15 @@ bool ServoScheduler::start_next(uint32_t now_us) {
     if (scanning_) return start_scan(now_us);
     if (n_ == 0) return false;
     for (uint8_t i = 0; i < n_; ++i) {
-        if (fb_[i].mode == kModeUnknown && fb_[i].fail_streak == 0) return bus_->start_mode(fb_[i].id, now_us);
+        if (fb_[i].mode != kModeUnknown || fb_[i].fail_streak != 0) continue;
+        if (bus_->start_mode(fb_[i].id, now_us)) return true;
+        fb_[i].mode = bus_->protocol()->mode_expected();  // the bus is idle: nothing to ask
     }
     if (!torque_on_ && now_us - mode_at_us_ >= kModeRefreshUs) {
         mode_at_us_ = now_us;
         const uint8_t i = mode_next_;
         mode_next_ = static_cast<uint8_t>((mode_next_ + 1) % n_);
-        return bus_->start_mode(fb_[i].id, now_us);
+        if (bus_->start_mode(fb_[i].id, now_us)) return true;
     }
     const uint8_t i = next_read_;
     next_read_ = static_cast<uint8_t>((next_read_ + 1) % n_);
@@ -176,13 +181,17 @@ void ServoScheduler::on_scan(const ServoBusCompletion& done, SchedReport* r) {
         return;
     default:  // BusOp::mode: the servo is reported whatever the extra queries answered
         if (ok) scan_mode_ = done.mode;
-        r->news = SchedNews::scan_found;
-        r->id = done.id;
-        r->mode = scan_mode_;
-        r->text = scan_text_;
-        scan_next_id(r);
+        report_found(r);
         return;
     }
+}
+
+void ServoScheduler::report_found(SchedReport* r) {
+    r->news = SchedNews::scan_found;
+    r->id = static_cast<uint8_t>(scan_id_);
+    r->mode = scan_mode_;
+    r->text = scan_text_;
+    scan_next_id(r);
 }
 
 void ServoScheduler::sched_poll(uint32_t now_us, SchedReport* r) {
@@ -192,6 +201,12 @@ void ServoScheduler::sched_poll(uint32_t now_us, SchedReport* r) {
         done_pending_ = false;
         r->news = SchedNews::scan_done;
         r->count = scan_found_;
+        return;
+    }
+    if (found_pending_) {
+        found_pending_ = false;
+        report_found(r);
+        if (!bus_->busy()) start_next(now_us);
         return;
     }
     ServoBusCompletion done{};

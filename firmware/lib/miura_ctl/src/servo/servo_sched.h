@@ -81,6 +81,7 @@ private:
     bool start_scan(uint32_t now_us);
     void on_scan(const ServoBusCompletion& done, SchedReport* r);
     void scan_next_id(SchedReport* r);
+    void report_found(SchedReport* r);
 
     ServoBus* bus_ = nullptr;
     uint8_t n_ = 0;
@@ -104,6 +105,7 @@ private:
     uint8_t scan_mode_ = kModeUnknown;
     char scan_text_[kServoVersionMax] = {};
     bool done_pending_ = false;
+    bool found_pending_ = false;
     uint32_t move_frames_ = 0;
     uint32_t read_count_ = 0;
 };
