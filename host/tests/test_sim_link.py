@@ -93,7 +93,7 @@ def test_realtime_can_port_over_slcan() -> None:
             c.wait_state(lambda s: all(sv["online"] for sv in s["servos"]), timeout=3.0)
             c.enable()
             c.move(0, 30.0, 150.0, ms=300)
-            st = c.wait_idle(timeout=3.0)
+            st = c.wait_settled(timeout=3.0)  # ZP feedback lags the trajectory by a bus round
             assert abs(st["segs"][0]["x"] - 30.0) < 0.5, st  # status: a multi-frame reply
         finally:
             c.t.close()

@@ -93,7 +93,7 @@ class CalibrationSweep(TrialKind):
         pred = (float(p["predicted_mm"][index][0]), float(p["predicted_mm"][index][1]))
         if p.get("via") == "move":
             ctx.link.client.move(seg, pred[0], pred[1], ms=p["ms"])
-            ctx.link.client.wait_idle(timeout=IDLE_TIMEOUT_S + p["ms"] / 1000.0, poll=0.05)
+            ctx.link.client.wait_settled(timeout=IDLE_TIMEOUT_S + p["ms"] / 1000.0, poll=0.05)
             target["via"] = "move"
         elif p["bend_deg"] is not None:
             bend = float(p["bend_deg"][index])

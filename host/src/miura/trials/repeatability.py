@@ -53,7 +53,8 @@ def command(ctx: TrialContext, mode: str, seg: int, value: list[float], beta_deg
         c.bend(seg, value[0], ms=ms)
     else:
         c.beta(seg, beta_deg[0], beta_deg[1], ms=ms)
-    c.wait_idle(timeout=IDLE_TIMEOUT_S + ms / 1000.0, poll=0.05)
+    # Idle and the servos' feedback caught up: on ZP it lags the trajectory by a bus round.
+    c.wait_settled(timeout=IDLE_TIMEOUT_S + ms / 1000.0, poll=0.05)
 
 
 def measure(ctx: TrialContext, seg: int, predicted: tuple[float, float], index: int,
