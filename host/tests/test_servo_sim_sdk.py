@@ -60,7 +60,7 @@ def _sdk(port: str) -> object:
     return scservo_sdk.sms_sts(ph)
 
 
-def _wait_pos(p: object, sid: int, want: int, timeout_s: float = 3.0) -> int:
+def _wait_pos(p: object, sid: int, want: int, timeout_s: float = 8.0) -> int:
     end = time.monotonic() + timeout_s
     pos = -1
     while time.monotonic() < end:
@@ -84,8 +84,9 @@ def test_feetech_sdk_pings_reads_and_writes_the_sts_simulator(sts_port: tuple[st
     assert p.write1ByteTxRx(1, 40, 1) == (ok, 0)  # type: ignore[attr-defined]
     assert p.read1ByteTxRx(1, 40)[:2] == (1, ok)  # type: ignore[attr-defined]
     assert p.ReadPos(1)[:2] == (2048, ok)  # type: ignore[attr-defined]
-    # write position with speed and acceleration, as the SDK does it (registers 41..47)
-    assert p.WritePosEx(1, 3072, 2400, 50) == (ok, 0)  # type: ignore[attr-defined]
+    # write position with speed and acceleration, as the SDK does it (registers 41..47); slowly
+    # (600 steps/s: 1.7 s for the quarter turn), so that it is seen on its way on a busy machine
+    assert p.WritePosEx(1, 3072, 600, 50) == (ok, 0)  # type: ignore[attr-defined]
     time.sleep(0.1)
     pos, speed, res, _ = p.ReadPosSpeed(1)  # type: ignore[attr-defined]
     assert res == ok and 2048 < pos < 3072 and speed > 0  # on its way, at a positive speed
