@@ -10,7 +10,7 @@
 #include "miura_rom.h"
 
 #define PROTO_MAJOR 1
-#define PROTO_MINOR 2
+#define PROTO_MINOR 3
 #define PROTO_MAX_LINE 256
 #define PROTO_MAX_REPLY 1280
 #define PROTO_MAX_TOKENS 130
@@ -61,9 +61,10 @@ enum class ProtoErr : uint8_t {
     busy = 7,
     fault = 8,
     storage = 9,
+    overrun = 11,
     internal = 10,
 };
-#define PROTO_ERR_MAX 10
+#define PROTO_ERR_MAX 11
 
 enum class ProtoEvt : uint8_t {
     grasp,
