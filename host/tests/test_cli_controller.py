@@ -95,9 +95,11 @@ def test_controller_ik_refusal_is_its_reply_without_id(capsys: pytest.CaptureFix
 def test_scan_collects_the_servos_until_scan_done(capsys: pytest.CaptureFixture[str]) -> None:
     code, out, _ = run(capsys, "--port", "sim:gripper", "--json", "scan")
     r = one_json(out)
-    assert code == 0 and r == {"ok": True, "servos": [1, 2, 3], "count": 3, "done": True}
+    assert code == 0 and [sv["servo"] for sv in r["servos"]] == [1, 2, 3]
+    assert r["count"] == 3 and r["done"] is True and all("mode" in sv and "version" in sv for sv in r["servos"])
     code, text, _ = run(capsys, "--port", "sim:continuum", "scan")
-    assert code == 0 and text.splitlines()[2:] == ["       1", "       2", "2 servo(s) found"]
+    rows = text.splitlines()[2:]
+    assert code == 0 and [row.split()[0] for row in rows[:2]] == ["1", "2"] and rows[2] == "2 servo(s) found"
 
 
 def test_telemetry_streams_json_lines_and_restores_the_period(capsys: pytest.CaptureFixture[str]) -> None:

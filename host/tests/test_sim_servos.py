@@ -9,7 +9,11 @@ from miura.sim.servo import Fault, SimServo
 
 
 def zp_bus(*ids: int) -> zp.ZpBus:
-    return zp.ZpBus([SimServo(sid=i) for i in ids], latency_s=0.003)
+    """Servos as the command sheet describes them, without the logged firmware's quirks."""
+    bus = zp.ZpBus([SimServo(sid=i) for i in ids], latency_s=0.003)
+    for i in ids:
+        bus.quirks[i] = zp.ZpQuirks(dead_after_move_s=0.0, crlf=False, version="PV1.10")
+    return bus
 
 
 def run(bus: zp.ZpBus | sts.StsBus, t_end: float, dt: float = 0.001) -> None:
@@ -108,7 +112,8 @@ def test_zp_reset_is_silent_then_limp() -> None:
 
 
 def sts_bus(*ids: int) -> sts.StsBus:
-    return sts.StsBus([SimServo(sid=i) for i in ids], latency_s=0.001)
+    """Servos whose phase register makes goal speed 0 the maximum (these frames write none)."""
+    return sts.StsBus([SimServo(sid=i) for i in ids], latency_s=0.001, phase=sts.PHASE_SPEED0_MAX)
 
 
 def test_sts_checksum_and_packet() -> None:

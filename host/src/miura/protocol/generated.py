@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 PROTO_MAJOR: int = 1
-PROTO_MINOR: int = 2
+PROTO_MINOR: int = 3
 PROTO_MAX_LINE: int = 256
 PROTO_MAX_REPLY: int = 1280
 PROTO_MAX_TOKENS: int = 130
@@ -413,7 +413,10 @@ COMMANDS: dict[str, dict[str, Any]] = {
      "servo_stalled",
      "servo_out_of_range",
      "bus",
-     "config"
+     "config",
+     "servo_not_following",
+     "servo_status",
+     "servo_mode"
     ],
     "can": "u8"
    },
@@ -514,13 +517,21 @@ COMMANDS: dict[str, dict[str, Any]] = {
        "no_reply",
        "garbled",
        "stalled",
-       "out_of_range"
+       "out_of_range",
+       "not_following",
+       "status",
+       "mode"
       ],
       "can": "u8"
      },
      {
       "name": "online",
       "type": "bool",
+      "can": "u8"
+     },
+     {
+      "name": "err",
+      "type": "int",
       "can": "u8"
      }
     ]
@@ -826,6 +837,27 @@ COMMANDS: dict[str, dict[str, Any]] = {
     "min": 0,
     "max": 60000,
     "key": 30
+   },
+   {
+    "name": "bus_gap_us",
+    "type": "int",
+    "min": 0,
+    "max": 65535,
+    "key": 31
+   },
+   {
+    "name": "follow_err",
+    "type": "deg",
+    "min": "0",
+    "max": "180",
+    "key": 32
+   },
+   {
+    "name": "follow_ms",
+    "type": "int",
+    "min": 0,
+    "max": 65535,
+    "key": 33
    },
    {
     "name": "servos",
@@ -1155,6 +1187,30 @@ COMMANDS: dict[str, dict[str, Any]] = {
     "optional": True
    },
    {
+    "name": "bus_gap_us",
+    "type": "int",
+    "min": 0,
+    "max": 65535,
+    "key": 31,
+    "optional": True
+   },
+   {
+    "name": "follow_err",
+    "type": "deg",
+    "min": "0",
+    "max": "180",
+    "key": 32,
+    "optional": True
+   },
+   {
+    "name": "follow_ms",
+    "type": "int",
+    "min": 0,
+    "max": 65535,
+    "key": 33,
+    "optional": True
+   },
+   {
     "name": "servo_id",
     "type": "int",
     "min": 0,
@@ -1269,7 +1325,10 @@ EVENTS: dict[str, dict[str, Any]] = {
      "servo_stalled",
      "servo_out_of_range",
      "bus",
-     "config"
+     "config",
+     "servo_not_following",
+     "servo_status",
+     "servo_mode"
     ],
     "can": "u8"
    },
@@ -1277,6 +1336,11 @@ EVENTS: dict[str, dict[str, Any]] = {
     "name": "servo",
     "type": "int",
     "can": "u8"
+   },
+   {
+    "name": "error",
+    "type": "deg",
+    "can": "i24"
    }
   ]
  },
@@ -1287,6 +1351,16 @@ EVENTS: dict[str, dict[str, Any]] = {
     "name": "servo",
     "type": "int",
     "can": "u8"
+   },
+   {
+    "name": "mode",
+    "type": "int",
+    "can": "u8"
+   },
+   {
+    "name": "version",
+    "type": "str",
+    "can": "none"
    }
   ]
  },
@@ -1366,7 +1440,10 @@ EVENTS: dict[str, dict[str, Any]] = {
      "servo_stalled",
      "servo_out_of_range",
      "bus",
-     "config"
+     "config",
+     "servo_not_following",
+     "servo_status",
+     "servo_mode"
     ],
     "can": "u8"
    },
@@ -1467,13 +1544,21 @@ EVENTS: dict[str, dict[str, Any]] = {
        "no_reply",
        "garbled",
        "stalled",
-       "out_of_range"
+       "out_of_range",
+       "not_following",
+       "status",
+       "mode"
       ],
       "can": "u8"
      },
      {
       "name": "online",
       "type": "bool",
+      "can": "u8"
+     },
+     {
+      "name": "err",
+      "type": "int",
       "can": "u8"
      }
     ]
@@ -1702,6 +1787,27 @@ CONFIG_FIELDS: list[dict[str, Any]] = [
   "min": 0,
   "max": 60000,
   "key": 30
+ },
+ {
+  "name": "bus_gap_us",
+  "type": "int",
+  "min": 0,
+  "max": 65535,
+  "key": 31
+ },
+ {
+  "name": "follow_err",
+  "type": "deg",
+  "min": "0",
+  "max": "180",
+  "key": 32
+ },
+ {
+  "name": "follow_ms",
+  "type": "int",
+  "min": 0,
+  "max": 65535,
+  "key": 33
  },
  {
   "name": "servo_id",

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from miura.model.as_built import AsBuilt
 from miura.model.design import Design, load_design
 from miura.sim.bus import ServoBus
+from miura.sim.bus_log import BusLog
 from miura.sim.objects import SimObject, object_of
 from miura.sim.payload import Payload
 from miura.sim.plant import Imperfections, Plant
@@ -37,6 +38,7 @@ class WorldConfig:
     payload_g: float | None = None
     latency_s: float | None = None  # servo reply latency; None = the family's default
     seed: int = 0
+    bus_log: str | None = None  # file for every byte on the servo bus (miura.sim.bus_log)
     as_built: AsBuilt | None = None  # the plant as built, when it differs from the design
 
     def design(self) -> Design:
@@ -58,13 +60,17 @@ class World:
             SimServo(sid=s.id, min_deg=s.min_deg, max_deg=s.max_deg, angle=s.zero_deg, goal=s.zero_deg, torque=False)
             for s in self.design.servos
         ]
-        lat = {} if cfg.latency_s is None else {"latency_s": cfg.latency_s}
-        self.bus: ServoBus = (ZpBus if cfg.servo == "zp" else StsBus)(self.servo_list, seed=cfg.seed, **lat)
+        self.bus: ServoBus
+        if cfg.servo == "zp":
+            self.bus = ZpBus(self.servo_list, seed=cfg.seed, **({} if cfg.latency_s is None else {"latency_s": cfg.latency_s}))
+        else:
+            self.bus = StsBus(self.servo_list, latency_s=cfg.latency_s, seed=cfg.seed)
         self.obj: SimObject | None = object_of(cfg.obj) if self.design.kind == "gripper" else None
         self.payload = Payload.calibrated(self.design, cfg.payload_g) if cfg.payload_g else None
         self.plant = Plant(self.design, self.bus.servos, cfg.imperfections, self.obj, self.payload,
                            as_built=cfg.as_built)
         self.now = 0.0
+        self.log = BusLog(cfg.bus_log, cfg.servo) if cfg.bus_log else None
 
     def step(self, now: float) -> None:
         if now > self.now:
@@ -73,11 +79,21 @@ class World:
 
     def bus_feed(self, data: bytes, now: float) -> None:
         self.step(now)
+        if self.log is not None:
+            self.log.record(now, "tx", data)
         self.bus.feed(data, now)
 
     def bus_take(self, now: float) -> bytes:
         self.step(now)
-        return self.bus.take(now)
+        out = self.bus.take(now)
+        if self.log is not None:
+            self.log.record(now, "rx", out)
+        return out
+
+    def close(self) -> None:
+        if self.log is not None:
+            self.log.close()
+            self.log = None
 
     def inject(self, sid: int, fault: Fault | str) -> None:
         self.bus.servos[sid].inject(Fault(fault), self.now)
