@@ -15,7 +15,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     const size_t nscript = ((data[0] >> 1) & 15) < size - 1 ? ((data[0] >> 1) & 15) : size - 1;
     stubctl::reset(ctl, (data[0] & 1) ? miura::RigKind::continuum : miura::RigKind::gripper, data + 1, nscript);
     miura::Proto proto;
-    miura::proto_init(proto, ctl, "fuzz-fw");
+    miura::proto_init(proto, ctl, "fuzz-fw", "fuzz");
     const uint8_t node = 1;
     uint32_t now_ms = 1000;
     fuzzcheck::for_frames(data + 1 + nscript, size - 1 - nscript, [&](const miura::CanFrame& f) {

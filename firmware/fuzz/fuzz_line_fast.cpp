@@ -23,7 +23,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     const size_t nscript = ((data[0] >> 1) & 15) < size - 1 ? ((data[0] >> 1) & 15) : size - 1;
     stubctl::reset(ctl, (data[0] & 1) ? miura::RigKind::continuum : miura::RigKind::gripper, data + 1, nscript);
     miura::Proto proto;
-    miura::proto_init(proto, ctl, "fuzz-fw");
+    miura::proto_init(proto, ctl, "fuzz-fw", "fuzz");
     fuzzcheck::Lines out;
     miura::ProtoStream stream;
     miura::proto_stream_init(stream, proto, out);
