@@ -135,9 +135,11 @@ def test_grasp_speed_above_the_limit_is_exit_2_on_the_sim(capsys: pytest.Capture
 
 
 def test_grasp_load_threshold_must_be_an_integer(capsys: pytest.CaptureFixture[str]) -> None:
-    with pytest.raises(SystemExit) as e:  # argparse refuses it before anything is sent
-        run(capsys, "--port", "sim:gripper", "grasp", "close", "--contact-load", "2.5")
-    assert e.value.code == 2 and "--contact-load" in capsys.readouterr().err
+    # argparse refuses it before anything is sent: exit 2, and under --json one failure object
+    code, out, err = run(capsys, "--port", "sim:gripper", "--json", "grasp", "close", "--contact-load", "2.5")
+    assert code == 2 and "--contact-load" in err
+    assert json.loads(out) == {"ok": False, "error": "usage", "msg": json.loads(out)["msg"]}
+    assert "--contact-load" in json.loads(out)["msg"]
 
 
 # -- miura sim --design FILE: the plant built from the file, the controller configured through the protocol --
@@ -207,7 +209,7 @@ def test_miura_sim_runs_a_custom_design_through_the_controller(tmp_path: Path) -
             assert sorted(s["id"] for s in st["servos"]) == [7, 9] and all(s["online"] for s in st["servos"])
             c.enable()
             c.move(0, 20.0, 150.0, ms=400)
-            st = c.wait_idle(timeout=10.0)
+            st = c.wait_settled(timeout=10.0)  # ZP feedback lags the trajectory by a bus round
             assert st["state"] == "idle"
             assert (st["segs"][0]["x"], st["segs"][0]["y"]) == pytest.approx((20.0, 150.0), abs=0.5)
         finally:

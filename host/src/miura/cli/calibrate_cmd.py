@@ -24,7 +24,8 @@ from miura.calibration.fit import LOSSES, FitError, FitResult, fit
 from miura.calibration.runlog_samples import RunLogReader
 from miura.calibration.samples import SampleError, concat
 from miura.cli.common import UsageError, add_json_flag, emit
-from miura.cli.remote_cmd import _reply, _run
+from miura.cli.link import run as _run
+from miura.cli.link import without_id as _reply
 from miura.client import Client
 from miura.runlog import DEFAULT_PATH
 
