@@ -168,3 +168,21 @@ TEST_CASE("traj: hold stops at once at the current setpoint") {
     CHECK(t.setpoint(0) == here);
     CHECK(t.target(0) == here);
 }
+
+TEST_CASE("traj: an axis a few qang from its target lands, however slow its planned speed") {
+    // After enable the setpoint is the servo estimate, a few qang off a round target: planned
+    // beside a longer move on the other axis, its cruise speed is under one qang a tick.
+    const TrajLimits lim{deg(60), deg(120)};
+    for (int off : {1, 2, 14, 90}) {
+        const qang_t start[2] = {deg(60) - off, deg(60) - off};
+        Traj t;
+        t.traj_reset(start);
+        const qang_t target[2] = {deg(60), deg(61)};
+        CHECK(t.traj_plan(target, -1, lim) > 0);
+        double v0[2] = {0, 0};
+        const Run r = run(t, 10000, 1000, start, v0);
+        CHECK_MESSAGE(r.landed, "offset ", off, " qang did not land");
+        CHECK(!r.overshoot);
+        CHECK(r.ticks < 30);
+    }
+}

@@ -45,6 +45,7 @@ void Traj::traj_reset(const qang_t p[TRAJ_AXES]) {
         p_[i] = p[i];
         v_[i] = 0;
         vcap_[i] = 0;
+        rem_[i] = 0;
         target_[i] = p[i];
     }
 }
@@ -100,12 +101,17 @@ void Traj::traj_step(uint32_t dt_us) {
         const int64_t v_stop = far ? vcap_[i] : traj_stop_speed(ae, A, dt_us, vcap_[i]);
         const int64_t vp = v_[i] * s;  // along the direction to the target
         const int64_t v = clamp(v_stop, vp - A, vp + A);
-        const int64_t dp = v * static_cast<int64_t>(dt_us) / kUsPerS;
+        // The travel below one qang is carried to the next tick: truncated, a speed under one
+        // qang a tick (a few qang to go over a long duration) would never move the setpoint.
+        const int64_t travel = v * static_cast<int64_t>(dt_us) + rem_[i];
+        const int64_t dp = travel / kUsPerS;
         if (dp >= ae || (ae <= 1 && v <= A)) {
             p_[i] = target_[i];
             v_[i] = 0;
+            rem_[i] = 0;
             continue;
         }
+        rem_[i] = travel - dp * kUsPerS;
         p_[i] += dp * s;
         v_[i] = v * s;
     }
@@ -115,6 +121,7 @@ void Traj::traj_hold() {
     for (int i = 0; i < TRAJ_AXES; ++i) {
         target_[i] = static_cast<qang_t>(p_[i]);
         v_[i] = 0;
+        rem_[i] = 0;
     }
 }
 

@@ -51,6 +51,7 @@ private:
     int64_t p_[TRAJ_AXES] = {0, 0};     // qang
     int64_t v_[TRAJ_AXES] = {0, 0};     // qang/s
     int64_t vcap_[TRAJ_AXES] = {0, 0};  // qang/s
+    int64_t rem_[TRAJ_AXES] = {0, 0};   // travel below one qang carried to the next tick, qang*us/s
     qang_t target_[TRAJ_AXES] = {0, 0};
     int64_t acc_ = 1;
 };
