@@ -461,7 +461,9 @@ def gen_schemas(spec: dict[str, Any]) -> dict[str, str]:
            "properties": {"id": idp, "ok": {"const": False}, "error": {"enum": [e["code"] for e in spec["error"]]},
                           "msg": {"type": "string"},
                           "limit": {"enum": list(p["limits"]),
-                                    "description": "unreachable only: the limit the target crosses"}},
+                                    "description": "unreachable only: the limit the target crosses"},
+                          "servo": {"type": "integer", "minimum": 0, "maximum": 254,
+                                    "description": "not_ready or fault of one servo: its bus id"}},
            "required": ["ok", "error", "msg"], "additionalProperties": False}
     out["error.reply.json"] = err
     for e in spec["event"]:

@@ -57,6 +57,9 @@ public:
         if (a != nullptr) a->emit(e);
         if (b != nullptr) b->emit(e);
     }
+    uint32_t dropped() const override {
+        return (a != nullptr ? a->dropped() : 0) + (b != nullptr ? b->dropped() : 0);
+    }
     miura::EventSink* a = nullptr;
     miura::EventSink* b = nullptr;
 };

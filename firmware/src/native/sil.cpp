@@ -61,7 +61,7 @@ bool g_used[SIL_MAX_INSTANCES];
 // The controller starts on the first advance, so that a storage image loaded after create is
 // what it finds, as a board finds its EEPROM at power-on.
 void start(sil_t* s) {
-    const NodeDefaults d{s->rig, s->bus_kind, static_cast<uint16_t>(s->reply_timeout_us)};
+    const NodeDefaults d{s->rig, s->bus_kind, static_cast<uint16_t>(s->reply_timeout_us), ResetCause::power};
     if (!s->node.begin(s->clock, s->bus, s->storage, s->sink, &s->can_link, d, MIURA_FW_VERSION)) return;
     const uint32_t baud = s->node.controller().config().bus_baud;
     s->bus.byte_us = baud ? (10000000u + baud - 1) / baud : 87;

@@ -33,7 +33,7 @@ public:
 };
 
 miura::NodeDefaults boot_defaults() {
-    miura::NodeDefaults d{miura::config_default_kind(), miura::BusKind::zp, 0u};
+    miura::NodeDefaults d{miura::config_default_kind(), miura::BusKind::zp, 0u, miura::ResetCause::unknown};
     if (__host_input[0] != kBootMagic) return d;
     const uint32_t w = __host_input[1];
     const uint32_t rig = w & 0xFFu;

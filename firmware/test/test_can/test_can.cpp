@@ -123,16 +123,18 @@ TEST_CASE("status is a multi-frame reply laid out by the generated table") {
     testrig::ProtoRig rig("gripper");
     const std::vector<uint8_t> b = body(ask(rig, "0C1:"));
     // status, state, fault, phase, enabled, config_defaulted, uptime u32, overruns u32,
+    // bus_stale u32, bus_junk u32, evt_dropped u32,
     // segs: count + 3 x (2 x i24 beta, 2 x i24 target, i24 x, i24 y, contact, moving),
     // servos: count + 3 x (id, i24 pos, i16 load, fault, online)
-    REQUIRE(b.size() == 1 + 5 + 8 + 1 + 3 * 20 + 1 + 3 * 8);
+    REQUIRE(b.size() == 1 + 5 + 8 + 12 + 1 + 3 * 20 + 1 + 3 * 8);
     CHECK(b[0] == 0);
     CHECK(b[1] == static_cast<uint8_t>(State::disabled));
     CHECK(b[5] == 1);  // config_defaulted
-    CHECK(b[14] == 3);
-    const int64_t beta = le(b, 15, 3, true);  // rest pose: 60 deg = 1098066 in 2^-20 rad
+    CHECK(le(b, 22, 4, false) == 0);  // evt_dropped
+    CHECK(b[26] == 3);
+    const int64_t beta = le(b, 27, 3, true);  // rest pose: 60 deg = 1098066 in 2^-20 rad
     CHECK(llabs(beta - 1098066) < 2000);
-    const size_t servos = 15 + 3 * 20;
+    const size_t servos = 27 + 3 * 20;
     CHECK(b[servos] == 3);
     CHECK(b[servos + 1] == 1);  // first servo's bus id
 }
@@ -157,18 +159,18 @@ TEST_CASE("the link answers in order and pushes back on a full mailbox") {
     QueuePort port;
     CanLink link;
     link.begin(rig.proto, port, 1);
-    port.rx.push_back(frame("0C1:"));  // status: 100 bytes = 15 frames
+    port.rx.push_back(frame("0C1:"));  // status: 112 bytes = 16 frames
     port.rx.push_back(frame("011:"));  // hello
     port.accept = 5;
     for (int i = 0; i < 4; ++i) link.poll(rig.clock.now_ms());
     CHECK(port.tx.size() == 5);
     port.accept = 1000;
     for (int i = 0; i < 8; ++i) link.poll(rig.clock.now_ms());
-    REQUIRE(port.tx.size() == 16);
-    CHECK((port.tx[14].data[0] & 0x80) != 0);
+    REQUIRE(port.tx.size() == 17);
+    CHECK((port.tx[15].data[0] & 0x80) != 0);
     char hello[32];
     snprintf(hello, sizeof hello, "411:800001%02X03000101", PROTO_MINOR);  // ok, proto 1, minor, 3 segs, 256, gripper
-    CHECK(text(port.tx[15]) == hello);
+    CHECK(text(port.tx[16]) == hello);
     // Events share the queue.
     Event e{};
     e.kind = EventKind::grasp_phase;
@@ -177,4 +179,61 @@ TEST_CASE("the link answers in order and pushes back on a full mailbox") {
     link.poll(rig.clock.now_ms());
     CHECK(text(port.tx.back()) == "701:8002");
     CHECK(link.dropped() == 0);
+}
+
+TEST_CASE("every recognised CAN request feeds the watchdog, config_get and a refused config_set too") {
+    testrig::ProtoRig rig("gripper");
+    REQUIRE(rig.send("{\"cmd\":\"enable\"}") == "{\"ok\":true}\n");
+    const uint32_t wd = rig.ctl.config().watchdog_ms;
+    const char* const feeds[] = {
+        "121:1D00",            // config_get watchdog_ms
+        "131:FE00F4010000",    // config_set of no such key
+        "131:4409F4010000",    // config_set of a servo the rig does not have
+        "131:4300 02000000",   // config_set out of range (sign = 2)
+        "081:00000000007800FF" // move on a gripper: bad_arg
+    };
+    for (const char* f : feeds) {
+        CAPTURE(f);
+        rig.run_ms(wd * 3 / 4);
+        CHECK(!ask(rig, f).empty());
+        rig.run_ms(wd * 3 / 4);
+        miura::Status s;
+        rig.ctl.status(&s);
+        CHECK(s.fault == FaultReason::none);
+        CHECK(ask(rig, "0D1:").size() == 1);  // heartbeat
+    }
+    rig.run_ms(wd + 100);
+    miura::Status s;
+    rig.ctl.status(&s);
+    CHECK(s.fault == FaultReason::watchdog);
+}
+
+TEST_CASE("the CAN link never drops a reply: events fill at most the room a reply leaves, and are counted") {
+    testrig::ProtoRig rig("gripper");
+    QueuePort port;
+    CanLink link;
+    link.begin(rig.proto, port, 1);
+    port.accept = 0;  // a stuck mailbox: nothing leaves
+    Event e{};
+    e.kind = EventKind::grasp_phase;
+    e.phase = GraspPhase::acquire;
+    for (int i = 0; i < 200; ++i) link.emit(e);
+    CHECK(link.dropped() > 0);
+    // A request still gets its whole reply queued, the longest one included.
+    port.rx.push_back(frame("0C1:"));
+    link.poll(rig.clock.now_ms());
+    CHECK(port.rx.empty());
+    port.accept = 1000;
+    for (int i = 0; i < 4; ++i) link.poll(rig.clock.now_ms());
+    CHECK(link.lost_replies() == 0);
+    size_t status_frames = 0;
+    bool last = false;
+    for (const CanFrame& f : port.tx)
+        if ((f.id >> 4) == 0x4C) {
+            ++status_frames;
+            last = (f.data[0] & 0x80) != 0;
+        }
+    CHECK(status_frames == 16);
+    CHECK(last);
+    CHECK(link.dropped() >= 200 - CAN_MAX_FRAMES);
 }

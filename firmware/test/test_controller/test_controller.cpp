@@ -421,3 +421,84 @@ TEST_CASE("controller: telemetry events carry a status snapshot at the configure
     }
     CHECK(probe.telemetry == n);
 }
+
+// ---------------------------------------------------------------- refusals that name their reason
+
+TEST_CASE("controller: enable before a servo has answered is not_ready, naming it; a faulted one is fault") {
+    Rig r;
+    uint8_t blame = 0;
+    // Right after begin no read has completed yet: nothing is faulted, the servos are not ready.
+    CHECK(r.ctl.enable(&blame) == Err::not_ready);
+    CHECK(blame == r.ctl.config().servo[0].id);
+    CHECK(r.st().fault == FaultReason::none);
+    CHECK_FALSE(r.st().enabled);
+    r.run_ms(300);
+    CHECK(r.ctl.enable(&blame) == Err::ok);
+    CHECK(blame == 0xFF);
+    Rig m;
+    m.bus.servo[2].mute = true;
+    m.run_ms(300);
+    CHECK(m.ctl.enable(&blame) == Err::fault);
+    CHECK(blame == 2);
+    CHECK(m.st().servo[1].fault == static_cast<uint8_t>(ServoFault::no_reply));
+    CHECK_FALSE(m.st().enabled);
+}
+
+TEST_CASE("controller: scan is refused while enabled: its pings would starve the position reads") {
+    Rig r;
+    REQUIRE(r.enable() == Err::ok);
+    CHECK(r.ctl.scan_start() == Err::busy);
+    r.run_ms(500);
+    CHECK(r.events.count(EventKind::scan_result) == 0);
+    // Feedback keeps coming while torque is on.
+    const uint32_t reads = r.bus.servo[1].reads;
+    r.run_ms(200);
+    CHECK(r.bus.servo[1].reads > reads);
+    REQUIRE(r.ctl.disable() == Err::ok);
+    CHECK(r.ctl.scan_start() == Err::ok);
+}
+
+TEST_CASE("controller: reply_timeout_us and retries set on a running bus come into force when it next goes idle") {
+    Rig r;
+    r.run_ms(300);
+    Config c = r.ctl.config();
+    c.reply_timeout_us = static_cast<uint16_t>(c.reply_timeout_us + 1234);
+    c.retries = static_cast<uint8_t>(c.retries == 0 ? 2 : c.retries - 1);
+    // Whenever the request lands, the bus is in the middle of a transaction almost always.
+    int busy_sets = 0;
+    for (int k = 0; k < 20; ++k) {
+        r.run_ms(3, 250);
+        Config d = r.ctl.config();
+        d.reply_timeout_us = static_cast<uint16_t>(c.reply_timeout_us + k);
+        d.retries = c.retries;
+        REQUIRE(r.ctl.config_set(d) == Err::ok);
+        r.run_ms(30, 250);  // a ZP read takes ~8 ms: the bus has been idle since
+        const ServoBusConfig& in_force = r.ctl.bus_settings();
+        CHECK(in_force.reply_timeout_us == d.reply_timeout_us);
+        CHECK(in_force.retries == d.retries);
+        ++busy_sets;
+    }
+    CHECK(busy_sets == 20);
+}
+
+TEST_CASE("controller: every motion command checks arguments, then reachability, then state") {
+    Rig c(RigKind::continuum);
+    c.run_ms(300);
+    int32_t planned = 0;
+    // Disabled: an unreachable target is unreachable, whichever command asks.
+    CHECK(c.ctl.move_xy(0, 0, 1 << 16, -1, &planned, nullptr) == Err::unreachable);
+    CHECK(c.ctl.move_beta(0, deg(10), deg(175), -1, &planned) == Err::unreachable);
+    CHECK(c.ctl.move_beta(0, deg(60), deg(60), -1, &planned) == Err::disabled);
+    CHECK(c.ctl.move_beta(1, deg(60), deg(60), -1, &planned) == Err::bad_arg);
+    CHECK(c.ctl.bend(0, deg(10), -1, &planned) == Err::bad_arg);
+    Rig g;
+    g.run_ms(300);
+    CHECK(g.ctl.bend(0, deg(170), -1, &planned) == Err::unreachable);
+    CHECK(g.ctl.bend(0, deg(10), -1, &planned) == Err::disabled);
+    GraspParams p{};
+    grasp_params_default(&p);
+    p.close_theta = deg(170);
+    CHECK(g.ctl.grasp(GraspAction::close, p) == Err::unreachable);
+    grasp_params_default(&p);
+    CHECK(g.ctl.grasp(GraspAction::close, p) == Err::disabled);
+}

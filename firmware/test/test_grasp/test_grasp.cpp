@@ -11,6 +11,8 @@
 
 #include "../fakes/rig.h"
 #include "grasp/grasp.h"
+#include "proto/proto.h"
+#include <string>
 #include "motion/seg_map.h"
 
 using namespace miura;
@@ -242,6 +244,7 @@ TEST_CASE("grasp: STS senses contact by load; a stall past stall_ms loses the pr
     CHECK(s.fault == FaultReason::servo_stalled);
     CHECK(s.servo[1].fault == static_cast<uint8_t>(ServoFault::stalled));
     CHECK(s.phase == GraspPhase::none);
+    CHECK(r.events.phases().back() == GraspPhase::none);  // a stall in hold ends the cycle: an event
 }
 
 TEST_CASE("grasp: single-tendon routing - slack poses refused, the cycle still works") {
@@ -563,4 +566,80 @@ TEST_CASE("grasp unit: a given speed plans the closing sweep at that speed, not 
     p.speed = 0;
     Grasp h;
     CHECK(h.grasp_start(GraspAction::close, p, 3, lim, 0) == Err::bad_arg);
+}
+
+// ---------------------------------------------------------------- what a stopped cycle holds
+
+namespace {
+// An STS gripper holding an object (every finger blocked at 35 deg), just secured.
+void grip(Rig& r) {
+    REQUIRE(r.enable() == Err::ok);
+    block(r, 1, 35);
+    block(r, 2, 35);
+    block(r, 3, 35);
+    REQUIRE(r.ctl.grasp(GraspAction::close, params()) == Err::ok);
+    REQUIRE(r.run_until([&] { return r.st().phase == GraspPhase::hold; }, 15000));
+    REQUIRE(r.st().seg[0].contact);
+}
+}  // namespace
+
+TEST_CASE("grasp: stop during a grasp holds the grip at its preload, and the grip is no stall") {
+    Rig r(RigKind::gripper, SimServoBus::Kind::sts);
+    grip(r);
+    const double preload = to_deg(r.ctl.config().preload);
+    REQUIRE(r.ctl.stop() == Err::ok);
+    CHECK(r.events.phases().back() == GraspPhase::none);
+    r.run_ms(3 * r.ctl.config().stall_ms + 500);
+    const Status s = r.st();
+    CHECK(s.state == State::idle);
+    CHECK(s.fault == FaultReason::none);
+    for (int i = 0; i < 3; ++i) CHECK(s.servo[i].fault == static_cast<uint8_t>(ServoFault::none));
+    CHECK(fabs(target_theta_deg(r, 0) - (35 + preload)) < 1.0);  // still gripping at the preload
+    // The next motion ends that: a finger pushed against something is a stall again.
+    int32_t planned = 0;
+    REQUIRE(r.ctl.bend(0, deg(45), -1, &planned) == Err::ok);
+    r.run_ms(planned + 2 * r.ctl.config().stall_ms + 500);
+    CHECK(r.st().fault == FaultReason::servo_stalled);
+}
+
+TEST_CASE("grasp: a watchdog trip while holding keeps the grip, no servo stalls, and the event says how to avoid it") {
+    Rig r(RigKind::gripper, SimServoBus::Kind::sts);
+    grip(r);
+    r.feed = false;
+    r.run_ms(3 * r.ctl.config().stall_ms + 1500);
+    const Status s = r.st();
+    CHECK(s.fault == FaultReason::watchdog);
+    for (int i = 0; i < 3; ++i) CHECK(s.servo[i].fault == static_cast<uint8_t>(ServoFault::none));
+    for (auto& kv : r.bus.servo) CHECK(kv.second.torque);
+    CHECK(r.events.phases().back() == GraspPhase::none);
+    Event trip{};
+    for (const auto& e : r.events.ev)
+        if (e.kind == EventKind::fault) trip = e;
+    REQUIRE(trip.kind == EventKind::fault);
+    ProtoEventWriter w;
+    char line[PROTO_MAX_REPLY];
+    const size_t n = w.format(trip, line, sizeof line);
+    const std::string text(line, n);
+    CHECK(text.find("\"reason\":\"watchdog\"") != std::string::npos);
+    CHECK(text.find("heartbeat") != std::string::npos);
+    CHECK(text.find("\"hint\":") != std::string::npos);
+}
+
+TEST_CASE("grasp: a motion that ends a held or open cycle is a cycle end with its phase event") {
+    Rig r;
+    REQUIRE(r.enable() == Err::ok);
+    REQUIRE(r.ctl.grasp(GraspAction::close, params()) == Err::ok);
+    REQUIRE(r.run_until([&] { return r.st().phase == GraspPhase::hold; }, 20000));
+    int32_t planned = 0;
+    REQUIRE(r.ctl.bend(0, deg(10), -1, &planned) == Err::ok);
+    CHECK(r.st().phase == GraspPhase::none);
+    CHECK(r.events.phases().back() == GraspPhase::none);
+    GraspParams p = params();
+    REQUIRE(r.run_until([&] { return r.state() == State::idle; }, 10000));
+    REQUIRE(r.ctl.grasp(GraspAction::open, p) == Err::ok);
+    REQUIRE(r.run_until([&] { return r.st().phase == GraspPhase::open; }, 20000));
+    const size_t before = r.events.phases().size();
+    REQUIRE(r.ctl.bend(1, deg(5), -1, &planned) == Err::ok);
+    REQUIRE(r.events.phases().size() == before + 1);
+    CHECK(r.events.phases().back() == GraspPhase::none);
 }

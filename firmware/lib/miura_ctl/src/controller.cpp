@@ -107,8 +107,9 @@ Err Controller::apply_config(const Config& c, bool initial) {
         }
         grasp_.grasp_abort();
     } else {
-        // Tunables only: the bus keeps running; timeouts and retries take effect now.
-        if (!bus_.busy()) bus_.servo_bus_begin(io_, protocol(), bc);
+        // Tunables only: the bus keeps running; timeouts and retries take effect when it next
+        // goes idle (the transaction on the wire keeps its deadline).
+        bus_.servo_bus_tune(bc.reply_timeout_us, bc.retries);
     }
     next_step_us_ = clock_ != nullptr ? clock_->now_us() : 0;
     return Err::ok;
@@ -224,7 +225,7 @@ void Controller::on_read(uint8_t i, uint32_t now_ms) {
     // Outside a grasp, a servo pushing against something for longer than stall_ms is a fault;
     // within one, the grasp cycle relieves it first (grasp.h). The cycle may bring its own
     // contact threshold (GraspParams), in force while it owns the fingers.
-    const bool grasp_owned = grasp_.busy() || grasp_.phase() == GraspPhase::hold;
+    const bool grasp_owned = grasp_.busy() || grasp_.phase() == GraspPhase::hold || grip_held_;
     const int16_t thr_load = grasp_owned && grasp_contact_load_ >= 0 ? grasp_contact_load_ : cfg_.contact_load;
     const qang_t thr_err = grasp_owned && grasp_contact_err_ >= 0 ? grasp_contact_err_ : cfg_.contact_err;
     const bool cond = protocol()->has_load() ? (f.load > thr_load || f.load < -thr_load)
@@ -247,7 +248,7 @@ void Controller::servo_fault(uint8_t i, ServoFault f) {
 void Controller::trip(FaultReason r, uint8_t servo_id) {
     if (!safety_.safety_trip(r)) return;
     const bool was_grasp = grasp_.phase() != GraspPhase::none;
-    grasp_.grasp_abort();
+    end_cycle_holding();
     hold_all();
     Event e{};
     e.kind = EventKind::fault;
@@ -256,6 +257,15 @@ void Controller::trip(FaultReason r, uint8_t servo_id) {
     e.seg = -1;
     events_->emit(e);
     if (was_grasp) emit_phase(GraspPhase::none);
+}
+
+// A cycle ended by stop or by a fault keeps what the fingers hold: the setpoints stay where they
+// are (at the preload, when the grip was secured) and the load of that grip is not a stall.
+void Controller::end_cycle_holding() {
+    bool holding = false;
+    for (uint8_t j = 0; j < cfg_.nseg; ++j) holding = holding || grasp_.contact(j) || seg_cond(j);
+    if (grasp_.phase() != GraspPhase::none && holding) grip_held_ = true;
+    grasp_.grasp_abort();
 }
 
 void Controller::hold_all() {
@@ -385,13 +395,23 @@ void Controller::emit_simple(EventKind k, int8_t seg, bool flag, int32_t value) 
 
 // ---------------------------------------------------------------- safety commands
 
-Err Controller::enable() {
+Err Controller::enable(uint8_t* blame) {
+    if (blame != nullptr) *blame = kNoServo;
     if (!began_) return Err::fault;
     if (safety_.faulted()) return Err::fault;
     if (safety_.enabled()) return Err::ok;
-    // Start from where the tube is: every servo must have answered and be healthy.
-    for (uint8_t i = 0; i < cfg_.nservo; ++i)
-        if (!sched_.feedback(i).online || srv_[i].fault != ServoFault::none) return Err::fault;
+    // Start from where the tube is: every servo must have answered and be healthy. A faulted
+    // servo needs clear; one that has not answered yet needs only time.
+    for (uint8_t i = 0; i < cfg_.nservo; ++i) {
+        if (srv_[i].fault == ServoFault::none) continue;
+        if (blame != nullptr) *blame = cfg_.servo[i].id;
+        return Err::fault;
+    }
+    for (uint8_t i = 0; i < cfg_.nservo; ++i) {
+        if (sched_.feedback(i).online) continue;
+        if (blame != nullptr) *blame = cfg_.servo[i].id;
+        return Err::not_ready;
+    }
     update_estimates();
     for (uint8_t j = 0; j < cfg_.nseg; ++j) {
         if (!seg_[j].est_ok) return Err::fault;
@@ -404,6 +424,7 @@ Err Controller::enable() {
         srv_[i].set_q = sched_.feedback(i).q;
         srv_[i].cond = false;
     }
+    grip_held_ = false;
     safety_.safety_enable(now_ms_);
     sched_.sched_torque(true);
     return Err::ok;
@@ -412,6 +433,7 @@ Err Controller::enable() {
 Err Controller::disable() {
     if (!began_) return Err::fault;
     if (grasp_.phase() != GraspPhase::none) abort_grasp();
+    grip_held_ = false;
     hold_all();
     safety_.safety_disable();
     sched_.sched_stop_moves();
@@ -422,13 +444,17 @@ Err Controller::disable() {
 
 Err Controller::stop() {
     if (!began_) return Err::fault;
-    if (grasp_.busy()) abort_grasp();
+    if (grasp_.phase() != GraspPhase::none) {
+        end_cycle_holding();
+        emit_phase(GraspPhase::none);
+    }
     hold_all();
     return Err::ok;
 }
 
 // A client watching phase events must see the cycle end, whoever ended it.
 void Controller::abort_grasp() {
+    if (grasp_.phase() == GraspPhase::none) return;
     grasp_.grasp_abort();
     emit_phase(GraspPhase::none);
 }
@@ -448,9 +474,9 @@ Err Controller::clear() {
 
 // ---------------------------------------------------------------- motion commands
 
-Err Controller::motion_gate(uint8_t seg) const {
-    if (!began_) return Err::fault;
-    if (seg >= cfg_.nseg) return Err::bad_arg;
+// After the arguments and the target's reachability (protocol/spec.md: bad_arg, then
+// unreachable, then the controller's state).
+Err Controller::motion_gate() const {
     const Err e = safety_.safety_motion_allowed();
     if (e != Err::ok) return e;
     if (grasp_.busy() || sched_.sched_scanning()) return Err::busy;
@@ -474,21 +500,31 @@ void Controller::plan_internal(uint8_t seg, qang_t b1, qang_t b2, int32_t ms, qa
     traj_[seg].traj_plan(t, ms, TrajLimits{vel > 0 && vel < cfg_.vel_max ? vel : cfg_.vel_max, cfg_.acc_max});
 }
 
+// The arguments of every motion command, before anything else is checked.
+Err Controller::motion_args(uint8_t seg, int32_t ms, RigKind kind) const {
+    if (!began_) return Err::fault;
+    if (ms < -1 || ms > TRAJ_MAX_MS || seg >= cfg_.nseg || cfg_.kind != kind) return Err::bad_arg;
+    return Err::ok;
+}
+
+// The target's servo ranges, then the controller's state, then the plan.
 Err Controller::start_move(uint8_t seg, qang_t b1, qang_t b2, int32_t ms, int32_t* planned_ms) {
-    const Err e = check_targets(seg, b1, b2);
+    Err e = check_targets(seg, b1, b2);
+    if (e != Err::ok) return e;
+    e = motion_gate();
     if (e != Err::ok) return e;
     const qang_t t[2] = {b1, b2};
     const int32_t planned = traj_[seg].traj_plan(t, ms, TrajLimits{cfg_.vel_max, cfg_.acc_max});
     if (planned_ms != nullptr) *planned_ms = planned;
-    if (grasp_.phase() == GraspPhase::hold || grasp_.phase() == GraspPhase::open) grasp_.grasp_abort();
+    grip_held_ = false;
+    // A motion ends a holding or open cycle: that is a cycle end like any other.
+    if (grasp_.phase() == GraspPhase::hold || grasp_.phase() == GraspPhase::open) abort_grasp();
     return Err::ok;
 }
 
 Err Controller::move_xy(uint8_t seg, q16_t x, q16_t y, int32_t ms, int32_t* planned_ms, IkStatus* why) {
-    if (ms < -1 || ms > TRAJ_MAX_MS) return Err::bad_arg;
-    Err e = motion_gate(seg);
+    const Err e = motion_args(seg, ms, RigKind::continuum);  // a one-servo finger takes bend
     if (e != Err::ok) return e;
-    if (cfg_.kind != RigKind::continuum) return Err::bad_arg;  // a one-servo finger takes bend
     qang_t b1 = 0, b2 = 0;
     const IkStatus st = kin_ik(design_, x, y, &b1, &b2);
     if (why != nullptr) *why = st;
@@ -497,19 +533,15 @@ Err Controller::move_xy(uint8_t seg, q16_t x, q16_t y, int32_t ms, int32_t* plan
 }
 
 Err Controller::move_beta(uint8_t seg, qang_t b1, qang_t b2, int32_t ms, int32_t* planned_ms) {
-    if (ms < -1 || ms > TRAJ_MAX_MS) return Err::bad_arg;
-    Err e = motion_gate(seg);
+    const Err e = motion_args(seg, ms, RigKind::continuum);
     if (e != Err::ok) return e;
-    if (cfg_.kind != RigKind::continuum) return Err::bad_arg;
     if (kin_check_beta(design_, b1, b2) != IkStatus::ok) return Err::unreachable;
     return start_move(seg, b1, b2, ms, planned_ms);
 }
 
 Err Controller::bend(uint8_t seg, qang_t theta, int32_t ms, int32_t* planned_ms) {
-    if (ms < -1 || ms > TRAJ_MAX_MS) return Err::bad_arg;
-    Err e = motion_gate(seg);
+    const Err e = motion_args(seg, ms, RigKind::gripper);
     if (e != Err::ok) return e;
-    if (cfg_.kind != RigKind::gripper) return Err::bad_arg;
     qang_t b1 = 0, b2 = 0;
     if (segmap_finger_betas(cfg_, design_, rig_, theta, &b1, &b2) != TendonStatus::ok) return Err::unreachable;
     return start_move(seg, b1, b2, ms, planned_ms);
@@ -532,9 +564,6 @@ Err Controller::grasp(GraspAction action, const GraspParams& p) {
     const bool by_load = protocol()->has_load();
     if (p.contact_err != -1 && (by_load || p.contact_err <= 0 || p.contact_err > QANG_PI)) return Err::bad_arg;
     if (p.contact_load != -1 && (!by_load || p.contact_load <= 0 || p.contact_load > 1000)) return Err::bad_arg;
-    Err e = safety_.safety_motion_allowed();
-    if (e != Err::ok) return e;
-    if (grasp_.busy() || sched_.sched_scanning()) return Err::busy;
     GraspLimits lim{};
     grasp_limits(&lim);
     GraspParams q = p;
@@ -551,7 +580,10 @@ Err Controller::grasp(GraspAction action, const GraspParams& p) {
             check_targets(j, b1, b2) != Err::ok)
             return Err::unreachable;
     }
+    Err e = motion_gate();
+    if (e != Err::ok) return e;
     e = grasp_.grasp_start(action, q, cfg_.nseg, lim, now_ms_);
+    if (e == Err::ok) grip_held_ = false;
     if (e == Err::ok && close) {
         grasp_contact_err_ = p.contact_err;
         grasp_contact_load_ = p.contact_load;
@@ -591,8 +623,11 @@ Err Controller::calibrate(int seg) {
     return Err::ok;
 }
 
+// Refused while enabled: a scan's pings take the bus from the position reads that stall,
+// no-reply, range and contact detection need while torque is on.
 Err Controller::scan_start() {
     if (!began_) return Err::fault;
+    if (safety_.enabled()) return Err::busy;
     if (grasp_.busy() || sched_.sched_scanning()) return Err::busy;
     for (uint8_t j = 0; j < cfg_.nseg; ++j)
         if (!traj_[j].traj_done()) return Err::busy;
@@ -611,6 +646,9 @@ void Controller::status(Status* s) const {
     s->config_defaulted = defaulted_;
     s->uptime_ms = now_ms_ - start_ms_;
     s->loop_overruns = overruns_;
+    s->bus_stale = bus_.stale_replies();
+    s->bus_junk = bus_.junk_bytes();
+    s->evt_dropped = events_ != nullptr ? events_->dropped() : 0;
     bool moving = false;
     for (uint8_t j = 0; j < cfg_.nseg; ++j) {
         SegStatus& g = s->seg[j];

@@ -38,7 +38,9 @@ public:
     // Any well-formed request (parsed, known cmd) feeds the watchdog, whether it succeeds.
     void feed_watchdog(uint32_t now_ms);
 
-    Err enable();
+    // blame: the bus id of the servo that refused it (not_ready: it has not answered yet; fault:
+    // it is faulted), 0xFF when no servo is to blame.
+    Err enable(uint8_t* blame = nullptr);
     Err disable();
     Err stop();
     Err clear();
@@ -53,6 +55,10 @@ public:
     Err scan_start();
 
     void status(Status* s) const;
+    bool enabled() const { return safety_.enabled(); }
+    bool faulted() const { return safety_.faulted(); }
+    // The servo bus' reply timeout and retries actually in force.
+    const ServoBusConfig& bus_settings() const { return bus_.settings(); }
     const Config& config() const;
     Err config_set(const Config& c);
     Err config_save();
@@ -78,7 +84,8 @@ private:
     Err apply_config(const Config& c, bool initial);
     bool structure_same(const Config& a, const Config& b) const;
     const ServoProtocol* protocol() const;
-    Err motion_gate(uint8_t seg) const;
+    Err motion_args(uint8_t seg, int32_t ms, RigKind kind) const;
+    Err motion_gate() const;
     Err check_targets(uint8_t seg, qang_t b1, qang_t b2) const;
     Err start_move(uint8_t seg, qang_t b1, qang_t b2, int32_t ms, int32_t* planned_ms);
     // vel: velocity limit of this move, rad/s; 0 = cfg_.vel_max.
@@ -87,6 +94,7 @@ private:
     void servo_fault(uint8_t i, ServoFault f);
     void trip(FaultReason r, uint8_t servo_id);
     void hold_all();
+    void end_cycle_holding();
     void abort_grasp();
     void loop_step(uint32_t now_ms);
     void grasp_step(uint32_t now_ms);
@@ -125,6 +133,9 @@ private:
     // in force while the cycle owns the fingers.
     qang_t grasp_contact_err_ = -1;
     int16_t grasp_contact_load_ = -1;
+    // The fingers hold the grip a stopped (or faulted) cycle left; its load is not a stall.
+    // Cleared by the next motion, grasp, enable or disable.
+    bool grip_held_ = false;
 };
 
 }  // namespace miura

@@ -11,7 +11,8 @@
 
 namespace miura {
 
-enum class Err : uint8_t { ok, bad_arg, unreachable, disabled, busy, fault, storage };
+// not_ready: enable refused because a servo has not answered yet (retry shortly).
+enum class Err : uint8_t { ok, bad_arg, unreachable, disabled, busy, fault, storage, not_ready };
 
 enum class State : uint8_t { idle, moving, grasping, fault, disabled };
 
@@ -88,6 +89,9 @@ struct Status {
     bool config_defaulted;   // the stored configuration was missing or corrupt
     uint32_t uptime_ms;
     uint32_t loop_overruns;  // ticks that started later than one period after the last
+    uint32_t bus_stale;      // servo replies from another servo than the one asked (late replies)
+    uint32_t bus_junk;       // servo-bus bytes dropped outside any frame
+    uint32_t evt_dropped;    // events the link could not queue (CAN), never replies
 };
 
 enum class EventKind : uint8_t {
@@ -115,6 +119,8 @@ struct Event {
 class EventSink {
 public:
     virtual void emit(const Event& e) = 0;
+    // Events this sink had to drop since start-up (a full queue); replies are never dropped.
+    virtual uint32_t dropped() const { return 0; }
 
 protected:
     ~EventSink() = default;

@@ -61,6 +61,20 @@ protected:
     ~CanPort() = default;
 };
 
+// Why the board last came out of reset, as its reset controller (or the root's own record of
+// a watchdog or software reset) tells it. Same order as hello's `reset` names.
+enum class ResetCause : uint8_t { unknown, power, watchdog, software, pin, brownout };
+
+// The MCU's own watchdog, fed by the main loop only while the loop is healthy: a loop that
+// stalls ends in a reset, after which every servo starts with torque off.
+class HwWatchdog {
+public:
+    virtual void feed() = 0;
+
+protected:
+    ~HwWatchdog() = default;
+};
+
 // Byte-addressed persistent storage (EEPROM, a flash page, a file in simulation).
 // read/write return false for an out-of-range span or a device error; a failed write may
 // have changed part of the span, which is why stored images carry a CRC.

@@ -19,7 +19,7 @@ bool Node::begin(Clock& clock, HalfDuplex& bus, Storage& storage, ProtoSink& sin
         // Defaults of a known rig always validate; a refusal would leave the firmware default.
         ctl_.config_set(c);
     }
-    proto_init(proto_, ctl_, fw_version);
+    proto_init(proto_, ctl_, fw_version, d.reset);
     proto_stream_init(stream_, proto_, sink);
     return true;
 }

@@ -20,6 +20,7 @@ struct NodeDefaults {
     RigKind rig;
     BusKind bus;
     uint16_t reply_timeout_us;  // 0 = the firmware's default
+    ResetCause reset;           // what the board's reset controller said (hello's `reset`)
 };
 
 class Node {
@@ -48,6 +49,9 @@ private:
         void emit(const Event& e) override {
             if (a != nullptr) a->emit(e);
             if (b != nullptr) b->emit(e);
+        }
+        uint32_t dropped() const override {
+            return (a != nullptr ? a->dropped() : 0) + (b != nullptr ? b->dropped() : 0);
         }
         EventSink* a = nullptr;
         EventSink* b = nullptr;

@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 PROTO_MAJOR: int = 1
-PROTO_MINOR: int = 1
+PROTO_MINOR: int = 2
 PROTO_MAX_LINE: int = 256
 PROTO_MAX_REPLY: int = 1280
 PROTO_MAX_TOKENS: int = 130
@@ -35,7 +35,8 @@ ERRORS: dict[str, int] = {
     "busy": 7,
     "fault": 8,
     "storage": 9,
-    "internal": 10
+    "internal": 10,
+    "not_ready": 11
 }
 
 COMMANDS: dict[str, dict[str, Any]] = {
@@ -76,6 +77,19 @@ COMMANDS: dict[str, dict[str, Any]] = {
    {
     "name": "fw",
     "type": "str"
+   },
+   {
+    "name": "reset",
+    "type": "enum",
+    "values": [
+     "unknown",
+     "power",
+     "watchdog",
+     "software",
+     "pin",
+     "brownout"
+    ],
+    "can": "none"
    }
   ]
  },
@@ -438,6 +452,21 @@ COMMANDS: dict[str, dict[str, Any]] = {
    },
    {
     "name": "overruns",
+    "type": "int",
+    "can": "u32"
+   },
+   {
+    "name": "bus_stale",
+    "type": "int",
+    "can": "u32"
+   },
+   {
+    "name": "bus_junk",
+    "type": "int",
+    "can": "u32"
+   },
+   {
+    "name": "evt_dropped",
     "type": "int",
     "can": "u32"
    },
@@ -1267,6 +1296,10 @@ EVENTS: dict[str, dict[str, Any]] = {
     "name": "servo",
     "type": "int",
     "can": "u8"
+   },
+   {
+    "name": "hint",
+    "type": "str"
    }
   ]
  },
@@ -1391,6 +1424,21 @@ EVENTS: dict[str, dict[str, Any]] = {
    },
    {
     "name": "overruns",
+    "type": "int",
+    "can": "u32"
+   },
+   {
+    "name": "bus_stale",
+    "type": "int",
+    "can": "u32"
+   },
+   {
+    "name": "bus_junk",
+    "type": "int",
+    "can": "u32"
+   },
+   {
+    "name": "evt_dropped",
     "type": "int",
     "can": "u32"
    },

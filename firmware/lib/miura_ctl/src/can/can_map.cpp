@@ -213,7 +213,6 @@ size_t keyvalue(Proto& p, ProtoCmd cmd, uint8_t rtype, uint8_t node, const CanFr
     if (proto_check_raw(as, &raw, o) != ProtoErr::ok) return error_frames(rtype, node, ProtoErr::bad_arg, cf->arg, out, max);
     args.val[cf->arg] = ProtoVal{true, {raw, 0}};
     args.val[proto_arg::config_set::servo] = ProtoVal{true, {srv, 0}};
-    p.ctx.ctl->feed_watchdog(p.ctx.now_ms);
     const ProtoErr r = proto_config_apply(p.ctx, args, o);
     if (r != ProtoErr::ok) return error_frames(rtype, node, r, cf->arg, out, max);
     const uint8_t ok = 0;
@@ -231,7 +230,7 @@ size_t can_handle_frame(Proto& p, uint8_t node, const CanFrame& req, CanFrame* o
     uint8_t c = 0;
     while (c < PROTO_CMD_COUNT && rom_get(proto_cmd_specs[c].can_type) != type) ++c;
     if (c == PROTO_CMD_COUNT) return error_frames(rtype, node, ProtoErr::unknown_cmd, kNoDetail, out, max);
-    p.ctx.now_ms = now_ms;
+    proto_recognised(p.ctx, now_ms);
     const ProtoCmd cmd = static_cast<ProtoCmd>(c);
     const ProtoCmdSpec spec = rom_get(proto_cmd_specs[c]);
     if (spec.can_keyvalue) return keyvalue(p, cmd, rtype, node, req, out, max);
@@ -239,13 +238,13 @@ size_t can_handle_frame(Proto& p, uint8_t node, const CanFrame& req, CanFrame* o
     ProtoArgs args;
     uint8_t bad = kNoDetail;
     ProtoErr r = decode_args(spec, req, &args, &bad, o);
-    if (r != ProtoErr::ok) {
-        p.ctx.ctl->feed_watchdog(now_ms);  // a known command, like JSON
-        return error_frames(rtype, node, r, bad, out, max);
-    }
+    if (r != ProtoErr::ok) return error_frames(rtype, node, r, bad, out, max);
     o.byte(0);
     r = proto_dispatch(p.ctx, cmd, args, o);
-    if (r != ProtoErr::ok) return error_frames(rtype, node, r, r == ProtoErr::unreachable ? o.limit : kNoDetail, out, max);
+    if (r != ProtoErr::ok) {
+        const uint8_t detail = r == ProtoErr::unreachable ? o.limit : (o.servo != PROTO_NO_SERVO ? o.servo : kNoDetail);
+        return error_frames(rtype, node, r, detail, out, max);
+    }
     if (o.overflow) return error_frames(rtype, node, ProtoErr::internal, kNoDetail, out, max);
     return frames_of(rtype, node, o.buf, o.len, out, max);
 }
@@ -299,9 +298,9 @@ void CanLink::begin(Proto& p, CanPort& port, uint8_t node) {
     head_ = count_ = 0;
 }
 
-bool CanLink::push(const CanFrame* f, size_t n) {
+bool CanLink::push(const CanFrame* f, size_t n, size_t keep_free) {
     if (n == 0) return true;
-    if (count_ + n > sizeof q_ / sizeof q_[0]) return false;
+    if (count_ + n + keep_free > sizeof q_ / sizeof q_[0]) return false;
     for (size_t i = 0; i < n; ++i) q_[(head_ + count_ + i) % (sizeof q_ / sizeof q_[0])] = f[i];
     count_ += n;
     return true;
@@ -314,19 +313,20 @@ void CanLink::poll(uint32_t now_ms) {
         head_ = (head_ + 1) % (sizeof q_ / sizeof q_[0]);
         --count_;
     }
-    // Read a request only when a whole reply fits behind what is still queued.
+    // Read a request only when a whole reply fits behind what is still queued. Events never
+    // take that room (emit keeps it free), so the reply always fits, whatever the handler emits.
     if (count_ + CAN_MAX_FRAMES > sizeof q_ / sizeof q_[0]) return;
     CanFrame req;
     if (!port_->recv(&req)) return;
     CanFrame rep[CAN_MAX_FRAMES];
     const size_t n = can_handle_frame(*proto_, node_, req, rep, CAN_MAX_FRAMES, now_ms);
-    push(rep, n);
+    if (!push(rep, n, 0)) ++lost_replies_;  // cannot happen while emit keeps its reserve
 }
 
 void CanLink::emit(const Event& e) {
     CanFrame f[CAN_MAX_FRAMES];
     const size_t n = can_encode_event(node_, e, f, CAN_MAX_FRAMES);
-    if (n == 0 || !push(f, n)) ++dropped_;
+    if (n == 0 || !push(f, n, CAN_MAX_FRAMES)) ++dropped_;
 }
 
 }  // namespace miura

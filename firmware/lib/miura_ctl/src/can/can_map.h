@@ -33,13 +33,16 @@ public:
     void begin(Proto& p, CanPort& port, uint8_t node);
     // Call every loop pass.
     void poll(uint32_t now_ms);
-    // Controller events (telemetry, grasp phases, ...) as event frames; dropped when the queue
-    // is full, counted in dropped().
+    // Controller events (telemetry, grasp phases, ...) as event frames; dropped, and counted in
+    // dropped(), when they would take the room a reply needs: replies are never dropped.
     void emit(const Event& e) override;
-    uint32_t dropped() const { return dropped_; }
+    uint32_t dropped() const override { return dropped_; }
+    // Replies that found no room (0 by construction; kept as evidence for the tests).
+    uint32_t lost_replies() const { return lost_replies_; }
 
 private:
-    bool push(const CanFrame* f, size_t n);
+    // Queues n frames if they fit with keep_free frames still free afterwards.
+    bool push(const CanFrame* f, size_t n, size_t keep_free);
 
     Proto* proto_ = nullptr;
     CanPort* port_ = nullptr;
@@ -47,6 +50,7 @@ private:
     CanFrame q_[2 * CAN_MAX_FRAMES];
     size_t head_ = 0, count_ = 0;
     uint32_t dropped_ = 0;
+    uint32_t lost_replies_ = 0;
 };
 
 }  // namespace miura

@@ -172,6 +172,7 @@ GraspResult Grasp::grasp_step(uint32_t now_ms, const GraspFinger* io, GraspCmd* 
             } else {
                 *stalled_finger = j;
                 phase_ = GraspPhase::none;
+                *phase_changed = true;  // a cycle ended by a stall is a cycle end too
                 return GraspResult::stalled;
             }
         }

@@ -27,6 +27,7 @@ struct ProtoCtx {
     Controller* ctl;
     const char* fw;
     uint32_t now_ms;
+    ResetCause reset;  // why the board last reset (hello), as its root read it at start-up
 };
 
 // Formats the controller's events as {"evt": ...} lines into its own buffer, so an event
@@ -49,7 +50,7 @@ struct Proto {
     ProtoCtx ctx;
 };
 
-void proto_init(Proto& p, Controller& ctl, const char* fw);
+void proto_init(Proto& p, Controller& ctl, const char* fw, ResetCause reset = ResetCause::unknown);
 
 // Handles one line (without its newline; a trailing '\r' is ignored) and writes the reply line,
 // newline included, into reply[0..cap). Returns the reply length; 0 for an empty or whitespace

@@ -106,7 +106,10 @@ static ProtoErr cmd_calibrate(ProtoCtx& ctx, const ProtoArgs& a, ProtoOut& out) 
 PROTO_DECL_COMMAND(calibrate, cmd_calibrate)
 
 static ProtoErr cmd_scan(ProtoCtx& ctx, const ProtoArgs&, ProtoOut& out) {
-    return proto_from_err(ctx.ctl->scan_start(), out);
+    const Err e = ctx.ctl->scan_start();
+    if (e == Err::busy && ctx.ctl->enabled())
+        return out.fail(ProtoErr::busy, MIURA_STR("scan only with torque off: send disable first"));
+    return proto_from_err(e, out);
 }
 PROTO_DECL_COMMAND(scan, cmd_scan)
 

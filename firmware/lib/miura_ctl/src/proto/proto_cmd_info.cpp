@@ -11,6 +11,7 @@ static_assert(PROTO_ENUM_STATUS_FAULT_COUNT == static_cast<int>(FaultReason::con
 static_assert(PROTO_ENUM_STATUS_PHASE_COUNT == static_cast<int>(GraspPhase::open) + 1, "GraspPhase names");
 static_assert(PROTO_ENUM_STATUS_SERVOS_FAULT_COUNT == static_cast<int>(ServoFault::out_of_range) + 1, "ServoFault names");
 static_assert(PROTO_ENUM_HELLO_KIND_COUNT == static_cast<int>(RigKind::gripper) + 1, "RigKind names");
+static_assert(PROTO_ENUM_HELLO_RESET_COUNT == static_cast<int>(ResetCause::brownout) + 1, "ResetCause names");
 
 bool proto_seg_ok(ProtoCtx& ctx, int32_t seg, ProtoOut& out) {
     const uint8_t n = ctx.ctl->config().nseg;
@@ -40,6 +41,7 @@ static ProtoErr cmd_hello(ProtoCtx& ctx, const ProtoArgs&, ProtoOut& out) {
     out.put_int("max_line", PROTO_MAX_LINE);
     out.put_enum("kind", proto_enum_hello_kind, PROTO_ENUM_HELLO_KIND_COUNT, static_cast<uint8_t>(c.kind));
     out.put_str("fw", ctx.fw);
+    out.put_enum("reset", proto_enum_hello_reset, PROTO_ENUM_HELLO_RESET_COUNT, static_cast<uint8_t>(ctx.reset));
     return ProtoErr::ok;
 }
 PROTO_DECL_COMMAND(hello, cmd_hello)
@@ -97,6 +99,9 @@ void proto_put_status(ProtoOut& out, const Status& s) {
     out.put_bool("config_defaulted", s.config_defaulted);
     out.put_int("uptime_ms", s.uptime_ms);
     out.put_int("overruns", s.loop_overruns);
+    out.put_int("bus_stale", s.bus_stale);
+    out.put_int("bus_junk", s.bus_junk);
+    out.put_int("evt_dropped", s.evt_dropped);
     const uint8_t nseg = s.nseg <= MIURA_MAX_SEG ? s.nseg : MIURA_MAX_SEG;
     out.list_begin("segs", nseg);
     for (uint8_t i = 0; i < nseg; ++i) {

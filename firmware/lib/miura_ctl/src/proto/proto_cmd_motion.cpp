@@ -23,8 +23,31 @@ static ProtoErr motion_reply(Err e, int32_t planned, RomStr unreachable, ProtoOu
     return ProtoErr::ok;
 }
 
+// A refusal names the servo to blame: not_ready (it has not answered yet: retry shortly) or
+// fault (it is faulted: send clear once the cause is gone).
 static ProtoErr cmd_enable(ProtoCtx& ctx, const ProtoArgs&, ProtoOut& out) {
-    return proto_from_err(ctx.ctl->enable(), out);
+    uint8_t blame = PROTO_NO_SERVO;
+    const Err e = ctx.ctl->enable(&blame);
+    if (blame != PROTO_NO_SERVO && (e == Err::not_ready || e == Err::fault)) {
+        out.servo = blame;
+        out.msg.clear();
+        out.msg.add(MIURA_STR("servo ")).add_int(blame);
+        if (e == Err::not_ready) {
+            out.msg.add(MIURA_STR(" has not answered yet: retry shortly"));
+            return ProtoErr::not_ready;
+        }
+        Status s;
+        ctx.ctl->status(&s);
+        uint8_t f = 0;
+        for (uint8_t i = 0; i < s.nservo && i < MIURA_MAX_SERVO; ++i)
+            if (s.servo[i].id == blame) f = s.servo[i].fault;
+        out.msg.add(MIURA_STR(" is faulted (")).add(rom_get(proto_enum_status_servos_fault[f < PROTO_ENUM_STATUS_SERVOS_FAULT_COUNT ? f : 0]));
+        out.msg.add(MIURA_STR("): send clear once the cause is gone"));
+        return ProtoErr::fault;
+    }
+    if (e == Err::fault && !ctx.ctl->faulted())
+        return out.fail(ProtoErr::fault, MIURA_STR("servo feedback gives no pose in the folding range: check the calibration"));
+    return proto_from_err(e, out);
 }
 PROTO_DECL_COMMAND(enable, cmd_enable)
 

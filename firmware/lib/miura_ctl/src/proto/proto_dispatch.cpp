@@ -161,8 +161,12 @@ ProtoErr proto_check_raw(const ProtoArgSpec& a, const int32_t* v, ProtoOut& out)
     return ProtoErr::ok;
 }
 
+void proto_recognised(ProtoCtx& ctx, uint32_t now_ms) {
+    ctx.now_ms = now_ms;
+    if (ctx.ctl != nullptr) ctx.ctl->feed_watchdog(now_ms);
+}
+
 ProtoErr proto_dispatch(ProtoCtx& ctx, ProtoCmd cmd, const ProtoArgs& args, ProtoOut& out) {
-    if (ctx.ctl != nullptr) ctx.ctl->feed_watchdog(ctx.now_ms);
     return rom_get(proto_handlers[static_cast<uint8_t>(cmd)])(ctx, args, out);
 }
 
@@ -176,6 +180,7 @@ ProtoErr proto_from_err(Err e, ProtoOut& out) {
     case Err::busy: return keep ? ProtoErr::busy : out.fail(ProtoErr::busy, MIURA_STR("busy"));
     case Err::fault: return keep ? ProtoErr::fault : out.fail(ProtoErr::fault, MIURA_STR("in fault state: send clear"));
     case Err::storage: return keep ? ProtoErr::storage : out.fail(ProtoErr::storage, MIURA_STR("storage failed"));
+    case Err::not_ready: return keep ? ProtoErr::not_ready : out.fail(ProtoErr::not_ready, MIURA_STR("not ready: retry shortly"));
     }
     return out.fail(ProtoErr::internal, MIURA_STR("unknown controller result"));
 }
@@ -219,10 +224,11 @@ int64_t find_id(const ProtoJson& j, int* cmd_tok, bool* dup_cmd) {
 
 }  // namespace
 
-void proto_init(Proto& p, Controller& ctl, const char* fw) {
+void proto_init(Proto& p, Controller& ctl, const char* fw, ResetCause reset) {
     p.ctx.ctl = &ctl;
     p.ctx.fw = fw;
     p.ctx.now_ms = 0;
+    p.ctx.reset = reset;
 }
 
 size_t proto_handle_line(Proto& p, const char* line, size_t len, char* reply, size_t cap, uint32_t now_ms) {
@@ -246,21 +252,17 @@ size_t proto_handle_line(Proto& p, const char* line, size_t len, char* reply, si
     const ProtoTok& ct = j.tok[cmd_tok];
     if (!proto_find_cmd(j.src + ct.start, static_cast<size_t>(ct.end - ct.start), &cmd))
         return out.error_line(id, ProtoErr::unknown_cmd, MIURA_STR("no such command"));
-    p.ctx.now_ms = now_ms;
+    proto_recognised(p.ctx, now_ms);
     const ProtoCmdSpec spec = rom_get(proto_cmd_specs[static_cast<uint8_t>(cmd)]);
     ProtoArgs args;
     ProtoErr r = proto_args_from_json(j, spec, &args, out);
-    if (r != ProtoErr::ok) {
-        // A known command feeds the watchdog even when its arguments are wrong.
-        if (p.ctx.ctl != nullptr) p.ctx.ctl->feed_watchdog(now_ms);
-        return out.error_line(id, r, out.msg.text);
-    }
+    if (r != ProtoErr::ok) return out.error_line(id, r, out.msg.text);
     out.begin_reply(id);
     r = proto_dispatch(p.ctx, cmd, args, out);
     if (r != ProtoErr::ok) {
         // out.msg is not the reply buffer that error_line rewrites: no copy needed.
         if (out.msg.len == 0) out.msg.add(rom_get(proto_err_names[static_cast<uint8_t>(r)]));
-        return out.error_line(id, r, out.msg.text, out.limit);
+        return out.error_line(id, r, out.msg.text, out.limit, out.servo);
     }
     const size_t n = out.finish();
     if (n == 0) return out.error_line(id, ProtoErr::internal, MIURA_STR("reply too long"));

@@ -27,7 +27,11 @@ ProtoErr proto_args_from_json(const ProtoJson& j, const ProtoCmdSpec& spec, Prot
 // Checks a raw (already fixed-point) value against the spec's limits: the CAN path's range check.
 ProtoErr proto_check_raw(const ProtoArgSpec& a, const int32_t* v, ProtoOut& out);
 
-// Runs the handler: the one place where the watchdog is fed and arguments meet the controller.
+// A request's command has been recognised (JSON name or CAN type): the one place where the
+// watchdog is fed, for both links, whatever becomes of the request; sets ctx.now_ms.
+void proto_recognised(ProtoCtx& ctx, uint32_t now_ms);
+
+// Runs the handler: where validated arguments meet the controller.
 ProtoErr proto_dispatch(ProtoCtx& ctx, ProtoCmd cmd, const ProtoArgs& args, ProtoOut& out);
 
 // config_set's work on already validated arguments (JSON and CAN share it).

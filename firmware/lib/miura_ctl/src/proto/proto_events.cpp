@@ -7,6 +7,21 @@ namespace miura {
 
 static RomStr evt_name(ProtoEvt e) { return rom_get(proto_evt_names[static_cast<uint8_t>(e)]); }
 
+// How to avoid each fault, for the person at the terminal; index = FaultReason.
+static const char kHintNone[] MIURA_ROM = "";
+static const char kHintWatchdog[] MIURA_ROM =
+    "no request within watchdog_ms: send heartbeat more often, or give watchdog a longer ms (0 = off)";
+static const char kHintNoReply[] MIURA_ROM = "the servo stopped answering: check its power and wiring, then clear";
+static const char kHintGarbled[] MIURA_ROM = "the servo's replies are corrupt: check the bus wiring and baud rate, then clear";
+static const char kHintStalled[] MIURA_ROM = "the servo pushed against something beyond stall_ms: free it, then clear";
+static const char kHintRange[] MIURA_ROM = "the servo left its configured range: check q_min/q_max and the calibration, then clear";
+static const char kHintBus[] MIURA_ROM = "the bus driver could not send: check the servo-bus UART, then clear";
+static const char kHintConfig[] MIURA_ROM = "the configuration could not be applied: config_set a valid one, then clear";
+static const RomStr kFaultHint[] MIURA_ROM = {{kHintNone}, {kHintWatchdog}, {kHintNoReply}, {kHintGarbled},
+                                              {kHintStalled}, {kHintRange}, {kHintBus}, {kHintConfig}};
+static constexpr uint8_t kFaultHints = sizeof kFaultHint / sizeof kFaultHint[0];
+static_assert(kFaultHints == static_cast<uint8_t>(FaultReason::config) + 1, "one hint per FaultReason");
+
 size_t ProtoEventWriter::format(const Event& e, char* buf, size_t cap) const {
     ProtoJsonOut out(buf, cap);
     switch (e.kind) {
@@ -18,6 +33,7 @@ size_t ProtoEventWriter::format(const Event& e, char* buf, size_t cap) const {
         out.begin_event(evt_name(ProtoEvt::fault));
         out.put_enum("reason", proto_enum_evt_fault_reason, PROTO_ENUM_EVT_FAULT_REASON_COUNT, static_cast<uint8_t>(e.fault));
         out.put_int("servo", e.servo_id);
+        out.put_enum("hint", kFaultHint, kFaultHints, static_cast<uint8_t>(e.fault));  // a text per reason
         break;
     case EventKind::scan_result:
         out.begin_event(evt_name(ProtoEvt::scan_result));

@@ -25,9 +25,12 @@ static const char proto_str_beta2_below_min[] MIURA_ROM = "beta2_below_min";
 static const char proto_str_beta_max[] MIURA_ROM = "beta_max";
 static const char proto_str_beta_min[] MIURA_ROM = "beta_min";
 static const char proto_str_beta_rest[] MIURA_ROM = "beta_rest";
+static const char proto_str_brownout[] MIURA_ROM = "brownout";
 static const char proto_str_bus[] MIURA_ROM = "bus";
 static const char proto_str_bus_baud[] MIURA_ROM = "bus_baud";
 static const char proto_str_bus_echo[] MIURA_ROM = "bus_echo";
+static const char proto_str_bus_junk[] MIURA_ROM = "bus_junk";
+static const char proto_str_bus_stale[] MIURA_ROM = "bus_stale";
 static const char proto_str_busy[] MIURA_ROM = "busy";
 static const char proto_str_calibrate[] MIURA_ROM = "calibrate";
 static const char proto_str_calibrated[] MIURA_ROM = "calibrated";
@@ -49,6 +52,7 @@ static const char proto_str_disabled[] MIURA_ROM = "disabled";
 static const char proto_str_done[] MIURA_ROM = "done";
 static const char proto_str_enable[] MIURA_ROM = "enable";
 static const char proto_str_enabled[] MIURA_ROM = "enabled";
+static const char proto_str_evt_dropped[] MIURA_ROM = "evt_dropped";
 static const char proto_str_fault[] MIURA_ROM = "fault";
 static const char proto_str_fingers[] MIURA_ROM = "fingers";
 static const char proto_str_fk[] MIURA_ROM = "fk";
@@ -60,6 +64,7 @@ static const char proto_str_grasping[] MIURA_ROM = "grasping";
 static const char proto_str_gripper[] MIURA_ROM = "gripper";
 static const char proto_str_heartbeat[] MIURA_ROM = "heartbeat";
 static const char proto_str_hello[] MIURA_ROM = "hello";
+static const char proto_str_hint[] MIURA_ROM = "hint";
 static const char proto_str_hold[] MIURA_ROM = "hold";
 static const char proto_str_id[] MIURA_ROM = "id";
 static const char proto_str_idle[] MIURA_ROM = "idle";
@@ -78,6 +83,7 @@ static const char proto_str_ms[] MIURA_ROM = "ms";
 static const char proto_str_n[] MIURA_ROM = "n";
 static const char proto_str_no_reply[] MIURA_ROM = "no_reply";
 static const char proto_str_none[] MIURA_ROM = "none";
+static const char proto_str_not_ready[] MIURA_ROM = "not_ready";
 static const char proto_str_nseg[] MIURA_ROM = "nseg";
 static const char proto_str_nservo[] MIURA_ROM = "nservo";
 static const char proto_str_ok[] MIURA_ROM = "ok";
@@ -88,7 +94,9 @@ static const char proto_str_out_of_range[] MIURA_ROM = "out_of_range";
 static const char proto_str_overruns[] MIURA_ROM = "overruns";
 static const char proto_str_parse_error[] MIURA_ROM = "parse_error";
 static const char proto_str_phase[] MIURA_ROM = "phase";
+static const char proto_str_pin[] MIURA_ROM = "pin";
 static const char proto_str_pos[] MIURA_ROM = "pos";
+static const char proto_str_power[] MIURA_ROM = "power";
 static const char proto_str_pregrasp[] MIURA_ROM = "pregrasp";
 static const char proto_str_preload[] MIURA_ROM = "preload";
 static const char proto_str_proto[] MIURA_ROM = "proto";
@@ -99,6 +107,7 @@ static const char proto_str_q_min[] MIURA_ROM = "q_min";
 static const char proto_str_reason[] MIURA_ROM = "reason";
 static const char proto_str_release[] MIURA_ROM = "release";
 static const char proto_str_reply_timeout_us[] MIURA_ROM = "reply_timeout_us";
+static const char proto_str_reset[] MIURA_ROM = "reset";
 static const char proto_str_retries[] MIURA_ROM = "retries";
 static const char proto_str_routing[] MIURA_ROM = "routing";
 static const char proto_str_s[] MIURA_ROM = "s";
@@ -124,6 +133,7 @@ static const char proto_str_servos[] MIURA_ROM = "servos";
 static const char proto_str_side[] MIURA_ROM = "side";
 static const char proto_str_sign[] MIURA_ROM = "sign";
 static const char proto_str_single[] MIURA_ROM = "single";
+static const char proto_str_software[] MIURA_ROM = "software";
 static const char proto_str_speed[] MIURA_ROM = "speed";
 static const char proto_str_stall_ms[] MIURA_ROM = "stall_ms";
 static const char proto_str_stalled[] MIURA_ROM = "stalled";
@@ -138,6 +148,7 @@ static const char proto_str_telemetry[] MIURA_ROM = "telemetry";
 static const char proto_str_telemetry_ms[] MIURA_ROM = "telemetry_ms";
 static const char proto_str_theta[] MIURA_ROM = "theta";
 static const char proto_str_theta_max[] MIURA_ROM = "theta_max";
+static const char proto_str_unknown[] MIURA_ROM = "unknown";
 static const char proto_str_unknown_cmd[] MIURA_ROM = "unknown_cmd";
 static const char proto_str_unreachable[] MIURA_ROM = "unreachable";
 static const char proto_str_uptime_ms[] MIURA_ROM = "uptime_ms";
@@ -245,6 +256,7 @@ static const ProtoFieldSpec proto_reply_hello[] MIURA_ROM = {
     {{proto_str_max_line}, ProtoType::int_, 2, false, nullptr, 0},
     {{proto_str_kind}, ProtoType::enum_, 1, false, nullptr, 0},
     {{proto_str_fw}, ProtoType::str_, 0, false, nullptr, 0},
+    {{proto_str_reset}, ProtoType::enum_, 0, false, nullptr, 0},
 };
 static const ProtoFieldSpec proto_reply_ik[] MIURA_ROM = {
     {{proto_str_beta}, ProtoType::deg2, 3, true, nullptr, 0},
@@ -287,6 +299,9 @@ static const ProtoFieldSpec proto_reply_status[] MIURA_ROM = {
     {{proto_str_config_defaulted}, ProtoType::bool_, 1, false, nullptr, 0},
     {{proto_str_uptime_ms}, ProtoType::int_, 4, false, nullptr, 0},
     {{proto_str_overruns}, ProtoType::int_, 4, false, nullptr, 0},
+    {{proto_str_bus_stale}, ProtoType::int_, 4, false, nullptr, 0},
+    {{proto_str_bus_junk}, ProtoType::int_, 4, false, nullptr, 0},
+    {{proto_str_evt_dropped}, ProtoType::int_, 4, false, nullptr, 0},
     {{proto_str_segs}, ProtoType::list_, 1, false, proto_reply_status_segs, 6},
     {{proto_str_servos}, ProtoType::list_, 1, false, proto_reply_status_servos, 5},
 };
@@ -347,6 +362,7 @@ static const ProtoFieldSpec proto_evtf_grasp[] MIURA_ROM = {
 static const ProtoFieldSpec proto_evtf_fault[] MIURA_ROM = {
     {{proto_str_reason}, ProtoType::enum_, 1, false, nullptr, 0},
     {{proto_str_servo}, ProtoType::int_, 1, false, nullptr, 0},
+    {{proto_str_hint}, ProtoType::str_, 0, false, nullptr, 0},
 };
 static const ProtoFieldSpec proto_evtf_scan_result[] MIURA_ROM = {
     {{proto_str_servo}, ProtoType::int_, 1, false, nullptr, 0},
@@ -388,12 +404,15 @@ static const ProtoFieldSpec proto_evtf_status[] MIURA_ROM = {
     {{proto_str_config_defaulted}, ProtoType::bool_, 1, false, nullptr, 0},
     {{proto_str_uptime_ms}, ProtoType::int_, 4, false, nullptr, 0},
     {{proto_str_overruns}, ProtoType::int_, 4, false, nullptr, 0},
+    {{proto_str_bus_stale}, ProtoType::int_, 4, false, nullptr, 0},
+    {{proto_str_bus_junk}, ProtoType::int_, 4, false, nullptr, 0},
+    {{proto_str_evt_dropped}, ProtoType::int_, 4, false, nullptr, 0},
     {{proto_str_segs}, ProtoType::list_, 1, false, proto_evtf_status_segs, 6},
     {{proto_str_servos}, ProtoType::list_, 1, false, proto_evtf_status_servos, 5},
 };
 
 const ProtoCmdSpec proto_cmd_specs[PROTO_CMD_COUNT] MIURA_ROM = {
-    {{proto_str_hello}, 0x01, 0, nullptr, 6, proto_reply_hello, false},
+    {{proto_str_hello}, 0x01, 0, nullptr, 7, proto_reply_hello, false},
     {{proto_str_ik}, 0x02, 3, proto_args_ik, 1, proto_reply_ik, false},
     {{proto_str_fk}, 0x03, 2, proto_args_fk, 4, proto_reply_fk, false},
     {{proto_str_enable}, 0x04, 0, nullptr, 0, nullptr, false},
@@ -404,7 +423,7 @@ const ProtoCmdSpec proto_cmd_specs[PROTO_CMD_COUNT] MIURA_ROM = {
     {{proto_str_beta}, 0x09, 3, proto_args_beta, 1, proto_reply_beta, false},
     {{proto_str_bend}, 0x0A, 3, proto_args_bend, 1, proto_reply_bend, false},
     {{proto_str_grasp}, 0x0B, 9, proto_args_grasp, 0, nullptr, false},
-    {{proto_str_status}, 0x0C, 0, nullptr, 9, proto_reply_status, false},
+    {{proto_str_status}, 0x0C, 0, nullptr, 12, proto_reply_status, false},
     {{proto_str_heartbeat}, 0x0D, 0, nullptr, 1, proto_reply_heartbeat, false},
     {{proto_str_watchdog}, 0x0E, 1, proto_args_watchdog, 1, proto_reply_watchdog, false},
     {{proto_str_telemetry}, 0x0F, 1, proto_args_telemetry, 1, proto_reply_telemetry, false},
@@ -418,13 +437,13 @@ const ProtoCmdSpec proto_cmd_specs[PROTO_CMD_COUNT] MIURA_ROM = {
 
 const ProtoEvtSpec proto_evt_specs[PROTO_EVT_COUNT] MIURA_ROM = {
     {{proto_str_grasp}, 0x70, 1, proto_evtf_grasp},
-    {{proto_str_fault}, 0x71, 2, proto_evtf_fault},
+    {{proto_str_fault}, 0x71, 3, proto_evtf_fault},
     {{proto_str_scan_result}, 0x72, 1, proto_evtf_scan_result},
     {{proto_str_scan_done}, 0x73, 1, proto_evtf_scan_done},
     {{proto_str_contact}, 0x74, 2, proto_evtf_contact},
     {{proto_str_done}, 0x75, 1, proto_evtf_done},
     {{proto_str_calibrated}, 0x76, 2, proto_evtf_calibrated},
-    {{proto_str_status}, 0x77, 9, proto_evtf_status},
+    {{proto_str_status}, 0x77, 12, proto_evtf_status},
 };
 
 const RomStr proto_err_names[PROTO_ERR_MAX + 1] MIURA_ROM = {
@@ -439,10 +458,12 @@ const RomStr proto_err_names[PROTO_ERR_MAX + 1] MIURA_ROM = {
     {proto_str_fault},
     {proto_str_storage},
     {proto_str_internal},
+    {proto_str_not_ready},
 };
 
 const RomStr proto_limit_names[PROTO_LIMIT_COUNT] MIURA_ROM = {{proto_str_origin}, {proto_str_behind_base}, {proto_str_theta_max}, {proto_str_s1_below_0}, {proto_str_s1_above_1}, {proto_str_s2_below_0}, {proto_str_s2_above_1}, {proto_str_beta1_below_min}, {proto_str_beta1_above_max}, {proto_str_beta2_below_min}, {proto_str_beta2_above_max}};
 const RomStr proto_enum_hello_kind[2] MIURA_ROM = {{proto_str_continuum}, {proto_str_gripper}};
+const RomStr proto_enum_hello_reset[6] MIURA_ROM = {{proto_str_unknown}, {proto_str_power}, {proto_str_watchdog}, {proto_str_software}, {proto_str_pin}, {proto_str_brownout}};
 const RomStr proto_enum_grasp_action[3] MIURA_ROM = {{proto_str_close}, {proto_str_open}, {proto_str_release}};
 const RomStr proto_enum_status_state[5] MIURA_ROM = {{proto_str_idle}, {proto_str_moving}, {proto_str_grasping}, {proto_str_fault}, {proto_str_disabled}};
 const RomStr proto_enum_status_fault[8] MIURA_ROM = {{proto_str_none}, {proto_str_watchdog}, {proto_str_servo_no_reply}, {proto_str_servo_garbled}, {proto_str_servo_stalled}, {proto_str_servo_out_of_range}, {proto_str_bus}, {proto_str_config}};

@@ -10,7 +10,7 @@
 #include "miura_rom.h"
 
 #define PROTO_MAJOR 1
-#define PROTO_MINOR 1
+#define PROTO_MINOR 2
 #define PROTO_MAX_LINE 256
 #define PROTO_MAX_REPLY 1280
 #define PROTO_MAX_TOKENS 130
@@ -62,8 +62,9 @@ enum class ProtoErr : uint8_t {
     fault = 8,
     storage = 9,
     internal = 10,
+    not_ready = 11,
 };
-#define PROTO_ERR_MAX 10
+#define PROTO_ERR_MAX 11
 
 enum class ProtoEvt : uint8_t {
     grasp,
@@ -151,6 +152,8 @@ namespace config_set { enum : uint8_t { servo, n, m, a0, b0, a1, b1, beta_min, b
 // Name tables of the enums that replies and events carry (index = C enum value).
 extern const RomStr proto_enum_hello_kind[2];
 #define PROTO_ENUM_HELLO_KIND_COUNT 2
+extern const RomStr proto_enum_hello_reset[6];
+#define PROTO_ENUM_HELLO_RESET_COUNT 6
 extern const RomStr proto_enum_grasp_action[3];
 #define PROTO_ENUM_GRASP_ACTION_COUNT 3
 extern const RomStr proto_enum_status_state[5];

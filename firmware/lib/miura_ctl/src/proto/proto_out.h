@@ -10,6 +10,7 @@
 namespace miura {
 
 constexpr uint8_t PROTO_NO_LIMIT = 0xFF;
+constexpr uint8_t PROTO_NO_SERVO = 0xFF;
 
 // One argument after validation: int_, mm (Q16.16), deg (Q3.28 rad), bool_ (0/1), enum_ (index)
 // in v[0]; deg2 in v[0] and v[1].
@@ -81,9 +82,10 @@ public:
 
     ProtoMsg msg;
     uint8_t limit;  // unreachable: index into proto_limit_names; PROTO_NO_LIMIT otherwise
+    uint8_t servo;  // not_ready / fault of one servo: its bus id; PROTO_NO_SERVO otherwise
 
 protected:
-    ProtoOut() : limit(PROTO_NO_LIMIT) { msg.clear(); }
+    ProtoOut() : limit(PROTO_NO_LIMIT), servo(PROTO_NO_SERVO) { msg.clear(); }
     ~ProtoOut() = default;
 };
 

@@ -120,15 +120,16 @@ void ProtoJsonOut::begin_event(RomStr name) {
     quoted(name);
 }
 
-size_t ProtoJsonOut::error_line(int64_t id, ProtoErr e, const char* text, uint8_t limit) {
-    return error_from(id, e, text != nullptr ? text : "", false, limit);
+size_t ProtoJsonOut::error_line(int64_t id, ProtoErr e, const char* text, uint8_t limit, uint8_t servo) {
+    return error_from(id, e, text != nullptr ? text : "", false, limit, servo);
 }
 
-size_t ProtoJsonOut::error_line(int64_t id, ProtoErr e, RomStr text, uint8_t limit) {
-    return error_from(id, e, text.p, true, limit);
+size_t ProtoJsonOut::error_line(int64_t id, ProtoErr e, RomStr text, uint8_t limit, uint8_t servo) {
+    return error_from(id, e, text.p, true, limit, servo);
 }
 
-size_t ProtoJsonOut::error_from(int64_t id, ProtoErr e, const char* text, bool rom, uint8_t limit) {
+size_t ProtoJsonOut::error_from(int64_t id, ProtoErr e, const char* text, bool rom, uint8_t limit,
+                                uint8_t servo) {
     len_ = 0;
     overflow_ = false;
     depth_ = 0;
@@ -144,6 +145,7 @@ size_t ProtoJsonOut::error_from(int64_t id, ProtoErr e, const char* text, bool r
         key("limit");
         quoted(rom_get(proto_limit_names[limit]));
     }
+    if ((e == ProtoErr::not_ready || e == ProtoErr::fault) && servo != PROTO_NO_SERVO) put_int("servo", servo);
     key("msg");
     quoted_from(text, rom);
     return finish();

@@ -15,7 +15,21 @@ void ServoBus::servo_bus_begin(HalfDuplex* io, const ServoProtocol* proto,
     if (cfg_.baud == 0) cfg_.baud = 115200;
     stale_ = 0;
     junk_ = 0;
+    tune_pending_ = false;
     reset();
+}
+
+void ServoBus::servo_bus_tune(uint32_t reply_timeout_us, uint8_t retries) {
+    tune_timeout_us_ = reply_timeout_us;
+    tune_retries_ = retries;
+    tune_pending_ = true;
+    if (!busy()) apply_tune();
+}
+
+void ServoBus::apply_tune() {
+    cfg_.reply_timeout_us = tune_timeout_us_;
+    cfg_.retries = tune_retries_;
+    tune_pending_ = false;
 }
 
 void ServoBus::reset() {
@@ -51,6 +65,7 @@ bool ServoBus::start_ping(uint8_t id, uint32_t now_us) {
 
 bool ServoBus::start(BusOp op, uint8_t id, size_t len, uint32_t now_us) {
     if (len == 0 || io_ == nullptr) return false;
+    if (tune_pending_) apply_tune();  // idle now: in force from this transaction on
     op_ = op;
     id_ = id;
     tx_len_ = len;

@@ -39,6 +39,11 @@ public:
     static constexpr size_t kFrameMax = 96;
 
     void servo_bus_begin(HalfDuplex* io, const ServoProtocol* proto, const ServoBusConfig& cfg);
+    // New reply timeout and retries, taken into force when the bus next goes idle (now, when it
+    // is): a transaction keeps the deadline it started with.
+    void servo_bus_tune(uint32_t reply_timeout_us, uint8_t retries);
+    // The settings in force (a pending tune is not yet).
+    const ServoBusConfig& settings() const { return cfg_; }
 
     // Each start_* returns false (and does nothing) when the bus is busy or the frame cannot
     // be encoded.
@@ -67,6 +72,7 @@ private:
     enum class Phase : uint8_t { idle, tx, tx_drain, rx };
 
     bool start(BusOp op, uint8_t id, size_t len, uint32_t now_us);
+    void apply_tune();
     void send_attempt(uint32_t now_us);
     bool finish(BusResult r, uint32_t now_us, ServoBusCompletion* done);
     void pump_rx();
@@ -91,6 +97,9 @@ private:
     ServoParse verdict_ = ServoParse::incomplete;  // of the reply search in rx_
     uint32_t stale_ = 0;
     uint32_t junk_ = 0;
+    bool tune_pending_ = false;
+    uint32_t tune_timeout_us_ = 0;
+    uint8_t tune_retries_ = 0;
     uint32_t t0_us_ = 0;       // start of the current phase
     ServoReading reading_{};
 };
