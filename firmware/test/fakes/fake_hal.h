@@ -34,9 +34,17 @@ public:
         memcpy(buf, mem.data() + off, len);
         return true;
     }
+    // Bytes that still reach the storage before a reset cuts the write (-1: no cut).
+    long cut_after = -1;
     bool write(size_t off, const uint8_t* buf, size_t len) override {
         ++writes;
         if (fail_writes || off + len > mem.size()) return false;
+        if (cut_after >= 0 && static_cast<size_t>(cut_after) < len) {
+            memcpy(mem.data() + off, buf, static_cast<size_t>(cut_after));
+            cut_after = 0;
+            return false;
+        }
+        if (cut_after >= 0) cut_after -= static_cast<long>(len);
         memcpy(mem.data() + off, buf, len);
         return true;
     }

@@ -183,3 +183,46 @@ TEST_CASE("settings: crc32 check value") {
     const char* s = "123456789";
     CHECK(settings_crc32(0, reinterpret_cast<const uint8_t*>(s), 9) == 0xCBF43926u);
 }
+
+TEST_CASE("settings: a save cut by a reset at any byte keeps the previous image; a whole save wins") {
+    Config a{}, b{};
+    config_defaults(&a, RigKind::gripper);
+    config_defaults(&b, RigKind::gripper);
+    a.loop_hz = 250;
+    b.loop_hz = 300;
+    // Before the cut save: one earlier save (the other slot blank), or several (both slots used,
+    // sequence numbers far along).
+    for (int earlier = 1; earlier <= 4; earlier += 3) {
+        for (size_t k = 0; k <= settings_image_size(); ++k) {
+            fakes::MemStorage st;
+            for (int i = 0; i < earlier; ++i) REQUIRE(settings_save(st, i + 1 == earlier ? a : b));
+            st.cut_after = static_cast<long>(k);
+            const bool whole = settings_save(st, b);
+            st.cut_after = -1;
+            CAPTURE(earlier);
+            CAPTURE(k);
+            CHECK(whole == (k == settings_image_size()));
+            Config out{};
+            REQUIRE(settings_load(st, &out) == SettingsLoad::ok);
+            CHECK(out.loop_hz == (whole ? 300 : 250));
+        }
+    }
+}
+
+TEST_CASE("settings: the newest valid slot wins, whichever slot it is in") {
+    Config c{};
+    config_defaults(&c, RigKind::gripper);
+    fakes::MemStorage st;
+    for (int i = 0; i < 5; ++i) {
+        c.loop_hz = static_cast<uint16_t>(100 + i);
+        REQUIRE(settings_save(st, c));
+        Config out{};
+        REQUIRE(settings_load(st, &out) == SettingsLoad::ok);
+        CHECK(out.loop_hz == 100 + i);
+    }
+    // Spoil the newest slot (the fifth save went to slot 0): the one before it is loaded.
+    st.mem[20] ^= 0x01;
+    Config out{};
+    REQUIRE(settings_load(st, &out) == SettingsLoad::ok);
+    CHECK(out.loop_hz == 103);
+}

@@ -6,12 +6,13 @@ namespace {
 
 constexpr uint8_t kMagic0 = 'M';
 constexpr uint8_t kMagic1 = 'C';
-constexpr size_t kHeader = 6;
+constexpr size_t kHeader = 10;  // magic, version, length, sequence number
 constexpr size_t kCrc = 4;
 // Design 8*4, kind..nservo 3, servos 6*16, pulley..beta_rest 13, bus..retries 9,
 // loop..telemetry 28: see put_config.
 constexpr size_t kPayload = 32 + 3 + MIURA_MAX_SERVO * 16 + 13 + 9 + 28;
 constexpr size_t kImage = kHeader + kPayload + kCrc;
+constexpr size_t kSlots = 2;
 
 struct Writer {
     uint8_t* p;
@@ -140,30 +141,12 @@ uint32_t settings_crc32(uint32_t crc, const uint8_t* p, size_t n) {
 
 size_t settings_image_size() { return kImage; }
 
-bool settings_save(Storage& st, const Config& c) {
-    if (st.size() < kImage) return false;
-    uint8_t img[kImage];
-    Writer w{img, 0};
-    w.u8(kMagic0);
-    w.u8(kMagic1);
-    w.u16(MIURA_CONFIG_VERSION);
-    w.u16(static_cast<uint16_t>(kPayload));
-    put_config(w, c);
-    if (w.n != kHeader + kPayload) return false;
-    w.u32(settings_crc32(0, img, kHeader + kPayload));
-    if (!st.write(0, img, kImage)) return false;
-    // Read back: EEPROM and flash fail silently more often than they report it.
-    uint8_t back[kImage];
-    if (!st.read(0, back, kImage)) return false;
-    for (size_t i = 0; i < kImage; ++i)
-        if (back[i] != img[i]) return false;
-    return true;
-}
+namespace {
 
-SettingsLoad settings_load(Storage& st, Config* out) {
-    if (st.size() < kImage) return SettingsLoad::io;
+// One slot's image: its result and, when ok, its configuration and sequence number.
+SettingsLoad load_slot(Storage& st, size_t slot, Config* out, uint32_t* seq) {
     uint8_t img[kImage];
-    if (!st.read(0, img, kImage)) return SettingsLoad::io;
+    if (!st.read(slot * kImage, img, kImage)) return SettingsLoad::io;
     bool blank = true;
     for (size_t i = 0; i < kImage && blank; ++i) blank = (img[i] == 0xFF || img[i] == 0x00);
     if (blank) return SettingsLoad::blank;
@@ -176,11 +159,75 @@ SettingsLoad settings_load(Storage& st, Config* out) {
     const uint32_t crc = settings_crc32(0, img, kHeader + kPayload);
     Reader rc{img, kHeader + kPayload};
     if (len != kPayload || crc != rc.u32()) return SettingsLoad::corrupt;
-    Config c{};
-    get_config(r, &c);
-    if (!config_validate(c, nullptr)) return SettingsLoad::invalid;
-    *out = c;
+    *seq = r.u32();
+    get_config(r, out);
+    if (!config_validate(*out, nullptr)) return SettingsLoad::invalid;
     return SettingsLoad::ok;
+}
+
+// Sequence a is newer than b (serial-number arithmetic: correct across the wrap).
+bool newer(uint32_t a, uint32_t b) { return static_cast<int32_t>(a - b) > 0; }
+
+// The slot holding the newest valid image (kSlots when none), and each slot's result.
+size_t newest_slot(Storage& st, uint32_t* seq, SettingsLoad* res) {
+    size_t best = kSlots;
+    for (size_t k = 0; k < kSlots; ++k) {
+        Config c{};
+        uint32_t q = 0;
+        res[k] = load_slot(st, k, &c, &q);
+        if (res[k] != SettingsLoad::ok || (best != kSlots && !newer(q, *seq))) continue;
+        best = k;
+        *seq = q;
+    }
+    return best;
+}
+
+}  // namespace
+
+// The image goes to the slot that does not hold the newest valid one, with the next sequence
+// number: a save cut short by a reset spoils only that slot, and the previous image still wins.
+bool settings_save(Storage& st, const Config& c) {
+    if (st.size() < kSlots * kImage) return false;
+    uint32_t seq = 0;
+    SettingsLoad res[kSlots];
+    const size_t cur = newest_slot(st, &seq, res);
+    const size_t slot = cur == kSlots ? 0 : (cur + 1) % kSlots;
+    uint8_t img[kImage];
+    Writer w{img, 0};
+    w.u8(kMagic0);
+    w.u8(kMagic1);
+    w.u16(MIURA_CONFIG_VERSION);
+    w.u16(static_cast<uint16_t>(kPayload));
+    w.u32(cur == kSlots ? 1u : seq + 1u);
+    put_config(w, c);
+    if (w.n != kHeader + kPayload) return false;
+    w.u32(settings_crc32(0, img, kHeader + kPayload));
+    if (!st.write(slot * kImage, img, kImage)) return false;
+    // Read back: EEPROM and flash fail silently more often than they report it.
+    uint8_t back[kImage];
+    if (!st.read(slot * kImage, back, kImage)) return false;
+    for (size_t i = 0; i < kImage; ++i)
+        if (back[i] != img[i]) return false;
+    return true;
+}
+
+// The newest valid slot wins. With none valid, the first slot's verdict that is not blank says
+// why (io, corrupt, foreign version, invalid).
+SettingsLoad settings_load(Storage& st, Config* out) {
+    if (st.size() < kSlots * kImage) return SettingsLoad::io;
+    uint32_t seq = 0;
+    SettingsLoad res[kSlots];
+    const size_t best = newest_slot(st, &seq, res);
+    if (best != kSlots) {
+        // Read again into a copy: one Config on the stack at a time (the AVR's RAM is short).
+        Config c{};
+        const SettingsLoad r = load_slot(st, best, &c, &seq);
+        if (r == SettingsLoad::ok) *out = c;
+        return r;
+    }
+    for (const SettingsLoad r : res)
+        if (r != SettingsLoad::blank) return r;
+    return SettingsLoad::blank;
 }
 
 }  // namespace miura
