@@ -10,6 +10,7 @@
 #include <stdint.h>
 
 #include "cmsdk_uart.h"
+#include "cmsdk_wdog.h"
 #include "node.h"
 #include "qemu_hal.h"
 #include "systick.h"
@@ -32,8 +33,10 @@ public:
     }
 };
 
-miura::NodeDefaults boot_defaults() {
-    miura::NodeDefaults d{miura::config_default_kind(), miura::BusKind::zp, 0u, miura::ResetCause::unknown};
+constexpr uint32_t kHwWatchdogMs = 500;  // a stalled loop resets after twice this
+
+miura::NodeDefaults boot_defaults(miura::ResetCause reset) {
+    miura::NodeDefaults d{miura::config_default_kind(), miura::BusKind::zp, 0u, reset};
     if (__host_input[0] != kBootMagic) return d;
     const uint32_t w = __host_input[1];
     const uint32_t rig = w & 0xFFu;
@@ -50,6 +53,7 @@ qemu::Uart1Bus g_bus;
 miura::RamStorage<1024> g_storage;
 Uart0LineSink g_sink;
 miura::Node g_node;
+qemu::CmsdkWatchdog g_wdog;
 
 }  // namespace
 
@@ -57,7 +61,9 @@ int main() {
     qemu::uart0_init(115200u);
     qemu::uart1_init(115200u);  // QEMU does not model the baud rate; the divider is for a board
     qemu::systick_start_ms();
-    if (!g_node.begin(g_clock, g_bus, g_storage, g_sink, nullptr, boot_defaults(), MIURA_FW_VERSION)) {
+    const miura::ResetCause reset = qemu::wdog_reset_cause();
+    qemu::wdog_start(kHwWatchdogMs);
+    if (!g_node.begin(g_clock, g_bus, g_storage, g_sink, nullptr, boot_defaults(reset), MIURA_FW_VERSION)) {
         qemu::uart0_write("miura qemu_m3: the controller did not start\r\n");
         return 1;
     }
@@ -68,9 +74,18 @@ int main() {
         for (int k = 0; k < 8; ++k) {
             const size_t n = g_link.read(chunk, sizeof chunk);
             if (n == 0u) break;
+#ifdef MIURA_TEST_STALL_HOOK
+            // Test-only builds: a DC3 byte on the command link stalls the loop for good, so a
+            // test can watch the hardware watchdog reset the board.
+            for (size_t i = 0; i < n; ++i)
+                if (chunk[i] == 0x13u)
+                    for (;;) {
+                    }
+#endif
             g_node.feed(chunk, n, now);
         }
         g_node.tick(now);
+        g_wdog.feed();  // a whole pass ran: the loop is healthy
         // Sleep until the next byte or the next 1 ms tick, whichever comes first: the servo
         // loop runs on time, not on traffic, and an idle guest must not spin QEMU's core.
         qemu::wait_rx_any();

@@ -54,6 +54,12 @@ SECTIONS
     end = .;   /* newlib's _sbrk wants it; nothing here allocates */
   } > RAM
 
+  /* Kept across a reset: start-up neither copies nor zeroes it (the watchdog's cause record). */
+  .noinit (NOLOAD) : ALIGN(4)
+  {
+    *(.noinit .noinit.*)
+  } > RAM
+
   .stack (NOLOAD) : ALIGN(8)
   {
     . += STACK_SIZE;

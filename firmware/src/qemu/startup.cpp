@@ -17,6 +17,7 @@ int main();
 void Reset_Handler();
 void Default_Handler();
 void HardFault_Handler();
+void NMI_Handler() __attribute__((weak, alias("Default_Handler")));
 void SysTick_Handler() __attribute__((weak, alias("Default_Handler")));
 void UART0RX_IRQHandler() __attribute__((weak, alias("Default_Handler")));
 void UART1RX_IRQHandler() __attribute__((weak, alias("Default_Handler")));
@@ -50,7 +51,7 @@ __attribute__((section(".isr_vector"), used)) const VectorTable g_vectors = {
     __stack_top,
     {
         Reset_Handler,      // reset
-        Default_Handler,    // NMI
+        NMI_Handler,        // NMI (the watchdog's first expiry, cmsdk_wdog.cpp)
         HardFault_Handler,  // hard fault
         HardFault_Handler,  // memory management
         HardFault_Handler,  // bus fault

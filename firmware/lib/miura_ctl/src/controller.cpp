@@ -99,6 +99,9 @@ Err Controller::apply_config(const Config& c, bool initial) {
         uint8_t ids[MIURA_MAX_SERVO];
         for (uint8_t i = 0; i < cfg_.nservo; ++i) ids[i] = cfg_.servo[i].id;
         sched_.sched_begin(&bus_, cfg_.nservo, ids);
+        // Disabled here (a new bus is only taken while disabled), but the servos may still hold
+        // torque from before a reset of this board, a watchdog's say: release it first.
+        sched_.sched_torque(false);
         for (ServoRt& s : srv_) s = ServoRt{};
         for (uint8_t j = 0; j < MIURA_MAX_SEG; ++j) {
             seg_[j] = SegRt{};
