@@ -5,6 +5,7 @@
 #include <Arduino.h>
 
 #include "arduino_hal.h"
+#include "board_watchdog.h"
 #include "controller.h"
 #include "proto/proto.h"
 #if defined(ARDUINO_ARCH_ESP32)
@@ -68,9 +69,13 @@ miura::CanLink g_can_link;
 FanOut g_fan;
 #endif
 
+board::Watchdog g_wdog;
+
 }  // namespace
 
 void setup() {
+    const miura::ResetCause reset = board::reset_cause();
+    g_wdog.start();
     Serial.begin(MIURA_CMD_BAUD);
     g_events.attach(&g_sink);
 #if defined(MIURA_HAS_CAN)
@@ -81,7 +86,7 @@ void setup() {
     g_ok = g_ctl.begin(g_clock, g_bus, g_storage, g_events);
 #endif
     g_bus.begin(g_ctl.config().bus_baud);
-    miura::proto_init(g_proto, g_ctl, MIURA_FW_VERSION);
+    miura::proto_init(g_proto, g_ctl, MIURA_FW_VERSION, reset);
     miura::proto_stream_init(g_stream, g_proto, g_sink);
 #if defined(MIURA_HAS_CAN)
     if (g_can_port.begin()) g_can_link.begin(g_proto, g_can_port, MIURA_CAN_NODE);
@@ -107,4 +112,5 @@ void loop() {
 #if defined(MIURA_HAS_CAN)
     g_can_link.poll(now);
 #endif
+    if (g_ok) g_wdog.feed();  // a whole pass of a started controller: healthy
 }
