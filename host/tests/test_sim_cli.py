@@ -319,3 +319,32 @@ def test_miura_sim_real_time_configures_the_native_program(tmp_path: Path) -> No
         proc.send_signal(signal.SIGINT)
         proc.wait(timeout=10)
     assert proc.returncode == 0
+
+
+@pytest.mark.parametrize("target", ["native", "qemu"])
+def test_miura_sim_announces_its_port_once_enable_is_accepted(target: str) -> None:
+    """The first request a user sends after `port:` may be `enable`: it must not be refused for
+    a rig still starting (servos not yet heard from)."""
+    from miura.client import Client
+    from miura.sim.emulated import qemu_path
+    from miura.transport import open_transport
+
+    if target == "qemu" and qemu_path() is None:
+        pytest.skip("qemu-system-arm is not installed (apt: qemu-system-arm)")
+    proc = subprocess.Popen([sys.executable, "-m", "miura", "sim", "--target", target],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout is not None
+        ready, _, _ = select.select([proc.stdout], [], [], 120)
+        first = proc.stdout.readline().strip() if ready else ""
+        assert first.startswith("port: "), first
+        client = Client(open_transport(first[len("port: "):]), timeout=2.0)
+        try:
+            client.enable()  # at once: no connect, no status poll first
+            assert client.status()["enabled"] is True
+        finally:
+            client.t.close()
+    finally:
+        proc.send_signal(signal.SIGINT)
+        proc.wait(timeout=10)
+    assert proc.returncode == 0

@@ -84,6 +84,20 @@ def _configure(client: Client, design: Design) -> None:
         client.t.close()
 
 
+def _await_ready(url: str) -> None:
+    """Returns once the controller would accept `enable` (every servo has answered): the port is
+    announced only then, so a client's first `enable` is never refused for a rig still starting."""
+    from miura.sim.emulated import wait_online
+    from miura.transport import open_transport
+
+    client = Client(open_transport(url), timeout=2.0)
+    try:
+        client.connect()
+        wait_online(client, 10.0)
+    finally:
+        client.t.close()
+
+
 def _serve(args: argparse.Namespace) -> int:
     cfg = world_config(args)
     stop = threading.Event()
@@ -157,6 +171,17 @@ def _serve(args: argparse.Namespace) -> int:
             worker.join(timeout=2)
             close()
             raise
+    if args.time == "real":
+        from miura.transport import TransportError
+
+        try:
+            _await_ready(url)
+        except (TransportError, ClientError, OSError) as exc:
+            server_stop()
+            worker.join(timeout=2)
+            close()
+            sys.stderr.write(f"miura sim: the controller never became ready: {exc}\n")
+            return 1
     sys.stdout.write(f"port: {url}\n")
     if can_url:
         sys.stdout.write(f"can: slcan:{can_url}\n")  # as --can takes it
