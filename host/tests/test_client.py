@@ -144,3 +144,39 @@ def test_grasp_bad_thresholds_never_leave_the_host(make: Callable[[Script], tupl
     with pytest.raises(ValueError, match="finite"):
         c.grasp("close", threshold=float("inf"))
     assert all(json.loads(line)["cmd"] != "grasp" for line in peer.received)
+
+
+@pytest.mark.timeout(20)
+def test_a_stream_of_events_cannot_keep_a_lockstep_request_waiting() -> None:
+    """Over lockstep-over-serial `now` is simulated time, which stands still while a reply is
+    awaited: the request's deadline runs on the transport's reply clock, as recv_line's does."""
+    import socket
+    import threading
+    import time
+
+    srv = socket.socket()
+    srv.bind(("127.0.0.1", 0))
+    srv.listen(1)
+    stop = threading.Event()
+
+    def chatter() -> None:  # answers nothing, but never falls silent
+        conn, _ = srv.accept()
+        with conn:
+            while not stop.is_set():
+                conn.sendall(b'{"evt":"contact","seg":0,"contact":true}\n')
+                time.sleep(0.02)
+
+    th = threading.Thread(target=chatter, daemon=True)
+    th.start()
+    client = Client(open_transport(f"lockstep:socket://127.0.0.1:{srv.getsockname()[1]}"), timeout=0.5, retries=0)
+    try:
+        t0 = time.monotonic()
+        with pytest.raises(RequestTimeout):
+            client.request("status")
+        assert time.monotonic() - t0 < 3.0
+        assert client.events  # the events were taken in meanwhile
+    finally:
+        stop.set()
+        client.t.close()
+        th.join(timeout=2)
+        srv.close()

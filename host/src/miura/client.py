@@ -93,9 +93,10 @@ class Client:
         return self._await(rid, self.timeout if timeout is None else timeout)
 
     def _await(self, rid: int | None, timeout: float) -> dict[str, Any]:
-        deadline = self.t.now() + timeout
+        # The transport's reply clock, as recv_line's: a stream of events cannot stretch it.
+        deadline = self.t.reply_clock() + timeout
         while True:
-            remaining = deadline - self.t.now()
+            remaining = deadline - self.t.reply_clock()
             line = self.t.recv_line(max(0.0, remaining))
             if line is None:
                 raise RequestTimeout(f"no reply within {timeout:g} s")
@@ -133,10 +134,10 @@ class Client:
         raise AssertionError("unreachable")
 
     def poll_events(self, seconds: float = 0.0) -> None:
-        """Take in events that arrive within `seconds` (on the transport's clock)."""
-        deadline = self.t.now() + seconds
+        """Take in events that arrive within `seconds` (on the transport's reply clock)."""
+        deadline = self.t.reply_clock() + seconds
         while True:
-            line = self.t.recv_line(max(0.0, deadline - self.t.now()))
+            line = self.t.recv_line(max(0.0, deadline - self.t.reply_clock()))
             if line is None:
                 return
             try:

@@ -48,8 +48,10 @@ class Transport(ABC):
         """Seconds on this transport's clock (monotonic)."""
         return time.monotonic()
 
-    def _clock(self) -> float:
-        """The clock that reply timeouts run on (the link's, which may differ from `now`)."""
+    def reply_clock(self) -> float:
+        """Seconds on the clock that every reply timeout runs on: `recv_line`'s and the client's
+        request deadlines alike. The link's clock, which may differ from `now` (lockstep: `now` is
+        simulated time, which stands still while a reply is awaited)."""
         return self.now()
 
     def wait(self, seconds: float) -> None:
@@ -73,12 +75,12 @@ class Transport(ABC):
 
     def recv_line(self, timeout: float) -> str | None:
         """The next non-empty line without its newline, or None when `timeout` passes first."""
-        deadline = self._clock() + timeout
+        deadline = self.reply_clock() + timeout
         while True:
             line = self._pop_line()
             if line is not None:
                 return line
-            remaining = deadline - self._clock()
+            remaining = deadline - self.reply_clock()
             if remaining <= 0:
                 return None
             if self._closed:

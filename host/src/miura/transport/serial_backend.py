@@ -80,7 +80,7 @@ class LockstepSerialTransport(SerialTransport):
     def now(self) -> float:
         return self._sim_now + self._pending_ms / 1000.0
 
-    def _clock(self) -> float:
+    def reply_clock(self) -> float:
         return time.monotonic()
 
     def wait(self, seconds: float) -> None:
