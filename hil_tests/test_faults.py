@@ -43,7 +43,8 @@ def test_injected_fault_is_reported(open_rig: Any, fault: Fault, servo: str) -> 
     assert st["fault"] in EXPECTED[fault], st
     bad = [sv for sv in st["servos"] if sv["id"] == sid]
     assert bad and bad[0]["fault"] != "none", st["servos"]  # the culprit is named ...
-    assert {"evt": "fault", "reason": st["fault"], "servo": sid} in events, events  # ... and announced
+    announced = [{k: ev.get(k) for k in ("evt", "reason", "servo")} for ev in events]
+    assert {"evt": "fault", "reason": st["fault"], "servo": sid} in announced, events  # ... and announced
     with pytest.raises(ControllerError) as e:
         c.move(0, 0.0, 170.0)
     assert e.value.code == "fault"
@@ -69,6 +70,8 @@ def test_fault_clears_once_the_cause_is_gone(open_rig: Any) -> None:
 
 def test_watchdog_on_link_loss(continuum: Session) -> None:
     c = continuum.client
+    events: list[dict[str, Any]] = []
+    c.on_event("fault", events.append)
     c.enable()
     c.move(0, 0.0, 180.0, ms=300)
     c.wait_idle(timeout=3.0)
@@ -78,6 +81,9 @@ def test_watchdog_on_link_loss(continuum: Session) -> None:
     continuum.wait(1.6)
     st = c.status()
     assert st["state"] == "fault" and st["fault"] == "watchdog", st
+    # The trip says how to avoid it: heartbeats, or a longer watchdog.
+    trips = [ev for ev in events if ev.get("reason") == "watchdog"]
+    assert trips and "heartbeat" in trips[0]["hint"] and "watchdog" in trips[0]["hint"], events
     if continuum.simulated:
         x_then = continuum.world.plant.tip(0)[0]
         continuum.wait(1.0)

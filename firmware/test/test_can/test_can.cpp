@@ -237,3 +237,37 @@ TEST_CASE("the CAN link never drops a reply: events fill at most the room a repl
     CHECK(last);
     CHECK(link.dropped() >= 200 - CAN_MAX_FRAMES);
 }
+
+TEST_CASE("events the CAN link drops are counted in status, and the replies still come") {
+    fakes::FakeClock clock;
+    clock.us = 1000000;
+    fakes::SimServoBus bus(&clock, fakes::SimServoBus::Kind::zp);
+    fakes::MemStorage storage;
+    Controller ctl;
+    CanLink link;
+    Proto proto;
+    QueuePort port;
+    REQUIRE(ctl.begin(clock, bus, storage, link));
+    proto_init(proto, ctl, "test-fw");
+    link.begin(proto, port, 1);
+    Config c = ctl.config();
+    c.telemetry_ms = 20;  // 16 frames every 20 ms: more than a stuck mailbox holds
+    REQUIRE(ctl.config_set(c) == Err::ok);
+    port.accept = 0;
+    for (int i = 0; i < 800; ++i) {
+        clock.us += 500;
+        ctl.tick(clock.now_ms());
+        link.poll(clock.now_ms());
+    }
+    CHECK(link.dropped() > 0);
+    Status s{};
+    ctl.status(&s);
+    CHECK(s.evt_dropped == link.dropped());
+    port.rx.push_back(frame("011:"));  // hello, with the queue full of telemetry
+    port.accept = 1000;
+    for (int i = 0; i < 20; ++i) link.poll(clock.now_ms());
+    bool hello = false;
+    for (const CanFrame& f : port.tx) hello = hello || (f.id >> 4) == 0x41;
+    CHECK(hello);
+    CHECK(link.lost_replies() == 0);
+}

@@ -502,3 +502,43 @@ TEST_CASE("controller: every motion command checks arguments, then reachability,
     grasp_params_default(&p);
     CHECK(g.ctl.grasp(GraspAction::close, p) == Err::disabled);
 }
+
+TEST_CASE("controller: status reports the servo bus' stale replies") {
+    Rig r;
+    r.run_ms(300);
+    CHECK(r.st().bus_stale == 0);
+    // Replies later than the reply timeout land in the next query's window, from another servo.
+    r.bus.reply_delay_us = 20000;
+    r.run_ms(300);
+    CHECK(r.st().bus_stale > 0);
+}
+
+namespace {
+class CountingSink final : public miura::EventSink {
+public:
+    void emit(const Event&) override { ++n; }
+    uint32_t dropped() const override { return n / 2; }
+    uint32_t n = 0;
+};
+}  // namespace
+
+TEST_CASE("controller: status reports the events its sink had to drop") {
+    fakes::FakeClock clock;
+    clock.us = 1000000;
+    fakes::SimServoBus bus(&clock, fakes::SimServoBus::Kind::zp);
+    fakes::MemStorage storage;
+    CountingSink sink;
+    Controller ctl;
+    REQUIRE(ctl.begin(clock, bus, storage, sink));
+    Config c = ctl.config();
+    c.telemetry_ms = 20;
+    REQUIRE(ctl.config_set(c) == Err::ok);
+    for (int i = 0; i < 400; ++i) {
+        clock.us += 500;
+        ctl.tick(clock.now_ms());
+    }
+    Status s{};
+    ctl.status(&s);
+    CHECK(sink.n >= 10);
+    CHECK(s.evt_dropped == sink.dropped());
+}
