@@ -65,10 +65,10 @@ def vectors() -> list[dict[str, Any]]:
     out: list[dict[str, Any]] = []
     out.append({"name": "hello", "request": '{"id":1,"cmd":"hello"}',
                 "reply": line({"id": 1, "ok": True, "proto": G.PROTO_MAJOR, "minor": G.PROTO_MINOR, "segments": 3,
-                               "max_line": G.PROTO_MAX_LINE, "kind": "gripper", "fw": ""}), "ignore": ["fw"]})
+                               "max_line": G.PROTO_MAX_LINE, "kind": "gripper", "fw": "", "reset": "unknown"}), "ignore": ["fw", "reset"]})
     out.append({"name": "hello without id", "request": '{"cmd":"hello"}',
                 "reply": line({"ok": True, "proto": G.PROTO_MAJOR, "minor": G.PROTO_MINOR, "segments": 3,
-                               "max_line": G.PROTO_MAX_LINE, "kind": "gripper", "fw": ""}), "ignore": ["fw"],
+                               "max_line": G.PROTO_MAX_LINE, "kind": "gripper", "fw": "", "reset": "unknown"}), "ignore": ["fw", "reset"],
                 "absent": ["id"]})
     # fk over the folding range, then ik of the same tips back.
     pairs = [(60, 60), (5, 5), (120, 120), (30, 90), (90, 30), (5, 120), (120, 5), (45.5, 100.25), (10, 11),
@@ -133,8 +133,8 @@ def vectors() -> list[dict[str, Any]]:
     out.append(err('{"id":1,"id":2,"cmd":"hello"}', "bad_arg", "duplicated id", msg_has=["id"]))
     out.append({"name": "largest id", "request": '{"id":2147483647,"cmd":"hello"}',
                 "reply": line({"id": 2147483647, "ok": True, "proto": G.PROTO_MAJOR, "minor": G.PROTO_MINOR,
-                               "segments": 3, "max_line": G.PROTO_MAX_LINE, "kind": "gripper", "fw": ""}),
-                "ignore": ["fw"]})
+                               "segments": 3, "max_line": G.PROTO_MAX_LINE, "kind": "gripper", "fw": "", "reset": "unknown"}),
+                "ignore": ["fw", "reset"]})
     # Argument errors.
     ba = [
         ('{"id":6,"cmd":"ik","seg":0,"x":1}', "missing field", ["y"]),

@@ -90,7 +90,8 @@ def test_status_round_trips_through_frames() -> None:
     seg = {"beta": [60.0, 61.5], "target": [70.0, 80.0], "x": -12.5, "y": 150.25, "contact": True, "moving": False}
     srv = {"id": 7, "pos": -30.0, "load": -120, "fault": "stalled", "online": True}
     st = {"state": "grasping", "fault": "none", "phase": "secure", "enabled": True, "config_defaulted": False,
-          "uptime_ms": 123456789, "overruns": 3, "segs": [seg, seg, seg], "servos": [srv, srv, srv]}
+          "uptime_ms": 123456789, "overruns": 3, "bus_stale": 70000, "bus_junk": 5, "evt_dropped": 2,
+          "segs": [seg, seg, seg], "servos": [srv, srv, srv]}
     body = b"\x00" + encode_fields(G.COMMANDS["status"]["reply"], st)
     frames = frames_of(reply_type("status"), 2, body)
     assert len(frames) == (len(body) + 6) // 7 > 1
