@@ -571,30 +571,34 @@ TEST_CASE("grasp unit: a given speed plans the closing sweep at that speed, not 
 // ---------------------------------------------------------------- what a stopped cycle holds
 
 namespace {
-// An STS gripper holding an object (every finger blocked at 35 deg), just secured.
-void grip(Rig& r) {
+// An STS gripper closing on an object (every finger blocked at 35 deg), until phase `until`.
+void grip(Rig& r, GraspPhase until) {
     REQUIRE(r.enable() == Err::ok);
     block(r, 1, 35);
     block(r, 2, 35);
     block(r, 3, 35);
     REQUIRE(r.ctl.grasp(GraspAction::close, params()) == Err::ok);
-    REQUIRE(r.run_until([&] { return r.st().phase == GraspPhase::hold; }, 15000));
+    REQUIRE(r.run_until([&] { return r.st().phase == until; }, 15000));
     REQUIRE(r.st().seg[0].contact);
 }
 }  // namespace
 
-TEST_CASE("grasp: stop during a grasp holds the grip at its preload, and the grip is no stall") {
+TEST_CASE("grasp: stop while securing holds the grip where it is, and the grip is no stall") {
     Rig r(RigKind::gripper, SimServoBus::Kind::sts);
-    grip(r);
+    grip(r, GraspPhase::secure);
+    r.run_ms(500);  // half way into the preload
     const double preload = to_deg(r.ctl.config().preload);
     REQUIRE(r.ctl.stop() == Err::ok);
     CHECK(r.events.phases().back() == GraspPhase::none);
+    const double held = target_theta_deg(r, 0);
+    CHECK(held > 35);
+    CHECK(held <= 35 + preload + 0.5);
     r.run_ms(3 * r.ctl.config().stall_ms + 500);
     const Status s = r.st();
     CHECK(s.state == State::idle);
     CHECK(s.fault == FaultReason::none);
     for (int i = 0; i < 3; ++i) CHECK(s.servo[i].fault == static_cast<uint8_t>(ServoFault::none));
-    CHECK(fabs(target_theta_deg(r, 0) - (35 + preload)) < 1.0);  // still gripping at the preload
+    CHECK(fabs(target_theta_deg(r, 0) - held) < 0.01);  // still gripping, pressing into the object
     // The next motion ends that: a finger pushed against something is a stall again.
     int32_t planned = 0;
     REQUIRE(r.ctl.bend(0, deg(45), -1, &planned) == Err::ok);
@@ -604,13 +608,15 @@ TEST_CASE("grasp: stop during a grasp holds the grip at its preload, and the gri
 
 TEST_CASE("grasp: a watchdog trip while holding keeps the grip, no servo stalls, and the event says how to avoid it") {
     Rig r(RigKind::gripper, SimServoBus::Kind::sts);
-    grip(r);
+    grip(r, GraspPhase::hold);
+    const double preload = to_deg(r.ctl.config().preload);
     r.feed = false;
     r.run_ms(3 * r.ctl.config().stall_ms + 1500);
     const Status s = r.st();
     CHECK(s.fault == FaultReason::watchdog);
     for (int i = 0; i < 3; ++i) CHECK(s.servo[i].fault == static_cast<uint8_t>(ServoFault::none));
     for (auto& kv : r.bus.servo) CHECK(kv.second.torque);
+    CHECK(fabs(target_theta_deg(r, 0) - (35 + preload)) < 1.0);  // the grip at its preload
     CHECK(r.events.phases().back() == GraspPhase::none);
     Event trip{};
     for (const auto& e : r.events.ev)

@@ -445,9 +445,10 @@ Err Controller::disable() {
     return Err::ok;
 }
 
+// A cycle still moving its fingers ends; a hold (nothing moving) holds on.
 Err Controller::stop() {
     if (!began_) return Err::fault;
-    if (grasp_.phase() != GraspPhase::none) {
+    if (grasp_.busy()) {
         end_cycle_holding();
         emit_phase(GraspPhase::none);
     }
