@@ -125,3 +125,25 @@ TEST_CASE("a scan replies at once and reports every servo as events") {
     CHECK(all.find("{\"evt\":\"scan_result\",\"servo\":3}") != std::string::npos);
     CHECK(all.find("{\"evt\":\"scan_done\",\"count\":3}") != std::string::npos);
 }
+
+TEST_CASE("a refused enable names its reason and the servo: not_ready, then fault") {
+    testrig::ProtoRig rig("gripper");
+    // A servo id nobody answers to. The new bus has heard from no servo yet: the first one is named.
+    REQUIRE(rig.send("{\"id\":1,\"cmd\":\"config_set\",\"servo\":1,\"servo_id\":9}") == "{\"id\":1,\"ok\":true}\n");
+    std::string r = rig.send("{\"id\":2,\"cmd\":\"enable\"}");
+    CHECK(r.find("\"error\":\"not_ready\"") != std::string::npos);
+    CHECK(r.find("\"servo\":1,") != std::string::npos);
+    CHECK(r.find("has not answered yet") != std::string::npos);
+    CHECK(r.find("send clear") == std::string::npos);
+    // Silent for good: after its misses it is faulted, and the refusal says so.
+    rig.run_ms(500);
+    r = rig.send("{\"id\":3,\"cmd\":\"enable\"}");
+    CHECK(r.find("\"error\":\"fault\"") != std::string::npos);
+    CHECK(r.find("\"servo\":9") != std::string::npos);
+    CHECK(r.find("no_reply") != std::string::npos);
+    // Back to a servo that answers: enabled; a scan is then refused, saying why.
+    REQUIRE(rig.send("{\"id\":4,\"cmd\":\"config_set\",\"servo\":1,\"servo_id\":2}") == "{\"id\":4,\"ok\":true}\n");
+    rig.run_ms(300);
+    REQUIRE(rig.send("{\"id\":5,\"cmd\":\"enable\"}") == "{\"id\":5,\"ok\":true}\n");
+    CHECK(rig.send("{\"id\":6,\"cmd\":\"scan\"}").find("send disable first") != std::string::npos);
+}
