@@ -169,7 +169,7 @@ SettingsLoad load_slot(Storage& st, size_t slot, Config* out, uint32_t* seq) {
 bool newer(uint32_t a, uint32_t b) { return static_cast<int32_t>(a - b) > 0; }
 
 // The slot holding the newest valid image (kSlots when none), and each slot's result.
-size_t newest_slot(Storage& st, uint32_t* seq, SettingsLoad* res) {
+__attribute__((noinline)) size_t newest_slot(Storage& st, uint32_t* seq, SettingsLoad* res) {
     size_t best = kSlots;
     for (size_t k = 0; k < kSlots; ++k) {
         Config c{};
@@ -184,6 +184,35 @@ size_t newest_slot(Storage& st, uint32_t* seq, SettingsLoad* res) {
 
 }  // namespace
 
+namespace {
+
+// Writes and reads back one slot. Not inlined into settings_save: its image buffer and the
+// slot scan's never share the stack (the AVR's deepest frame is a config_save request).
+__attribute__((noinline)) bool write_slot(Storage& st, size_t slot, uint32_t seq, const Config& c) {
+    uint8_t img[kImage];
+    Writer w{img, 0};
+    w.u8(kMagic0);
+    w.u8(kMagic1);
+    w.u16(MIURA_CONFIG_VERSION);
+    w.u16(static_cast<uint16_t>(kPayload));
+    w.u32(seq);
+    put_config(w, c);
+    if (w.n != kHeader + kPayload) return false;
+    w.u32(settings_crc32(0, img, kHeader + kPayload));
+    if (!st.write(slot * kImage, img, kImage)) return false;
+    // Read back: EEPROM and flash fail silently more often than they report it.
+    uint8_t back[16];
+    for (size_t off = 0; off < kImage; off += sizeof back) {
+        const size_t n = kImage - off < sizeof back ? kImage - off : sizeof back;
+        if (!st.read(slot * kImage + off, back, n)) return false;
+        for (size_t i = 0; i < n; ++i)
+            if (back[i] != img[off + i]) return false;
+    }
+    return true;
+}
+
+}  // namespace
+
 // The image goes to the slot that does not hold the newest valid one, with the next sequence
 // number: a save cut short by a reset spoils only that slot, and the previous image still wins.
 bool settings_save(Storage& st, const Config& c) {
@@ -191,24 +220,8 @@ bool settings_save(Storage& st, const Config& c) {
     uint32_t seq = 0;
     SettingsLoad res[kSlots];
     const size_t cur = newest_slot(st, &seq, res);
-    const size_t slot = cur == kSlots ? 0 : (cur + 1) % kSlots;
-    uint8_t img[kImage];
-    Writer w{img, 0};
-    w.u8(kMagic0);
-    w.u8(kMagic1);
-    w.u16(MIURA_CONFIG_VERSION);
-    w.u16(static_cast<uint16_t>(kPayload));
-    w.u32(cur == kSlots ? 1u : seq + 1u);
-    put_config(w, c);
-    if (w.n != kHeader + kPayload) return false;
-    w.u32(settings_crc32(0, img, kHeader + kPayload));
-    if (!st.write(slot * kImage, img, kImage)) return false;
-    // Read back: EEPROM and flash fail silently more often than they report it.
-    uint8_t back[kImage];
-    if (!st.read(slot * kImage, back, kImage)) return false;
-    for (size_t i = 0; i < kImage; ++i)
-        if (back[i] != img[i]) return false;
-    return true;
+    if (cur == kSlots) return write_slot(st, 0, 1u, c);
+    return write_slot(st, (cur + 1) % kSlots, seq + 1u, c);
 }
 
 // The newest valid slot wins. With none valid, the first slot's verdict that is not blank says
