@@ -11,6 +11,7 @@
 
 #include "cmsdk_uart.h"
 #include "cmsdk_wdog.h"
+#include "cost_probe.h"
 #include "node.h"
 #include "qemu_hal.h"
 #include "systick.h"
@@ -30,6 +31,7 @@ class Uart0LineSink final : public miura::ProtoSink {
 public:
     void write(const char* line, size_t len) override {
         qemu::uart0_write(reinterpret_cast<const uint8_t*>(line), len);
+        qemu::cost::reply_written();
     }
 };
 
@@ -82,9 +84,13 @@ int main() {
                     for (;;) {
                     }
 #endif
+            qemu::cost::feed_begin();
             g_node.feed(chunk, n, now);
+            qemu::cost::feed_end();
         }
+        qemu::cost::pass_begin(g_node);
         g_node.tick(now);
+        qemu::cost::pass_end();
         g_wdog.feed();  // a whole pass ran: the loop is healthy
         // Sleep until the next byte or the next 1 ms tick, whichever comes first: the servo
         // loop runs on time, not on traffic, and an idle guest must not spin QEMU's core.

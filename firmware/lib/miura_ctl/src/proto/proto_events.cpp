@@ -10,13 +10,13 @@ static RomStr evt_name(ProtoEvt e) { return rom_get(proto_evt_names[static_cast<
 // How to avoid each fault, for the person at the terminal; index = FaultReason.
 static const char kHintNone[] MIURA_ROM = "";
 static const char kHintWatchdog[] MIURA_ROM =
-    "no request within watchdog_ms: send heartbeat more often, or give watchdog a longer ms (0 = off)";
-static const char kHintNoReply[] MIURA_ROM = "the servo stopped answering: check its power and wiring, then clear";
-static const char kHintGarbled[] MIURA_ROM = "the servo's replies are corrupt: check the bus wiring and baud rate, then clear";
-static const char kHintStalled[] MIURA_ROM = "the servo pushed against something beyond stall_ms: free it, then clear";
-static const char kHintRange[] MIURA_ROM = "the servo left its configured range: check q_min/q_max and the calibration, then clear";
-static const char kHintBus[] MIURA_ROM = "the bus driver could not send: check the servo-bus UART, then clear";
-static const char kHintConfig[] MIURA_ROM = "the configuration could not be applied: config_set a valid one, then clear";
+    "no request within watchdog_ms: send heartbeat more often, or a longer watchdog ms";
+static const char kHintNoReply[] MIURA_ROM = "servo silent: check its power and wiring, then clear";
+static const char kHintGarbled[] MIURA_ROM = "servo replies corrupt: check bus wiring and baud, then clear";
+static const char kHintStalled[] MIURA_ROM = "servo pushed past stall_ms: free it, then clear";
+static const char kHintRange[] MIURA_ROM = "servo left its range: check q_min/q_max, calibrate, then clear";
+static const char kHintBus[] MIURA_ROM = "bus could not send: check the servo UART, then clear";
+static const char kHintConfig[] MIURA_ROM = "configuration not applied: config_set a valid one, then clear";
 static const RomStr kFaultHint[] MIURA_ROM = {{kHintNone}, {kHintWatchdog}, {kHintNoReply}, {kHintGarbled},
                                               {kHintStalled}, {kHintRange}, {kHintBus}, {kHintConfig}};
 static constexpr uint8_t kFaultHints = sizeof kFaultHint / sizeof kFaultHint[0];
