@@ -7,7 +7,7 @@ struct GoldenVector {
     const char* reply;
     const char* msg_has[3];
     const char* absent[2];
-    const char* ignore[2];
+    const char* ignore[3];
 };
 
 // One step of a scripted sequence: send a line and match its reply (expect: a JSON object whose

@@ -26,6 +26,7 @@ protected:
 struct ProtoCtx {
     Controller* ctl;
     const char* fw;
+    const char* build;  // build id (tools/build_id.py)
     uint32_t now_ms;
     ResetCause reset;  // why the board last reset (hello), as its root read it at start-up
 };
@@ -50,7 +51,8 @@ struct Proto {
     ProtoCtx ctx;
 };
 
-void proto_init(Proto& p, Controller& ctl, const char* fw, ResetCause reset = ResetCause::unknown);
+void proto_init(Proto& p, Controller& ctl, const char* fw, const char* build,
+                ResetCause reset = ResetCause::unknown);
 
 // Handles one line (without its newline; a trailing '\r' is ignored) and writes the reply line,
 // newline included, into reply[0..cap). Returns the reply length; 0 for an empty or whitespace
@@ -63,11 +65,15 @@ struct ProtoStream {
     Proto* proto;
     ProtoSink* sink;
     ProtoLine line;
+    bool overrun;  // bytes of the line in progress were lost: answer overrun, run nothing
     char reply[MIURA_PROTO_REPLY_CAP];
 };
 
 void proto_stream_init(ProtoStream& s, Proto& p, ProtoSink& sink);
 // Feeds received bytes; returns the number of replies sent.
 size_t proto_stream_feed(ProtoStream& s, const uint8_t* data, size_t len, uint32_t now_ms);
+// The link lost bytes after those fed so far (its receive buffer was full): the line in
+// progress is answered with overrun once its newline comes, and none of it is executed.
+void proto_stream_overrun(ProtoStream& s);
 
 }  // namespace miura
