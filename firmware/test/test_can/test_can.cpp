@@ -248,7 +248,7 @@ TEST_CASE("events the CAN link drops are counted in status, and the replies stil
     Proto proto;
     QueuePort port;
     REQUIRE(ctl.begin(clock, bus, storage, link));
-    proto_init(proto, ctl, "test-fw");
+    proto_init(proto, ctl, "test-fw", "test-build");
     link.begin(proto, port, 1);
     Config c = ctl.config();
     c.telemetry_ms = 20;  // 16 frames every 20 ms: more than a stuck mailbox holds
