@@ -1,6 +1,7 @@
-"""One suite, four kinds of target:
+"""One suite, five kinds of target:
 
     pytest hil_tests                                   # --target sil (default): lockstep, in-process
+    pytest hil_tests --target native                   # the miura_sil program on the wall clock
     pytest hil_tests --target qemu                     # the firmware image on an emulated Cortex-M3
     pytest hil_tests --target avr                      # the Mega 2560 image in simavr, via its bootloader
     pytest hil_tests --target serial:/dev/ttyUSB0 --rig hil_tests/rigs/bench_gripper.toml
@@ -8,10 +9,13 @@
 
 Under sil every test gets a fresh simulated controller of the rig it asks for; under qemu a fresh
 emulated board (qemu-system-arm) with the servos and plant simulated in real time behind its
-servo UART, seen, as hardware is, only through its command link; under avr likewise a fresh
-simulated Mega 2560 (miura.sim.avr), which runs the gripper rig only. On hardware the
-rig file says what is connected; a test for another rig kind, or one that needs the simulator's
-internals (fault injection, the true tip), is skipped with the reason.
+servo UART, seen, as hardware is, only through its command link (native: the same with the
+controller built for this host; avr: a simulated Mega 2560 (miura.sim.avr), which runs the gripper
+rig only). Faults are injected through the simulator's fault channel (miura.sim.faults) on every
+simulated target; against `miura sim --faults` over serial or CAN, pass its channel with
+--faults socket://127.0.0.1:N. On hardware the rig file says what is connected; a test for another
+rig kind, one that needs the simulator's internals (the true tip) or a fault channel, or one the
+link cannot carry, is skipped with the reason.
 """
 
 from __future__ import annotations
@@ -26,8 +30,9 @@ import pytest
 from miura.client import Client, ControllerError
 from miura.sim.avr import AvrSim
 from miura.sim.emulated import QemuSim, qemu_path, wait_online
-from miura.sim.realtime import RealtimeSim
+from miura.sim.faults import FaultChannel, FaultClient, Faults, LocalFaults
 from miura.sim.plant import Imperfections
+from miura.sim.realtime import RealtimeSim
 from miura.sim.world import WorldConfig
 from miura.transport import Transport, open_transport
 from miura.transport.inproc import InprocTransport
@@ -37,12 +42,15 @@ from rig import RIG_DIR, Rig, Session, load_rig
 ARTIFACTS = Path(__file__).resolve().parents[1] / "build" / "hil-artifacts"
 
 Opener = Callable[..., Session]
-SIMULATED = ("sil", "qemu", "avr")
+SIMULATED = ("sil", "native", "qemu", "avr")
 
 
 def pytest_addoption(parser: pytest.Parser) -> None:
-    parser.addoption("--target", default="sil", help="sil (default) | qemu | avr | serial:URL | can:INTERFACE:CHANNEL")
+    parser.addoption("--target", default="sil",
+                     help="sil (default) | native | qemu | avr | serial:URL | can:INTERFACE:CHANNEL")
     parser.addoption("--rig", default=None, help="rig file of the connected hardware (hil_tests/rigs/*.toml)")
+    parser.addoption("--faults", default=None,
+                     help="fault channel of the simulated rig behind --target (the 'faults:' line of miura sim --faults)")
     parser.addoption("--artifacts", default=None,
                      help="folder for the trials' run database and figures (default build/hil-artifacts/<UTC time>/)")
 
@@ -58,7 +66,7 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
 def target(request: pytest.FixtureRequest) -> str:
     t = str(request.config.getoption("--target"))
     if t not in SIMULATED and not t.startswith(("serial:", "can:")):
-        raise pytest.UsageError(f"--target must be sil, qemu, avr, serial:URL or can:IF:CH, not {t!r}")
+        raise pytest.UsageError(f"--target must be sil, native, qemu, avr, serial:URL or can:IF:CH, not {t!r}")
     if t == "qemu" and qemu_path() is None:
         pytest.skip("--target qemu needs qemu-system-arm (apt: qemu-system-arm)")
     return t
@@ -99,21 +107,41 @@ def run_db(artifacts: Path) -> Path:
     return artifacts / "runs.sqlite"
 
 
+@pytest.fixture(scope="session")
+def remote_faults(request: pytest.FixtureRequest, target: str) -> Iterator[Faults | None]:
+    url = request.config.getoption("--faults")
+    if not url:
+        yield None
+        return
+    if target in SIMULATED:
+        raise pytest.UsageError("--faults is for a serial or CAN target: simulated targets bring their own channel")
+    ch = FaultClient(str(url))
+    yield ch
+    ch.close()
+
+
 @pytest.fixture
-def open_rig(target: str, hardware_rig: Rig | None) -> Iterator[Opener]:
+def open_rig(target: str, hardware_rig: Rig | None, remote_faults: Faults | None) -> Iterator[Opener]:
     """open_rig(kind, obj=None, imperfections=None, servo=None, payload_g=None) -> Session."""
     opened: list[Session] = []
     boards: list[RealtimeSim] = []
+    channels: list[tuple[FaultChannel, FaultClient]] = []
 
     def opener(kind: str, obj: str | None = None, imperfections: Imperfections | None = None,
                servo: str | None = None, payload_g: float | None = None, timeout: float = 1.0) -> Session:
-        if target == "qemu":
-            rig = load_rig(RIG_DIR / f"qemu_{kind}.toml")
-            board = QemuSim(WorldConfig(rig=kind, servo=servo or rig.servo, obj=obj,
-                                        imperfections=imperfections or Imperfections(), payload_g=payload_g))
+        faults: Faults | None = remote_faults
+        if target in ("qemu", "native"):
+            rig = load_rig(RIG_DIR / f"{target}_{kind}.toml")
+            cfg = WorldConfig(rig=kind, servo=servo or rig.servo, obj=obj,
+                              imperfections=imperfections or Imperfections(), payload_g=payload_g)
+            board = QemuSim(cfg) if target == "qemu" else RealtimeSim(cfg, link="tcp")
             boards.append(board)
             transport: Transport = open_transport(board.start_background())
             sim: Any = None  # its world runs in this process, but the suite sees the link only
+            channel = FaultChannel(board.world, board.lock)
+            fault_client = FaultClient(channel.start())
+            channels.append((channel, fault_client))
+            faults = fault_client  # through the channel, as `miura sim --faults` serves it
         elif target == "avr":
             if kind != "gripper":
                 # The image boots as the gripper, and config_set refuses to turn it into a
@@ -127,6 +155,10 @@ def open_rig(target: str, hardware_rig: Rig | None) -> Iterator[Opener]:
             boards.append(mega)
             transport = open_transport(mega.start_background())
             sim = None
+            channel = FaultChannel(mega.world, mega.lock)
+            fault_client = FaultClient(channel.start())
+            channels.append((channel, fault_client))
+            faults = fault_client
         elif hardware_rig is None:
             rig = load_rig(RIG_DIR / f"sil_{kind}.toml")
             cfg = WorldConfig(rig=kind, servo=servo or rig.servo, obj=obj,
@@ -134,6 +166,7 @@ def open_rig(target: str, hardware_rig: Rig | None) -> Iterator[Opener]:
             inproc = InprocTransport(cfg=cfg)
             transport = inproc
             sim = inproc.sim
+            faults = LocalFaults(inproc.sim.world)
         else:
             rig = hardware_rig
             if rig.kind != kind:
@@ -146,9 +179,11 @@ def open_rig(target: str, hardware_rig: Rig | None) -> Iterator[Opener]:
                 pytest.skip(f"object {obj!r} is not on the rig {rig.name!r}")
             transport = open_transport(target if target.startswith("can:") else target[len("serial:"):])
             sim = None
+        if faults is remote_faults and faults is not None:
+            faults.heal()  # the simulated rig behind the link keeps its faults between tests
         client = Client(transport, timeout=timeout)
         client.connect()
-        if target in ("qemu", "avr"):
+        if target in ("qemu", "native", "avr"):
             wait_online(client)  # a board just powered up: enable is refused until then
         if sim is None:
             # Real hardware keeps its state between tests: start each from disabled, no fault.
@@ -157,7 +192,7 @@ def open_rig(target: str, hardware_rig: Rig | None) -> Iterator[Opener]:
                     client.request(cmd)
                 except ControllerError:
                     pass
-        s = Session(rig, rig.load_design(), client, sim)
+        s = Session(rig, rig.load_design(), client, sim, faults, "can" if target.startswith("can:") else "json")
         opened.append(s)
         return s
 
@@ -169,6 +204,9 @@ def open_rig(target: str, hardware_rig: Rig | None) -> Iterator[Opener]:
         except Exception:
             pass
         s.client.t.close()
+    for ch, fc in channels:
+        fc.close()
+        ch.close()
     for b in boards:
         b.stop()
 
@@ -181,3 +219,15 @@ def continuum(open_rig: Opener) -> Session:
 @pytest.fixture
 def gripper(open_rig: Opener) -> Session:
     return open_rig("gripper")
+
+
+@pytest.fixture
+def rig_kind(hardware_rig: Rig | None) -> str:
+    """The kind of the connected rig (continuum under simulation)."""
+    return hardware_rig.kind if hardware_rig is not None else "continuum"
+
+
+@pytest.fixture
+def any_rig(open_rig: Opener, rig_kind: str) -> Session:
+    """The connected rig, whatever its kind: for tests that hold on every rig."""
+    return open_rig(rig_kind)

@@ -1,5 +1,6 @@
 """Rig files (hil_tests/rigs/*.toml) and the session a test gets: a connected client, the rig's
-design, and under --target sil the simulation behind it (None on real hardware)."""
+design, under --target sil the simulation behind it (None elsewhere), and on a simulated rig
+its fault channel (miura.sim.faults; None on real hardware unless --faults URL names one)."""
 
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ import pytest
 
 from miura.client import Client
 from miura.model.design import KINDS, Design, load_design
+from miura.sim.faults import Faults
 from miura.sim.lockstep import LockstepSim
 from miura.sim.world import World
 from miura.trials.link import Link
@@ -66,6 +68,20 @@ class Session:
     design: Design
     client: Client
     sim: LockstepSim | None
+    fault_channel: Faults | None = None
+    link: str = "json"  # "json" (serial, sil, qemu, native) or "can"
+
+    @property
+    def faults(self) -> Faults:
+        if self.fault_channel is None:
+            pytest.skip(f"needs fault injection; {self.rig.name} has no fault channel "
+                        "(run `miura sim --faults` and pass --faults URL)")
+        return self.fault_channel
+
+    def needs_json(self, what: str) -> None:
+        """Skips, with the reason, when the link cannot carry `what` (CAN frames are fixed binary)."""
+        if self.link == "can":
+            pytest.skip(f"{what}: not expressible on CAN")
 
     @property
     def world(self) -> World:
@@ -76,6 +92,17 @@ class Session:
     @property
     def simulated(self) -> bool:
         return self.sim is not None
+
+    def go(self, far: bool, ms: int) -> int:
+        """A plain motion of the first segment on either kind of rig: to a bent pose (far) or
+        back near the rest pose; the planned ms."""
+        if self.rig.kind == "continuum":
+            return self.client.move(0, *((40.0, 140.0) if far else (0.0, 170.0)), ms=ms)
+        return self.client.bend(0, -40.0 if far else -5.0, ms=ms)  # opening: clear of any object
+
+    def first_servo(self) -> int:
+        """The id of a servo that the first segment's motion drives."""
+        return self.design.servo(0, 1 if self.rig.kind == "continuum" else 0).id
 
     def trial_setup(self, db: Path, seed: int = 0, need: str = "tip") -> Setup:
         """A trial on this session's link, with the rig's tip source or judge (`need`); skips

@@ -60,7 +60,8 @@ def ms_arg(limit: int) -> MsArg:
 def _motion(args: argparse.Namespace, c: Client, r: dict[str, Any], what: str) -> tuple[dict[str, Any], str]:
     text = f"{what}: planned {r.get('ms')} ms"
     if getattr(args, "wait", False):
-        st = c.wait_idle(timeout=max(5.0, 2.0 + r.get("ms", 0) / 1000.0 * 2))
+        # Settled, not just idle: ZP feedback lags the end of the trajectory by the bus gap.
+        st = c.wait_settled(timeout=max(5.0, 2.0 + r.get("ms", 0) / 1000.0 * 2))
         r = {**r, "status": without_id(st)}
         text += "\n" + fmt_status(st)
     return r, text

@@ -2,7 +2,8 @@
 
 The controller replies at once and reports each servo as a scan_result event, then scan_done
 with the count; this command collects those events until scan_done (or --wait seconds) and
-prints the table. Under --json: {"ok": true, "servos": [ids], "count": N, "done": true}.
+prints the table. Under --json: {"ok": true, "servos": [{"servo", "mode", "version"}...],
+"count": N, "done": true} (mode and version as each servo reported them at the scan).
 A scan that does not finish in time is error "timeout" (exit 3), with the servos seen so far.
 """
 
@@ -24,11 +25,14 @@ def _seconds(text: str) -> float:
     return value
 
 
-def scan(client: Client, wait_s: float) -> tuple[list[int], int]:
-    """Start a scan and collect it: (ids in the order they answered, the count scan_done gave)."""
-    found: list[int] = []
+SCAN_FIELDS = ("servo", "mode", "version")
+
+
+def scan(client: Client, wait_s: float) -> tuple[list[dict[str, Any]], int]:
+    """Start a scan and collect it: (servos in the order they answered, the count scan_done gave)."""
+    found: list[dict[str, Any]] = []
     done: list[Event] = []
-    client.on_event("scan_result", lambda e: found.append(int(e.get("servo", -1))))
+    client.on_event("scan_result", lambda e: found.append({k: e[k] for k in SCAN_FIELDS if k in e}))
     client.on_event("scan_done", done.append)
     client.request("scan")
     deadline = client.t.now() + wait_s
@@ -42,15 +46,16 @@ def scan(client: Client, wait_s: float) -> tuple[list[int], int]:
 
 def _scan(args: argparse.Namespace) -> Body:
     def body(c: Client) -> tuple[dict[str, Any], str]:
-        ids, count = scan(c, args.wait)
-        rows = ["servo id", "--------"] + [f"{sid:8d}" for sid in ids]
+        servos, count = scan(c, args.wait)
+        rows = [f"{'servo id':>8}  {'mode':>4}  version", f"{'-' * 8}  {'-' * 4}  {'-' * 7}"]
+        rows += [f"{sv['servo']:8d}  {sv.get('mode', '?')!s:>4}  {sv.get('version', '')}" for sv in servos]
         text = "\n".join(rows) + f"\n{count} servo(s) found"
-        return {"servos": ids, "count": count, "done": True}, text
+        return {"servos": servos, "count": count, "done": True}, text
     return body
 
 
 def register(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = add_command(subparsers, "scan", "scan the servo bus; prints the table of servos that answered", _scan,
                     "miura --port sim:gripper scan", "miura --port /dev/ttyUSB0 --json scan --wait 10")
-    p.add_argument("--wait", type=_seconds, default=5.0, metavar="S",
-                   help="seconds to wait for scan_done (default 5)")
+    p.add_argument("--wait", type=_seconds, default=15.0, metavar="S",
+                   help="seconds to wait for scan_done (default 15: 255 ZP ids with their mode and version reads)")

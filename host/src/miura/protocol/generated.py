@@ -427,7 +427,10 @@ COMMANDS: dict[str, dict[str, Any]] = {
      "servo_stalled",
      "servo_out_of_range",
      "bus",
-     "config"
+     "config",
+     "servo_not_following",
+     "servo_status",
+     "servo_mode"
     ],
     "can": "u8"
    },
@@ -543,13 +546,21 @@ COMMANDS: dict[str, dict[str, Any]] = {
        "no_reply",
        "garbled",
        "stalled",
-       "out_of_range"
+       "out_of_range",
+       "not_following",
+       "status",
+       "mode"
       ],
       "can": "u8"
      },
      {
       "name": "online",
       "type": "bool",
+      "can": "u8"
+     },
+     {
+      "name": "err",
+      "type": "int",
       "can": "u8"
      }
     ]
@@ -855,6 +866,27 @@ COMMANDS: dict[str, dict[str, Any]] = {
     "min": 0,
     "max": 60000,
     "key": 30
+   },
+   {
+    "name": "bus_gap_us",
+    "type": "int",
+    "min": 0,
+    "max": 65535,
+    "key": 31
+   },
+   {
+    "name": "follow_err",
+    "type": "deg",
+    "min": "0",
+    "max": "180",
+    "key": 32
+   },
+   {
+    "name": "follow_ms",
+    "type": "int",
+    "min": 0,
+    "max": 65535,
+    "key": 33
    },
    {
     "name": "servos",
@@ -1184,6 +1216,30 @@ COMMANDS: dict[str, dict[str, Any]] = {
     "optional": True
    },
    {
+    "name": "bus_gap_us",
+    "type": "int",
+    "min": 0,
+    "max": 65535,
+    "key": 31,
+    "optional": True
+   },
+   {
+    "name": "follow_err",
+    "type": "deg",
+    "min": "0",
+    "max": "180",
+    "key": 32,
+    "optional": True
+   },
+   {
+    "name": "follow_ms",
+    "type": "int",
+    "min": 0,
+    "max": 65535,
+    "key": 33,
+    "optional": True
+   },
+   {
     "name": "servo_id",
     "type": "int",
     "min": 0,
@@ -1298,7 +1354,10 @@ EVENTS: dict[str, dict[str, Any]] = {
      "servo_stalled",
      "servo_out_of_range",
      "bus",
-     "config"
+     "config",
+     "servo_not_following",
+     "servo_status",
+     "servo_mode"
     ],
     "can": "u8"
    },
@@ -1306,6 +1365,11 @@ EVENTS: dict[str, dict[str, Any]] = {
     "name": "servo",
     "type": "int",
     "can": "u8"
+   },
+   {
+    "name": "error",
+    "type": "deg",
+    "can": "i24"
    },
    {
     "name": "hint",
@@ -1320,6 +1384,16 @@ EVENTS: dict[str, dict[str, Any]] = {
     "name": "servo",
     "type": "int",
     "can": "u8"
+   },
+   {
+    "name": "mode",
+    "type": "int",
+    "can": "u8"
+   },
+   {
+    "name": "version",
+    "type": "str",
+    "can": "none"
    }
   ]
  },
@@ -1399,7 +1473,10 @@ EVENTS: dict[str, dict[str, Any]] = {
      "servo_stalled",
      "servo_out_of_range",
      "bus",
-     "config"
+     "config",
+     "servo_not_following",
+     "servo_status",
+     "servo_mode"
     ],
     "can": "u8"
    },
@@ -1515,13 +1592,21 @@ EVENTS: dict[str, dict[str, Any]] = {
        "no_reply",
        "garbled",
        "stalled",
-       "out_of_range"
+       "out_of_range",
+       "not_following",
+       "status",
+       "mode"
       ],
       "can": "u8"
      },
      {
       "name": "online",
       "type": "bool",
+      "can": "u8"
+     },
+     {
+      "name": "err",
+      "type": "int",
       "can": "u8"
      }
     ]
@@ -1750,6 +1835,27 @@ CONFIG_FIELDS: list[dict[str, Any]] = [
   "min": 0,
   "max": 60000,
   "key": 30
+ },
+ {
+  "name": "bus_gap_us",
+  "type": "int",
+  "min": 0,
+  "max": 65535,
+  "key": 31
+ },
+ {
+  "name": "follow_err",
+  "type": "deg",
+  "min": "0",
+  "max": "180",
+  "key": 32
+ },
+ {
+  "name": "follow_ms",
+  "type": "int",
+  "min": 0,
+  "max": 65535,
+  "key": 33
  },
  {
   "name": "servo_id",

@@ -23,6 +23,9 @@ static ProtoErr motion_reply(Err e, int32_t planned, RomStr unreachable, ProtoOu
     return ProtoErr::ok;
 }
 
+static const char kWrongMode[] MIURA_ROM =
+    "a servo is not in the mode the driver is written for (ZP PMOD 1, Feetech register 33 = 0): status names it";
+
 // A refusal names the servo to blame: not_ready (it has not answered yet: retry shortly) or
 // fault (it is faulted: send clear once the cause is gone).
 static ProtoErr cmd_enable(ProtoCtx& ctx, const ProtoArgs&, ProtoOut& out) {
@@ -41,6 +44,10 @@ static ProtoErr cmd_enable(ProtoCtx& ctx, const ProtoArgs&, ProtoOut& out) {
         uint8_t f = 0;
         for (uint8_t i = 0; i < s.nservo && i < MIURA_MAX_SERVO; ++i)
             if (s.servo[i].id == blame) f = s.servo[i].fault;
+        if (f == static_cast<uint8_t>(ServoFault::mode)) {
+            out.msg.add(": ").add(RomStr{kWrongMode});
+            return ProtoErr::fault;
+        }
         out.msg.add(MIURA_STR(" is faulted (")).add(rom_get(proto_enum_status_servos_fault[f < PROTO_ENUM_STATUS_SERVOS_FAULT_COUNT ? f : 0]));
         out.msg.add(MIURA_STR("): send clear once the cause is gone"));
         return ProtoErr::fault;

@@ -17,10 +17,14 @@ static const char kHintStalled[] MIURA_ROM = "servo pushed past stall_ms: free i
 static const char kHintRange[] MIURA_ROM = "servo left its range: check q_min/q_max, calibrate, then clear";
 static const char kHintBus[] MIURA_ROM = "bus could not send: check the servo UART, then clear";
 static const char kHintConfig[] MIURA_ROM = "configuration not applied: config_set a valid one, then clear";
+static const char kHintNotFollowing[] MIURA_ROM = "servo not following its setpoint: check the horn and tendon, then clear";
+static const char kHintStatus[] MIURA_ROM = "servo reported an error (overload, heat, voltage): see status, then clear";
+static const char kHintMode[] MIURA_ROM = "servo in the wrong mode: set it to the driver's mode, then clear";
 static const RomStr kFaultHint[] MIURA_ROM = {{kHintNone}, {kHintWatchdog}, {kHintNoReply}, {kHintGarbled},
-                                              {kHintStalled}, {kHintRange}, {kHintBus}, {kHintConfig}};
+                                              {kHintStalled}, {kHintRange}, {kHintBus}, {kHintConfig},
+                                              {kHintNotFollowing}, {kHintStatus}, {kHintMode}};
 static constexpr uint8_t kFaultHints = sizeof kFaultHint / sizeof kFaultHint[0];
-static_assert(kFaultHints == static_cast<uint8_t>(FaultReason::config) + 1, "one hint per FaultReason");
+static_assert(kFaultHints == static_cast<uint8_t>(FaultReason::servo_mode) + 1, "one hint per FaultReason");
 
 size_t ProtoEventWriter::format(const Event& e, char* buf, size_t cap) const {
     ProtoJsonOut out(buf, cap);
@@ -33,11 +37,14 @@ size_t ProtoEventWriter::format(const Event& e, char* buf, size_t cap) const {
         out.begin_event(evt_name(ProtoEvt::fault));
         out.put_enum("reason", proto_enum_evt_fault_reason, PROTO_ENUM_EVT_FAULT_REASON_COUNT, static_cast<uint8_t>(e.fault));
         out.put_int("servo", e.servo_id);
+        out.put_deg("error", e.error);
         out.put_enum("hint", kFaultHint, kFaultHints, static_cast<uint8_t>(e.fault));  // a text per reason
         break;
     case EventKind::scan_result:
         out.begin_event(evt_name(ProtoEvt::scan_result));
         out.put_int("servo", e.servo_id);
+        out.put_int("mode", e.mode);
+        out.put_str("version", e.text != nullptr ? e.text : "");
         break;
     case EventKind::scan_done:
         out.begin_event(evt_name(ProtoEvt::scan_done));
