@@ -10,8 +10,8 @@ struct CanVector {
 };
 
 static const CanVector kCanVectors[] = {
-    {"hello", "011:", {"411:80000103030001 01", nullptr, nullptr, nullptr}, 0},
-    {"hello broadcast to node 0", "010:", {"411:8000010303000101", nullptr, nullptr, nullptr}, 0},
+    {"hello", "011:", {"411:80000104030001 01", nullptr, nullptr, nullptr}, 0},
+    {"hello broadcast to node 0", "010:", {"411:8000010403000101", nullptr, nullptr, nullptr}, 0},
     {"ik straight up", "021:00000000007800", {"421:8000 52C110 52C110", nullptr, nullptr, nullptr}, 4},
     {"ik origin is unreachable", "021:00000000000000", {"421:800500", nullptr, nullptr, nullptr}, 0},
     {"fk straight: two frames", "031:0052C11052C110", {"431:00 00 000000 007800", "431:81 000000 007800", nullptr, nullptr}, 4},

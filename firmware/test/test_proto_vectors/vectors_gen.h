@@ -7,8 +7,8 @@ static const double kVecTolMm = 0.001;
 static const double kVecTolDeg = 0.001;
 
 static const GoldenVector kGolden[] = {
-    {"hello", "{\"id\":1,\"cmd\":\"hello\"}", "{\"id\":1,\"ok\":true,\"proto\":1,\"minor\":3,\"segments\":3,\"max_line\":256,\"kind\":\"gripper\",\"fw\":\"\",\"build\":\"\",\"window\":8,\"reset\":\"unknown\"}", {nullptr, nullptr, nullptr}, {nullptr, nullptr}, {"fw", "build", "reset"}},
-    {"hello without id", "{\"cmd\":\"hello\"}", "{\"ok\":true,\"proto\":1,\"minor\":3,\"segments\":3,\"max_line\":256,\"kind\":\"gripper\",\"fw\":\"\",\"build\":\"\",\"window\":8,\"reset\":\"unknown\"}", {nullptr, nullptr, nullptr}, {"id", nullptr}, {"fw", "build", "reset"}},
+    {"hello", "{\"id\":1,\"cmd\":\"hello\"}", "{\"id\":1,\"ok\":true,\"proto\":1,\"minor\":4,\"segments\":3,\"max_line\":256,\"kind\":\"gripper\",\"fw\":\"\",\"build\":\"\",\"window\":8,\"reset\":\"unknown\"}", {nullptr, nullptr, nullptr}, {nullptr, nullptr}, {"fw", "build", "reset"}},
+    {"hello without id", "{\"cmd\":\"hello\"}", "{\"ok\":true,\"proto\":1,\"minor\":4,\"segments\":3,\"max_line\":256,\"kind\":\"gripper\",\"fw\":\"\",\"build\":\"\",\"window\":8,\"reset\":\"unknown\"}", {nullptr, nullptr, nullptr}, {"id", nullptr}, {"fw", "build", "reset"}},
     {"fk 60,60", "{\"id\":100,\"cmd\":\"fk\",\"seg\":0,\"beta\":[60,60]}", "{\"id\":100,\"ok\":true,\"x\":0.0,\"y\":119.999914,\"theta\":0.0,\"s\":119.999914}", {nullptr, nullptr, nullptr}, {nullptr, nullptr}, {nullptr, nullptr, nullptr}},
     {"ik of fk 60,60", "{\"id\":200,\"cmd\":\"ik\",\"seg\":0,\"x\":0.0,\"y\":119.9999}", "{\"id\":200,\"ok\":true,\"beta\":[59.999992,59.999992]}", {nullptr, nullptr, nullptr}, {nullptr, nullptr}, {nullptr, nullptr, nullptr}},
     {"fk 5,5", "{\"id\":101,\"cmd\":\"fk\",\"seg\":1,\"beta\":[5,5]}", "{\"id\":101,\"ok\":true,\"x\":0.0,\"y\":10.468645,\"theta\":0.0,\"s\":10.468645}", {nullptr, nullptr, nullptr}, {nullptr, nullptr}, {nullptr, nullptr, nullptr}},
@@ -70,7 +70,7 @@ static const GoldenVector kGolden[] = {
     {"invalid id true", "{\"id\":true,\"cmd\":\"hello\"}", "{\"ok\":false,\"error\":\"bad_arg\",\"msg\":\"\"}", {"id", nullptr, nullptr}, {"id", nullptr}, {nullptr, nullptr, nullptr}},
     {"invalid id [1]", "{\"id\":[1],\"cmd\":\"hello\"}", "{\"ok\":false,\"error\":\"bad_arg\",\"msg\":\"\"}", {"id", nullptr, nullptr}, {"id", nullptr}, {nullptr, nullptr, nullptr}},
     {"duplicated id", "{\"id\":1,\"id\":2,\"cmd\":\"hello\"}", "{\"ok\":false,\"error\":\"bad_arg\",\"msg\":\"\"}", {"id", nullptr, nullptr}, {"id", nullptr}, {nullptr, nullptr, nullptr}},
-    {"largest id", "{\"id\":2147483647,\"cmd\":\"hello\"}", "{\"id\":2147483647,\"ok\":true,\"proto\":1,\"minor\":3,\"segments\":3,\"max_line\":256,\"kind\":\"gripper\",\"fw\":\"\",\"build\":\"\",\"window\":8,\"reset\":\"unknown\"}", {nullptr, nullptr, nullptr}, {nullptr, nullptr}, {"fw", "build", "reset"}},
+    {"largest id", "{\"id\":2147483647,\"cmd\":\"hello\"}", "{\"id\":2147483647,\"ok\":true,\"proto\":1,\"minor\":4,\"segments\":3,\"max_line\":256,\"kind\":\"gripper\",\"fw\":\"\",\"build\":\"\",\"window\":8,\"reset\":\"unknown\"}", {nullptr, nullptr, nullptr}, {nullptr, nullptr}, {"fw", "build", "reset"}},
     {"missing field", "{\"id\":6,\"cmd\":\"ik\",\"seg\":0,\"x\":1}", "{\"id\":6,\"ok\":false,\"error\":\"bad_arg\",\"msg\":\"\"}", {"y", nullptr, nullptr}, {nullptr, nullptr}, {nullptr, nullptr, nullptr}},
     {"unknown field", "{\"id\":6,\"cmd\":\"ik\",\"seg\":0,\"x\":1,\"y\":2,\"z\":3}", "{\"id\":6,\"ok\":false,\"error\":\"bad_arg\",\"msg\":\"\"}", {"z", nullptr, nullptr}, {nullptr, nullptr}, {nullptr, nullptr, nullptr}},
     {"unknown field on a command without arguments", "{\"id\":6,\"cmd\":\"hello\",\"extra\":1}", "{\"id\":6,\"ok\":false,\"error\":\"bad_arg\",\"msg\":\"\"}", {"extra", nullptr, nullptr}, {nullptr, nullptr}, {nullptr, nullptr, nullptr}},

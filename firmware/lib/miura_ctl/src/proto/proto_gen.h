@@ -10,7 +10,7 @@
 #include "miura_rom.h"
 
 #define PROTO_MAJOR 1
-#define PROTO_MINOR 3
+#define PROTO_MINOR 4
 #define PROTO_MAX_LINE 256
 #define PROTO_MAX_REPLY 1280
 #define PROTO_MAX_TOKENS 130
