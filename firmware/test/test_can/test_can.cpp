@@ -159,18 +159,18 @@ TEST_CASE("the link answers in order and pushes back on a full mailbox") {
     QueuePort port;
     CanLink link;
     link.begin(rig.proto, port, 1);
-    port.rx.push_back(frame("0C1:"));  // status: 112 bytes = 16 frames
+    port.rx.push_back(frame("0C1:"));  // status: 115 bytes = 17 frames
     port.rx.push_back(frame("011:"));  // hello
     port.accept = 5;
     for (int i = 0; i < 4; ++i) link.poll(rig.clock.now_ms());
     CHECK(port.tx.size() == 5);
     port.accept = 1000;
     for (int i = 0; i < 8; ++i) link.poll(rig.clock.now_ms());
-    REQUIRE(port.tx.size() == 17);
-    CHECK((port.tx[15].data[0] & 0x80) != 0);
+    REQUIRE(port.tx.size() == 18);
+    CHECK((port.tx[16].data[0] & 0x80) != 0);
     char hello[32];
     snprintf(hello, sizeof hello, "411:800001%02X03000101", PROTO_MINOR);  // ok, proto 1, minor, 3 segs, 256, gripper
-    CHECK(text(port.tx[16]) == hello);
+    CHECK(text(port.tx[17]) == hello);
     // Events share the queue.
     Event e{};
     e.kind = EventKind::grasp_phase;
@@ -233,7 +233,7 @@ TEST_CASE("the CAN link never drops a reply: events fill at most the room a repl
             ++status_frames;
             last = (f.data[0] & 0x80) != 0;
         }
-    CHECK(status_frames == 16);
+    CHECK(status_frames == 17);
     CHECK(last);
     CHECK(link.dropped() >= 200 - CAN_MAX_FRAMES);
 }
