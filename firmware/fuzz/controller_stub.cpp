@@ -30,7 +30,7 @@ Counts tally;
 miura::Err verdict() {
     const uint8_t b = script.next();
     if (b < 160) return miura::Err::ok;
-    return static_cast<miura::Err>(1 + b % 6);  // bad_arg .. storage
+    return static_cast<miura::Err>(1 + b % 7);  // bad_arg .. not_ready
 }
 
 miura::Err change() {
@@ -86,7 +86,12 @@ bool Controller::begin(Clock&, HalfDuplex&, Storage&, EventSink&) { return true;
 void Controller::tick(uint32_t) {}
 void Controller::feed_watchdog(uint32_t) {}
 
-Err Controller::enable() { return change(); }
+Err Controller::enable(uint8_t* blame) {
+    const Err e = change();
+    // A refusal may blame a servo (bus ids 1..3 of the default rig) or none.
+    if (blame != nullptr) *blame = (e == Err::fault || e == Err::not_ready) ? static_cast<uint8_t>(1 + static_cast<uint32_t>(stubctl::scripted32()) % 3) : 0xFF;
+    return e;
+}
 Err Controller::disable() { return change(); }
 Err Controller::stop() { return change(); }
 Err Controller::clear() { return change(); }
