@@ -77,6 +77,8 @@ def test_fault_clears_once_the_cause_is_gone(open_rig: Any, rig_kind: str) -> No
 
 def test_watchdog_on_link_loss(continuum: Session) -> None:
     c = continuum.client
+    events: list[dict[str, Any]] = []
+    c.on_event("fault", events.append)
     c.enable()
     c.move(0, 0.0, 180.0, ms=300)
     c.wait_idle(timeout=3.0)
@@ -86,6 +88,9 @@ def test_watchdog_on_link_loss(continuum: Session) -> None:
     continuum.wait(1.6)
     st = c.status()
     assert st["state"] == "fault" and st["fault"] == "watchdog", st
+    # The trip says how to avoid it: heartbeats, or a longer watchdog.
+    trips = [ev for ev in events if ev.get("reason") == "watchdog"]
+    assert trips and "heartbeat" in trips[0]["hint"] and "watchdog" in trips[0]["hint"], events
     if continuum.simulated:
         x_then = continuum.world.plant.tip(0)[0]
         continuum.wait(1.0)

@@ -65,10 +65,10 @@ def vectors() -> list[dict[str, Any]]:
     out: list[dict[str, Any]] = []
     out.append({"name": "hello", "request": '{"id":1,"cmd":"hello"}',
                 "reply": line({"id": 1, "ok": True, "proto": G.PROTO_MAJOR, "minor": G.PROTO_MINOR, "segments": 3,
-                               "max_line": G.PROTO_MAX_LINE, "kind": "gripper", "fw": "", "build": "", "window": 8}), "ignore": ["fw", "build"]})
+                               "max_line": G.PROTO_MAX_LINE, "kind": "gripper", "fw": "", "build": "", "window": 8, "reset": "unknown"}), "ignore": ["fw", "build", "reset"]})
     out.append({"name": "hello without id", "request": '{"cmd":"hello"}',
                 "reply": line({"ok": True, "proto": G.PROTO_MAJOR, "minor": G.PROTO_MINOR, "segments": 3,
-                               "max_line": G.PROTO_MAX_LINE, "kind": "gripper", "fw": "", "build": "", "window": 8}), "ignore": ["fw", "build"],
+                               "max_line": G.PROTO_MAX_LINE, "kind": "gripper", "fw": "", "build": "", "window": 8, "reset": "unknown"}), "ignore": ["fw", "build", "reset"],
                 "absent": ["id"]})
     # fk over the folding range, then ik of the same tips back.
     pairs = [(60, 60), (5, 5), (120, 120), (30, 90), (90, 30), (5, 120), (120, 5), (45.5, 100.25), (10, 11),
@@ -133,8 +133,9 @@ def vectors() -> list[dict[str, Any]]:
     out.append(err('{"id":1,"id":2,"cmd":"hello"}', "bad_arg", "duplicated id", msg_has=["id"]))
     out.append({"name": "largest id", "request": '{"id":2147483647,"cmd":"hello"}',
                 "reply": line({"id": 2147483647, "ok": True, "proto": G.PROTO_MAJOR, "minor": G.PROTO_MINOR,
-                               "segments": 3, "max_line": G.PROTO_MAX_LINE, "kind": "gripper", "fw": "", "build": "", "window": 8}),
-                "ignore": ["fw", "build"]})
+                               "segments": 3, "max_line": G.PROTO_MAX_LINE, "kind": "gripper", "fw": "", "build": "", "window": 8,
+                               "reset": "unknown"}),
+                "ignore": ["fw", "build", "reset"]})
     # Argument errors.
     ba = [
         ('{"id":6,"cmd":"ik","seg":0,"x":1}', "missing field", ["y"]),
@@ -233,7 +234,7 @@ def header(stateless: str) -> str:
          "static const GoldenVector kGolden[] = {"]
     for v in doc["vectors"]:
         L.append(f"    {{{c_str(v['name'])}, {c_str(v['request'])}, {c_str(v['reply'])}, "
-                 f"{c_list(v.get('msg_has'), 3)}, {c_list(v.get('absent'), 2)}, {c_list(v.get('ignore'), 2)}}},")
+                 f"{c_list(v.get('msg_has'), 3)}, {c_list(v.get('absent'), 2)}, {c_list(v.get('ignore'), 3)}}},")
     L += ["};", ""]
     for i, sq in enumerate(seq["sequences"]):
         L.append(f"static const SeqStep kSeq{i}[] = {{")

@@ -5,6 +5,7 @@
 #include <Arduino.h>
 
 #include "arduino_hal.h"
+#include "board_watchdog.h"
 #include "controller.h"
 #include "proto/proto.h"
 #if defined(ARDUINO_ARCH_ESP32)
@@ -55,6 +56,9 @@ public:
         if (a != nullptr) a->emit(e);
         if (b != nullptr) b->emit(e);
     }
+    uint32_t dropped() const override {
+        return (a != nullptr ? a->dropped() : 0) + (b != nullptr ? b->dropped() : 0);
+    }
     miura::EventSink* a = nullptr;
     miura::EventSink* b = nullptr;
 };
@@ -62,6 +66,8 @@ BoardCanPort g_can_port;
 miura::CanLink g_can_link;
 FanOut g_fan;
 #endif
+
+board::Watchdog g_wdog;
 
 }  // namespace
 
@@ -84,6 +90,8 @@ void feed_serial(int max, uint32_t now) {
 }  // namespace
 
 void setup() {
+    const miura::ResetCause reset = board::reset_cause();
+    g_wdog.start();
     Serial.begin(MIURA_CMD_BAUD);
     // Before the controller reads its settings; a board whose EEPROM does not start runs on the
     // defaults, and config_save then answers storage.
@@ -97,7 +105,7 @@ void setup() {
     g_ok = g_ctl.begin(g_clock, g_bus, g_storage, g_events);
 #endif
     g_bus.begin(g_ctl.config().bus_baud);
-    miura::proto_init(g_proto, g_ctl, MIURA_FW_VERSION, MIURA_BUILD_ID);
+    miura::proto_init(g_proto, g_ctl, MIURA_FW_VERSION, MIURA_BUILD_ID, reset);
     miura::proto_stream_init(g_stream, g_proto, g_sink);
 #if defined(MIURA_HAS_CAN)
     if (g_can_port.begin()) g_can_link.begin(g_proto, g_can_port, MIURA_CAN_NODE);
@@ -128,4 +136,5 @@ void loop() {
 #if defined(MIURA_HAS_CAN)
     g_can_link.poll(now);
 #endif
+    if (g_ok) g_wdog.feed();  // a whole pass of a started controller: healthy
 }

@@ -11,6 +11,7 @@
 
 #include "board_storage.h"
 #include "cmsdk_uart.h"
+#include "cmsdk_wdog.h"
 #include "cost_probe.h"
 #include "node.h"
 #include "qemu_hal.h"
@@ -33,8 +34,10 @@ public:
     }
 };
 
-miura::NodeDefaults boot_defaults() {
-    miura::NodeDefaults d{miura::config_default_kind(), miura::BusKind::zp, 0u};
+constexpr uint32_t kHwWatchdogMs = 500;  // a stalled loop resets after twice this
+
+miura::NodeDefaults boot_defaults(miura::ResetCause reset) {
+    miura::NodeDefaults d{miura::config_default_kind(), miura::BusKind::zp, 0u, reset};
     if (__host_input[0] != kBootMagic) return d;
     const uint32_t w = __host_input[1];
     const uint32_t rig = w & 0xFFu;
@@ -52,6 +55,7 @@ using BoardStorage = qemu::BoardFileStorage<1024>;
 BoardStorage g_storage;
 Uart0LineSink g_sink;
 miura::Node g_node;
+qemu::CmsdkWatchdog g_wdog;
 
 }  // namespace
 
@@ -65,8 +69,10 @@ int main() {
     qemu::uart0_init(115200u);
     qemu::uart1_init(115200u);  // QEMU does not model the baud rate; the divider is for a board
     qemu::systick_start_ms();
+    const miura::ResetCause reset = qemu::wdog_reset_cause();
+    qemu::wdog_start(kHwWatchdogMs);
     if (!g_storage.begin(board_file_name())) qemu::uart0_write("miura qemu_m3: the board file is unreadable; erased\r\n");
-    if (!g_node.begin(g_clock, g_bus, g_storage, g_sink, nullptr, boot_defaults(), MIURA_FW_VERSION, MIURA_BUILD_ID)) {
+    if (!g_node.begin(g_clock, g_bus, g_storage, g_sink, nullptr, boot_defaults(reset), MIURA_FW_VERSION, MIURA_BUILD_ID)) {
         qemu::uart0_write("miura qemu_m3: the controller did not start\r\n");
         return 1;
     }
@@ -77,6 +83,14 @@ int main() {
         for (int k = 0; k < 8; ++k) {
             const size_t n = g_link.read(chunk, sizeof chunk);
             if (n == 0u) break;
+#ifdef MIURA_TEST_STALL_HOOK
+            // Test-only builds: a DC3 byte on the command link stalls the loop for good, so a
+            // test can watch the hardware watchdog reset the board.
+            for (size_t i = 0; i < n; ++i)
+                if (chunk[i] == 0x13u)
+                    for (;;) {
+                    }
+#endif
             qemu::cost::feed_begin();
             g_node.feed(chunk, n, now);
             qemu::cost::feed_end();
@@ -84,6 +98,7 @@ int main() {
         qemu::cost::pass_begin(g_node);
         g_node.tick(now);
         qemu::cost::pass_end();
+        g_wdog.feed();  // a whole pass ran: the loop is healthy
         // Sleep until the next byte or the next 1 ms tick, whichever comes first: the servo
         // loop runs on time, not on traffic, and an idle guest must not spin QEMU's core.
         qemu::wait_rx_any();

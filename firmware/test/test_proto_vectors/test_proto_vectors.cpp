@@ -48,7 +48,7 @@ TEST_CASE("stateless golden vectors") {
         testjson::Flat want;
         REQUIRE(testjson::parse(v.reply, &want));
         std::string why;
-        auto skip = [&](const std::string& k) { return k == "msg" || listed(v.ignore, 2, k); };
+        auto skip = [&](const std::string& k) { return k == "msg" || listed(v.ignore, 3, k); };
         CHECK_MESSAGE(testjson::match(want, got, kTol, false, skip, &why), why);
         if (want.count("msg") || got.count("msg")) {
             REQUIRE(got.count("msg") == 1);

@@ -217,6 +217,12 @@ def _serve(args: argparse.Namespace) -> int:
             worker.join(timeout=2)
             close()
             raise
+    # Announced only once the controller would accept `enable`: a client's first request may be it.
+    if args.time == "real" and args.target != "avr" and not _online(url):
+        server_stop()
+        worker.join(timeout=2)
+        close()
+        return 1
     faults: FaultChannel | None = None
     if args.faults is not None:
         try:

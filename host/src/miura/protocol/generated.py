@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 PROTO_MAJOR: int = 1
-PROTO_MINOR: int = 3
+PROTO_MINOR: int = 4
 PROTO_MAX_LINE: int = 256
 PROTO_MAX_REPLY: int = 1280
 PROTO_MAX_TOKENS: int = 130
@@ -36,7 +36,8 @@ ERRORS: dict[str, int] = {
     "fault": 8,
     "storage": 9,
     "overrun": 11,
-    "internal": 10
+    "internal": 10,
+    "not_ready": 12
 }
 
 COMMANDS: dict[str, dict[str, Any]] = {
@@ -85,6 +86,19 @@ COMMANDS: dict[str, dict[str, Any]] = {
    {
     "name": "window",
     "type": "int",
+    "can": "none"
+   },
+   {
+    "name": "reset",
+    "type": "enum",
+    "values": [
+     "unknown",
+     "power",
+     "watchdog",
+     "software",
+     "pin",
+     "brownout"
+    ],
     "can": "none"
    }
   ]
@@ -451,6 +465,21 @@ COMMANDS: dict[str, dict[str, Any]] = {
    },
    {
     "name": "overruns",
+    "type": "int",
+    "can": "u32"
+   },
+   {
+    "name": "bus_stale",
+    "type": "int",
+    "can": "u32"
+   },
+   {
+    "name": "bus_junk",
+    "type": "int",
+    "can": "u32"
+   },
+   {
+    "name": "evt_dropped",
     "type": "int",
     "can": "u32"
    },
@@ -1341,6 +1370,10 @@ EVENTS: dict[str, dict[str, Any]] = {
     "name": "error",
     "type": "deg",
     "can": "i24"
+   },
+   {
+    "name": "hint",
+    "type": "str"
    }
   ]
  },
@@ -1478,6 +1511,21 @@ EVENTS: dict[str, dict[str, Any]] = {
    },
    {
     "name": "overruns",
+    "type": "int",
+    "can": "u32"
+   },
+   {
+    "name": "bus_stale",
+    "type": "int",
+    "can": "u32"
+   },
+   {
+    "name": "bus_junk",
+    "type": "int",
+    "can": "u32"
+   },
+   {
+    "name": "evt_dropped",
     "type": "int",
     "can": "u32"
    },

@@ -28,6 +28,7 @@ struct ProtoCtx {
     const char* fw;
     const char* build;  // build id (tools/build_id.py)
     uint32_t now_ms;
+    ResetCause reset;  // why the board last reset (hello), as its root read it at start-up
 };
 
 // Formats the controller's events as {"evt": ...} lines into its own buffer, so an event
@@ -50,7 +51,8 @@ struct Proto {
     ProtoCtx ctx;
 };
 
-void proto_init(Proto& p, Controller& ctl, const char* fw, const char* build);
+void proto_init(Proto& p, Controller& ctl, const char* fw, const char* build,
+                ResetCause reset = ResetCause::unknown);
 
 // Handles one line (without its newline; a trailing '\r' is ignored) and writes the reply line,
 // newline included, into reply[0..cap). Returns the reply length; 0 for an empty or whitespace
