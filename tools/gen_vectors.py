@@ -120,6 +120,8 @@ def vectors() -> list[dict[str, Any]]:
     out.append(err('{"id":01,"cmd":"hello"}', "parse_error", "leading zero is not JSON"))
     out.append(err('{"id":1,"cmd":"ik","seg":0,"x":NaN,"y":1}', "parse_error", "NaN is not JSON"))
     out.append(err('{"id":1,"cmd":"hello"}{"id":2,"cmd":"hello"}', "parse_error", "two objects on one line"))
+    # Unclosed brackets take a byte a token: the token array runs out before the text ends.
+    out.append(err('{"id":1,"a":' + "[" * 140 + "}", "parse_error", "unclosed brackets beyond the token array"))
     out.append(err('{"id":1,"cmd":"hello","pad":"' + "x" * 300 + '"}', "line_too_long", "line too long"))
     # Command errors.
     out.append(err('{"id":5,"cmd":"fly"}', "unknown_cmd", "unknown command", 5))

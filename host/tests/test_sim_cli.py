@@ -206,7 +206,7 @@ def test_miura_sim_runs_a_custom_design_through_the_controller(tmp_path: Path) -
                     differs += 1
             assert compared >= 5 and differs == compared  # m = 10 changes every pose
             st = c.status()
-            assert sorted(s["id"] for s in st["servos"]) == [7, 9] and all(s["online"] for s in st["servos"])
+            assert sorted(s["id"] for s in st["servos"]) == [7, 9] and all(s["online"] for s in st["servos"]), st["servos"]
             c.enable()
             c.move(0, 20.0, 150.0, ms=400)
             st = c.wait_settled(timeout=10.0)  # ZP feedback lags the trajectory by a bus round

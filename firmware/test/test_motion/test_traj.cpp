@@ -87,8 +87,11 @@ TEST_CASE("traj: limits hold at every tick, for many moves and loop rates") {
         const Run r = run(t, dt_us, 100000, start, v0);
         CHECK(r.landed);
         CHECK_FALSE(r.overshoot);
-        CHECK(r.max_v <= vdeg * M_PI / 180 * 1.0001 + 1e-6);
-        CHECK(r.max_a <= adeg * M_PI / 180 * 1.0001 + 1e-3);
+        // Setpoints are whole qang, with the travel below one carried to the next tick: speed
+        // measured from them resolves 1 qang per tick, acceleration 2 qang per tick squared.
+        const double dt = dt_us * 1e-6;
+        CHECK(r.max_v <= vdeg * M_PI / 180 * 1.0001 + 1.0 / kQ / dt + 1e-6);
+        CHECK(r.max_a <= adeg * M_PI / 180 * 1.0001 + 2.0 / kQ / (dt * dt) + 1e-6);
         CHECK(planned >= ms);
         // Arrives when planned, to within two ticks.
         CHECK(r.ticks * dt_us / 1000.0 <= planned + 2 * dt_us / 1000.0 + 1);

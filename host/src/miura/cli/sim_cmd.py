@@ -90,10 +90,15 @@ def world_config(args: argparse.Namespace) -> WorldConfig:
 
 
 def _configure(client: Client, design: Design) -> None:
-    """Configure the simulated controller as the design (UsageError, exit 2, naming the field)."""
+    """Configure the simulated controller as the design (UsageError, exit 2, naming the field),
+    then wait until it has heard from the design's servos (new ids are found by the next reads):
+    the port is announced only once the controller would accept `enable`."""
+    from miura.sim.emulated import wait_online
+
     try:
         client.connect()
         push_design(client, design)
+        wait_online(client, timeout_s=20.0)
     except ConfigSyncError as exc:
         raise UsageError(f"the simulated controller does not take design {design.name!r}: {exc}") from exc
     finally:

@@ -60,10 +60,10 @@ def play(client: Client, plan: PlayablePlan, on_step: Callable[[int], None] | No
     try:
         if plan.start is not None:
             client.request(str(plan.start["cmd"]), **{k: v for k, v in plan.start.items() if k != "cmd"})
-            client.wait_idle(timeout=START_TIMEOUT_S)
+            client.wait_settled(timeout=START_TIMEOUT_S)
         t0 = client.t.now()
         client.play(plan.commands, on_done=done)
-        report.final_status = client.wait_idle(timeout=START_TIMEOUT_S)
+        report.final_status = client.wait_settled(timeout=START_TIMEOUT_S)
     except KeyboardInterrupt:
         report.interrupted = True
         client.stop()

@@ -239,7 +239,10 @@ size_t proto_handle_line(Proto& p, const char* line, size_t len, char* reply, si
     if (len >= PROTO_MAX_LINE) return out.error_line(-1, ProtoErr::line_too_long, MIURA_STR("line longer than max_line"));
     ProtoJson j;
     const ProtoJsonStatus st = proto_json_parse(&j, line, len);
-    if (st == ProtoJsonStatus::too_many_tokens)
+    // Within max_line a well-formed line never needs more than PROTO_MAX_TOKENS, so where the
+    // board holds that many, running out means malformed text (unclosed brackets take a byte
+    // each): parse_error. A board that holds fewer (the Mega) cannot tell, and says why.
+    if (st == ProtoJsonStatus::too_many_tokens && MIURA_PROTO_TOKENS < PROTO_MAX_TOKENS)
         return out.error_line(-1, ProtoErr::bad_arg, MIURA_STR("too many JSON values in one request"));
     if (st != ProtoJsonStatus::ok) return out.error_line(-1, ProtoErr::parse_error, MIURA_STR("not one well-formed JSON object"));
     int cmd_tok = -1;
