@@ -3,16 +3,10 @@
 // with status 3. Only the IK bench runs here, so no interrupt is used.
 #include <stdint.h>
 
+#include "crt0.h"
 #include "semihost.h"
 
 extern "C" {
-extern uint32_t __data_load[], __data_start[], __data_end[];
-extern uint32_t __bss_start[], __bss_end[];
-extern uint32_t __stack_top[];
-typedef void (*InitFn)();
-extern InitFn __init_array_start[], __init_array_end[];
-
-int main();
 void Reset_Handler();
 void Fault_Handler();
 }
@@ -44,17 +38,4 @@ __attribute__((section(".isr_vector"), used)) const VectorTable g_vectors = {
     },
 };
 
-extern "C" void Reset_Handler() {
-    // Bounded by the linker's section symbols; nothing else runs before this.
-    uint32_t* src = __data_load;
-    for (uint32_t* dst = __data_start; dst < __data_end;) {
-        *dst++ = *src++;
-    }
-    for (uint32_t* dst = __bss_start; dst < __bss_end;) {
-        *dst++ = 0u;
-    }
-    for (InitFn* fn = __init_array_start; fn < __init_array_end; ++fn) {
-        (*fn)();
-    }
-    qemu::semihost_exit(main());
-}
+extern "C" void Reset_Handler() { qemu::crt0_start(); }
