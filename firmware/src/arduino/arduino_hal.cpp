@@ -110,15 +110,32 @@ bool EepromStorage::write(size_t off, const uint8_t* buf, size_t len) {
 }
 
 void SerialLineSink::write(const char* line, size_t len) {
-    if (len > kRing - used_) {
-        ++dropped_;
-        return;
+    // A reply is never dropped: when the lines queued before it (an event, a pipelined reply)
+    // leave no room, the UART takes them first, then the head of a reply wider than the ring.
+    // Stream::write waits while the core's ring is full. Bounded: at most kRing + len bytes,
+    // 155 ms at 115200 baud in the worst case, inside the watchdog's 500 ms.
+    while (len > kRing - used_ && used_ > 0) {
+        port_.write(ring_[tail_]);
+        tail_ = (tail_ + 1) % kRing;
+        --used_;
     }
-    for (size_t i = 0; i < len; ++i) {
+    size_t i = 0;
+    for (; len - i > kRing; ++i) port_.write(static_cast<uint8_t>(line[i]));
+    push(line + i, len - i);
+}
+
+bool SerialLineSink::offer(const char* line, size_t len) {
+    if (len > kRing - used_) return false;  // an event: counted by its writer, the loop goes on
+    push(line, len);
+    return true;
+}
+
+void SerialLineSink::push(const char* line, size_t len) {
+    for (size_t i = 0; i < len && used_ < kRing; ++i) {
         ring_[head_] = static_cast<uint8_t>(line[i]);
         head_ = (head_ + 1) % kRing;
+        ++used_;
     }
-    used_ += len;
     pump();
 }
 

@@ -62,22 +62,22 @@ class SerialLineSink final : public ProtoSink {
 public:
     explicit SerialLineSink(Stream& port) : port_(port) {}
     void write(const char* line, size_t len) override;
+    bool offer(const char* line, size_t len) override;
     void pump();
-    uint32_t dropped() const { return dropped_; }
 
 private:
-    // At least one whole reply (MIURA_PROTO_REPLY_CAP, proto_board.h), or the longest lines
-    // could never be sent; on AVR exactly one (8 KB of RAM in all on a Mega), elsewhere two
-    // so that an event can queue behind a reply.
+    // Replies never wait for room here (write() hands what does not fit to the UART), so the
+    // ring need not hold the widest reply; on AVR it holds a typical status (8 KB of RAM in
+    // all on a Mega), elsewhere two whole replies so that an event can queue behind a reply.
 #if defined(__AVR__)
-    static constexpr size_t kRing = MIURA_PROTO_REPLY_CAP;
+    static constexpr size_t kRing = 768;
 #else
     static constexpr size_t kRing = 2 * MIURA_PROTO_REPLY_CAP;
 #endif
     Stream& port_;
     uint8_t ring_[kRing];
+    void push(const char* line, size_t len);
     size_t head_ = 0, tail_ = 0, used_ = 0;
-    uint32_t dropped_ = 0;
 };
 
 }  // namespace miura

@@ -8,6 +8,8 @@
 #include "../support/json_flat.h"
 #include "proto/proto_write.h"
 #include "proto/proto_num.h"
+#include "proto/proto_board.h"
+#include "proto/proto_status.h"
 
 using namespace miura;
 
@@ -75,42 +77,59 @@ TEST_CASE("an unreachable error names its limit; others do not carry one") {
     CHECK(std::string(buf, n) == "{\"id\":3,\"ok\":false,\"error\":\"bad_arg\",\"msg\":\"y\"}\n");
 }
 
+// The status reply of a rig with nseg segments and nservo servos at its widest: every number at
+// its longest, every name the longest of its list. Each field's width is independent of the
+// others, so each name is chosen on its own.
+static size_t widest_status(uint8_t nseg, uint8_t nservo) {
+    Status s{};
+    s.nseg = nseg;
+    s.nservo = nservo;
+    s.uptime_ms = s.loop_overruns = s.bus_stale = s.bus_junk = s.evt_dropped = 4294967295u;
+    for (SegStatus& g : s.seg) {
+        g.beta[0] = g.beta[1] = g.target[0] = g.target[1] = -2147483647;
+        g.x = g.y = -2147483647;
+    }
+    for (ServoStatus& v : s.servo) {
+        v.id = 254;
+        v.position = -2147483647;
+        v.load = -32768;
+        v.err = 255;
+    }
+    static char buf[4096];
+    auto width = [&]() {
+        ProtoJsonOut o(buf, sizeof buf);
+        o.begin_reply(PROTO_ID_MAX);
+        proto_put_status(o, s);
+        return o.finish();
+    };
+    auto widest_of = [&](auto set, uint8_t count) {
+        uint8_t best = 0;
+        size_t best_n = 0;
+        for (uint8_t v = 0; v < count; ++v) {
+            set(v);
+            const size_t n = width();
+            if (n > best_n) best_n = n, best = v;
+        }
+        set(best);
+    };
+    widest_of([&](uint8_t v) { s.state = static_cast<State>(v); }, PROTO_ENUM_STATUS_STATE_COUNT);
+    widest_of([&](uint8_t v) { s.fault = static_cast<FaultReason>(v); }, PROTO_ENUM_STATUS_FAULT_COUNT);
+    widest_of([&](uint8_t v) { s.phase = static_cast<GraspPhase>(v); }, PROTO_ENUM_STATUS_PHASE_COUNT);
+    widest_of([&](uint8_t v) { for (ServoStatus& x : s.servo) x.fault = v; }, PROTO_ENUM_STATUS_SERVOS_FAULT_COUNT);
+    return width();
+}
+
 TEST_CASE("the widest status of a full rig fits max_reply") {
-    char buf[PROTO_MAX_REPLY];
-    ProtoJsonOut o(buf, sizeof buf);
-    o.begin_reply(PROTO_ID_MAX);
-    static const RomStr longest[] = {{"servo_out_of_range"}};
-    o.put_enum("state", longest, 1, 0);
-    o.put_enum("fault", longest, 1, 0);
-    o.put_enum("phase", longest, 1, 0);
-    o.put_bool("enabled", false);
-    o.put_bool("config_defaulted", false);
-    o.put_int("uptime_ms", 4294967295LL);
-    o.put_int("overruns", 4294967295LL);
-    o.list_begin("segs", 3);
-    for (int i = 0; i < 3; ++i) {
-        o.item_begin();
-        o.put_deg2("beta", -2147483647, -2147483647);
-        o.put_deg2("target", -2147483647, -2147483647);
-        o.put_mm("x", -2147483647);
-        o.put_mm("y", -2147483647);
-        o.put_bool("contact", false);
-        o.put_bool("moving", false);
-        o.item_end();
-    }
-    o.list_end();
-    o.list_begin("servos", 6);
-    for (int i = 0; i < 6; ++i) {
-        o.item_begin();
-        o.put_int("id", 254);
-        o.put_deg("pos", -2147483647);
-        o.put_int("load", -32768);
-        o.put_enum("fault", longest, 1, 0);
-        o.put_bool("online", false);
-        o.item_end();
-    }
-    o.list_end();
-    const size_t n = o.finish();
+    const size_t n = widest_status(MIURA_MAX_SEG, MIURA_MAX_SERVO);
     CHECK(n > 0);
     CHECK(n <= PROTO_MAX_REPLY);
+}
+
+// The Mega's reply buffer (proto_board.h) must hold every status of the rig it runs: a status
+// that does not fit is answered as "reply too long", and the host polls status all through a grasp.
+TEST_CASE("the widest status of the default gripper fits the Mega's reply buffer") {
+    const size_t n = widest_status(3, 3);
+    MESSAGE("widest 3-segment 3-servo status: " << n << " B");
+    CHECK(n > 768);  // the Mega's former buffer, which a grasp's status overflowed
+    CHECK(n <= MIURA_AVR_REPLY_CAP);
 }

@@ -14,9 +14,15 @@
 namespace miura {
 
 // Where finished lines go (a UART, a pty, a test buffer). Each call is one whole line.
+// write() carries replies, which must never be lost (one reply per request, in order);
+// offer() carries events, which a full sink may refuse (false): the writer counts them.
 class ProtoSink {
 public:
     virtual void write(const char* line, size_t len) = 0;
+    virtual bool offer(const char* line, size_t len) {
+        write(line, len);
+        return true;
+    }
 
 protected:
     ~ProtoSink() = default;
@@ -38,13 +44,15 @@ public:
     ProtoEventWriter() : sink_(nullptr) {}
     void attach(ProtoSink* sink) { sink_ = sink; }
     void emit(const Event& e) override;
+    uint32_t dropped() const override { return dropped_; }
     // Formats without sending (tests, CAN bridge); returns the line length, 0 when the event
     // has no JSON form.
     size_t format(const Event& e, char* buf, size_t cap) const;
 
 private:
     ProtoSink* sink_;
-    char buf_[MIURA_PROTO_REPLY_CAP];
+    uint32_t dropped_ = 0;
+    char buf_[MIURA_PROTO_EVENT_CAP];
 };
 
 struct Proto {

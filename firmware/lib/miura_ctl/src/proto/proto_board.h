@@ -7,13 +7,18 @@
 
 #include "proto_gen.h"
 
+// ATmega2560: 8 KB of RAM for data, heap-free buffers and the stack. The reply buffer holds the
+// widest status of the default gripper (3 segments, 3 servos, extreme values: test_proto_write);
+// a rig with more servos can have a status that is answered as "reply too long" there. Events
+// have a smaller buffer: a telemetry event (a status) does not fit it and is counted as dropped.
+#define MIURA_AVR_REPLY_CAP 1024
+#define MIURA_AVR_EVENT_CAP 512
 #if defined(__AVR__)
-// ATmega2560: 8 KB of RAM for data, heap-free buffers and the stack. A 768-byte reply holds
-// the status of the default gripper (3 segments, 3 servos: about 700 bytes); the widest
-// possible status (6 servos, extreme values: 1154 bytes) is answered as "reply too long"
-// there, and such a telemetry event is not sent.
 #ifndef MIURA_PROTO_REPLY_CAP
-#define MIURA_PROTO_REPLY_CAP 768
+#define MIURA_PROTO_REPLY_CAP MIURA_AVR_REPLY_CAP
+#endif
+#ifndef MIURA_PROTO_EVENT_CAP
+#define MIURA_PROTO_EVENT_CAP MIURA_AVR_EVENT_CAP
 #endif
 // Every flat object of non-empty keys that fits max_line ({"k":1,...}: 6 bytes a pair) parses;
 // only a longer array or nesting (never a valid request) runs out, and is refused as bad_arg
@@ -31,6 +36,9 @@
 
 #ifndef MIURA_PROTO_REPLY_CAP
 #define MIURA_PROTO_REPLY_CAP PROTO_MAX_REPLY
+#endif
+#ifndef MIURA_PROTO_EVENT_CAP
+#define MIURA_PROTO_EVENT_CAP MIURA_PROTO_REPLY_CAP
 #endif
 // Request lines a host may have outstanding (hello's window): the links of the other targets
 // buffer several max_line lines.
