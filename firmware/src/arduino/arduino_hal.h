@@ -67,10 +67,11 @@ public:
 
 private:
     // Replies never wait for room here (write() hands what does not fit to the UART), so the
-    // ring need not hold the widest reply; on AVR it holds a typical status (8 KB of RAM in
-    // all on a Mega), elsewhere two whole replies so that an event can queue behind a reply.
+    // ring need not hold the widest reply; on AVR it holds a few events and the tail of a
+    // status (8 KB of RAM in all on a Mega; the rest went to the receive ring,
+    // tools/avr_compile_check.sh), elsewhere two whole replies so an event can queue behind one.
 #if defined(__AVR__)
-    static constexpr size_t kRing = 768;
+    static constexpr size_t kRing = 384;
 #else
     static constexpr size_t kRing = 2 * MIURA_PROTO_REPLY_CAP;
 #endif

@@ -29,8 +29,9 @@
 #endif
 
 #if defined(__AVR__) && !defined(MIURA_PROTO_WINDOW)
-// The Arduino core's 64-byte receive ring holds less than one max_line request: a second line
-// sent while the first is handled can overflow it (answered as overrun, proto_stream_overrun).
+// The Mega build's 256-byte receive ring (SERIAL_RX_BUFFER_SIZE, tools/avr_compile_check.sh)
+// holds one max_line request: a second line sent while the first is handled can overflow it
+// (answered as overrun, proto_stream_overrun).
 #define MIURA_PROTO_WINDOW 1
 #endif
 
