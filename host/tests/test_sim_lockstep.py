@@ -49,3 +49,27 @@ def test_servo_bus_timing_follows_the_wire() -> None:
     rx = next(e for e in sim.bus_log if e[1] == "rx" and e[0] > tx[0])
     assert 0.003 <= rx[0] - tx[0] <= 0.006  # 3 ms latency + 10 bytes at 115200 baud
     sim.close()
+
+
+def test_a_reader_that_falls_behind_loses_events_not_its_reply() -> None:
+    """Status events fill the controller's link while nobody reads it; a request sent then still
+    gets its reply (events keep room for one), and the refused events are counted."""
+    import json
+
+    with LockstepSim(WorldConfig(rig="gripper")) as sim:
+        sim.feed_link(b'{"id":1,"cmd":"telemetry","ms":20}\n')
+        sim.advance(0.05)
+        assert b'"id":1,"ok":true' in sim.read_link()
+        pump = sim._pump_link
+        sim._pump_link = lambda: None  # type: ignore[method-assign]  # the host stops reading
+        try:
+            sim.advance(1.0)  # about 50 status events of ~700 bytes: far more than the link holds
+            sim.feed_link(b'{"id":2,"cmd":"status"}\n')
+            sim.advance(0.05)
+        finally:
+            sim._pump_link = pump  # type: ignore[method-assign]
+        sim._pump_link()
+        lines = [json.loads(x) for x in sim.read_link().decode().splitlines() if x.strip()]
+        replies = [m for m in lines if m.get("id") == 2]
+        assert len(replies) == 1 and replies[0]["ok"] is True, [m.get("evt", m.get("id")) for m in lines]
+        assert replies[0]["evt_dropped"] > 0, (len(lines), replies[0])

@@ -17,14 +17,20 @@ using namespace miura;
 
 namespace {
 
-// Replies and events go to the link, whole lines only: a line that does not fit is dropped,
-// as a UART driver with a full buffer would, rather than half sent.
+// Replies and events go to the link, whole lines only, never half sent. Events leave room for
+// a whole reply behind them and are refused (and counted by the event writer) past it, so that a
+// reader that falls behind loses events, not the reply to its request.
 class LinkSink final : public ProtoSink {
 public:
     explicit LinkSink(simhw::Link& link) : link_(link) {}
     void write(const char* line, size_t len) override {
         if (link_.tx.space() >= len) link_.tx.push(reinterpret_cast<const uint8_t*>(line), len);
-        else ++dropped;
+        else ++dropped;  // only a client that pipelines requests without reading gets here
+    }
+    bool offer(const char* line, size_t len) override {
+        if (link_.tx.space() < len + PROTO_MAX_REPLY) return false;
+        link_.tx.push(reinterpret_cast<const uint8_t*>(line), len);
+        return true;
     }
     uint32_t dropped = 0;
 
