@@ -239,6 +239,9 @@ def _serve(args: argparse.Namespace) -> int:
             sys.stderr.write(f"miura sim: cannot serve the fault channel on port {args.faults}: {exc}\n")
             return 1
         faults.start()
+    # Before the port is announced: a client may be done, and interrupt us, at once.
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
     sys.stdout.write(f"port: {url}\n")
     if can_url:
         sys.stdout.write(f"can: slcan:{can_url}\n")  # as --can takes it
@@ -252,8 +255,6 @@ def _serve(args: argparse.Namespace) -> int:
     sys.stderr.write(f"miura sim: {desc}; serving on {url} until interrupted\n")
     if args.time == "lockstep":
         sys.stderr.write(f"miura sim: simulated time passes for clients of --port lockstep:{url}\n")
-    signal.signal(signal.SIGINT, on_signal)
-    signal.signal(signal.SIGTERM, on_signal)
     while not stop.is_set() and worker.is_alive():
         stop.wait(0.2)
     if faults is not None:
