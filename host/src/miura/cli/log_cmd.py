@@ -19,6 +19,7 @@ from typing import Any
 
 from miura.cli.common import UsageError, add_json_flag, emit
 from miura.runlog import DEFAULT_PATH, RunLog, RunLogError, SchemaTooNew
+from miura.runlog.store import Run, Sample
 from miura.runlog import export as rexport
 from miura.trials.kind import kind
 from miura.trials.runner import summarize
@@ -33,6 +34,16 @@ def _open(args: argparse.Namespace) -> RunLog:
         return RunLog(path)
     except SchemaTooNew as exc:
         raise UsageError(str(exc)) from None
+
+
+def _run_samples(args: argparse.Namespace) -> tuple[Run, list[Sample]]:
+    """The run args.run of the log and its samples (UsageError for a run that is not there)."""
+    with _open(args) as log:
+        try:
+            run = log.run(args.run)
+        except RunLogError as exc:
+            raise UsageError(str(exc)) from None
+        return run, log.samples(args.run)
 
 
 def _when(t: float | None) -> str:
@@ -83,12 +94,7 @@ def _show(args: argparse.Namespace) -> int:
 def _export(args: argparse.Namespace) -> int:
     if (args.csv is None) == (args.json_out is None):
         raise UsageError("give exactly one of --csv FILE or --json FILE")
-    with _open(args) as log:
-        try:
-            run = log.run(args.run)
-        except RunLogError as exc:
-            raise UsageError(str(exc)) from None
-        samples = log.samples(args.run)
+    run, samples = _run_samples(args)
     if args.csv is not None:
         cols = rexport.write_csv(samples, Path(args.csv))
         sys.stderr.write(f"{len(samples)} samples of run {run.id} -> {args.csv} (columns: {', '.join(cols)})\n")
@@ -99,12 +105,7 @@ def _export(args: argparse.Namespace) -> int:
 
 
 def _plot(args: argparse.Namespace) -> int:
-    with _open(args) as log:
-        try:
-            run = log.run(args.run)
-        except RunLogError as exc:
-            raise UsageError(str(exc)) from None
-        samples = log.samples(args.run)
+    run, samples = _run_samples(args)
     out = Path(args.out or f"run-{run.id}-{run.kind}.png")
     kind(run.kind).plot(run.params, samples, out)
     emit(args, {"run": run.id, "plot": str(out)}, f"wrote {out}")

@@ -133,6 +133,18 @@ def _stop_recording(link: Link, rec: Recorder | None, setup: Setup) -> None:
     rec.close()
 
 
+def _recorded(runlog: RunLog, run_id: int, trial: TrialKind, ctx: TrialContext, start_index: int, link: Link,
+              setup: Setup) -> Outcome:
+    """Announce the run, then execute it from start_index with its link traffic recorded (a
+    resumed run records to a file of its own, numbered by its resumes)."""
+    setup.announce(run_id)
+    rec = _record(runlog, run_id, link, setup, len(runlog.resumes(run_id)))
+    try:
+        return execute(runlog, run_id, trial, ctx, start_index, progress=setup.progress)
+    finally:
+        _stop_recording(link, rec, setup)
+
+
 def start(kind_name: str, params: dict[str, Any], setup: Setup) -> Result:
     trial = kind(kind_name)
     design, text = design_for(trial, setup)
@@ -142,12 +154,7 @@ def start(kind_name: str, params: dict[str, Any], setup: Setup) -> Result:
         try:
             ctx = _context(trial, params, design, setup, link, setup.tip, setup.judge)
             run_id = begin(runlog, trial, params, ctx, design_text=text, rig_text=setup.rig_text, note=setup.note)
-            setup.announce(run_id)
-            rec = _record(runlog, run_id, link, setup, 0)
-            try:
-                outcome = execute(runlog, run_id, trial, ctx, 0, progress=setup.progress)
-            finally:
-                _stop_recording(link, rec, setup)
+            outcome = _recorded(runlog, run_id, trial, ctx, 0, link, setup)
         finally:
             if setup.link is None:
                 link.close()
@@ -169,12 +176,7 @@ def resume(run_id: int, setup: Setup) -> Result:
             setup = Setup(**{**setup.__dict__, "seed": run.seed or 0})
             ctx = _context(trial, run.params, design, setup, link, source, source)
             start_index = reopen(runlog, run_id, ctx)
-            setup.announce(run_id)
-            rec = _record(runlog, run_id, link, setup, len(runlog.resumes(run_id)))
-            try:
-                outcome = execute(runlog, run_id, trial, ctx, start_index, progress=setup.progress)
-            finally:
-                _stop_recording(link, rec, setup)
+            outcome = _recorded(runlog, run_id, trial, ctx, start_index, link, setup)
         finally:
             if setup.link is None:
                 link.close()
