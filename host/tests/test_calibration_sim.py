@@ -4,10 +4,7 @@ from __future__ import annotations
 
 import json
 import math
-import select
 import signal
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +14,8 @@ from miura.calibration import design_file, sim_proof
 from miura.cli.main import main
 from miura.model.design import load_design
 from miura.runlog import RunLog
+
+from sim_program import start_sim
 
 
 @pytest.fixture(scope="module")
@@ -102,14 +101,9 @@ def test_sweep_trial_from_the_command_line(tmp_path: Path, capsys: pytest.Captur
 
 
 def test_calibrate_zeros_takes_the_held_pose_as_rest(capsys: pytest.CaptureFixture[str]) -> None:
-    proc = subprocess.Popen([sys.executable, "-m", "miura", "sim", "--rig", "continuum", "--time", "lockstep"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc, port = start_sim("sim", "--rig", "continuum", "--time", "lockstep")
     try:
-        assert proc.stdout is not None
-        ready, _, _ = select.select([proc.stdout], [], [], 60)
-        first = proc.stdout.readline().strip() if ready else ""
-        assert first.startswith("port: "), first
-        cli = ["--port", "lockstep:" + first[len("port: "):], "--json"]
+        cli = ["--port", "lockstep:" + port, "--json"]
         assert _run(capsys, *cli, "enable")[0] == 0
         code, out, err = _run(capsys, *cli, "beta", "0", "64", "62", "--ms", "300", "--wait")
         assert code == 0, err

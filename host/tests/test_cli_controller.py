@@ -15,6 +15,8 @@ from miura.cli.main import build_parser, main
 from miura.model.design import load_design
 from miura.model.kinematics import fk, ik
 
+from sim_program import start_sim
+
 
 def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
     code = main(list(argv))
@@ -348,19 +350,13 @@ def _enabled_request(real: Any) -> Any:
 
 def test_miura_sim_object_none_end_to_end() -> None:
     """`miura sim --rig gripper --object none`, driven by the CLI: the closing meets nothing."""
-    import select
     import signal
     import subprocess
     import sys
 
-    proc = subprocess.Popen([sys.executable, "-m", "miura", "sim", "--rig", "gripper", "--object", "none",
-                             "--time", "lockstep"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc, port = start_sim("sim", "--rig", "gripper", "--object", "none", "--time", "lockstep")
     try:
-        assert proc.stdout is not None
-        ready, _, _ = select.select([proc.stdout], [], [], 60)
-        first = proc.stdout.readline().strip() if ready else ""
-        assert first.startswith("port: "), first
-        cli = [sys.executable, "-m", "miura", "--port", "lockstep:" + first[len("port: "):], "--json"]
+        cli = [sys.executable, "-m", "miura", "--port", "lockstep:" + port, "--json"]
         assert subprocess.run([*cli, "enable"], capture_output=True, timeout=60).returncode == 0
         r = subprocess.run([*cli, "grasp", "close", "--wait"], capture_output=True, text=True, timeout=60)
         assert r.returncode == 0, r.stderr

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import os
-import select
 import signal
 import subprocess
 import sys
@@ -13,6 +12,8 @@ from pathlib import Path
 import pytest
 
 from miura.cli.main import main
+
+from sim_program import start_sim
 
 
 def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
@@ -56,14 +57,9 @@ def test_config_set_needs_key_value(capsys: pytest.CaptureFixture[str]) -> None:
 def test_miura_sim_lockstep_and_remote_move(tmp_path: Path) -> None:
     """`miura sim --time lockstep` prints its port first; remote commands drive it."""
     env = dict(os.environ)
-    proc = subprocess.Popen([sys.executable, "-m", "miura", "sim", "--rig", "continuum", "--time", "lockstep"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    proc, announced = start_sim("sim", "--rig", "continuum", "--time", "lockstep", env=env)
     try:
-        assert proc.stdout is not None
-        ready, _, _ = select.select([proc.stdout], [], [], 60)
-        first = proc.stdout.readline().strip() if ready else ""
-        assert first.startswith("port: "), first
-        port = "lockstep:" + first[len("port: "):]
+        port = "lockstep:" + announced
         cli = [sys.executable, "-m", "miura", "--port", port, "--json"]
         assert subprocess.run([*cli, "enable"], capture_output=True, timeout=30).returncode == 0
         r = subprocess.run([*cli, "move", "0", "25", "150", "--ms", "500", "--wait"], capture_output=True, text=True, timeout=30)
@@ -176,14 +172,9 @@ def test_miura_sim_runs_a_custom_design_through_the_controller(tmp_path: Path) -
 
     path = custom_design_file(tmp_path)
     design, packaged = load_design(path), load_design(None, kind="continuum")
-    proc = subprocess.Popen([sys.executable, "-m", "miura", "--design", str(path), "sim", "--time", "lockstep"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc, port = start_sim("--design", str(path), "sim", "--time", "lockstep")
     try:
-        assert proc.stdout is not None
-        ready, _, _ = select.select([proc.stdout], [], [], 60)
-        first = proc.stdout.readline().strip() if ready else ""
-        assert first.startswith("port: "), (first, proc.stderr.read() if proc.poll() is not None and proc.stderr else "")
-        c = Client(open_transport("lockstep:" + first[len("port: "):]))
+        c = Client(open_transport("lockstep:" + port))
         try:
             c.connect()
             held = c.request("config_get")
@@ -303,14 +294,9 @@ def test_miura_sim_real_time_configures_the_native_program(tmp_path: Path) -> No
     """--time real: the miura_sil program boots with the packaged defaults; `miura sim` configures
     it to the design over its pty before printing the port."""
     path = custom_design_file(tmp_path)
-    proc = subprocess.Popen([sys.executable, "-m", "miura", "--design", str(path), "sim"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc, port = start_sim("--design", str(path), "sim", timeout=120)
     try:
-        assert proc.stdout is not None
-        ready, _, _ = select.select([proc.stdout], [], [], 120)
-        first = proc.stdout.readline().strip() if ready else ""
-        assert first.startswith("port: "), first
-        cli = [sys.executable, "-m", "miura", "--port", first[len("port: "):], "--json"]
+        cli = [sys.executable, "-m", "miura", "--port", port, "--json"]
         r = subprocess.run([*cli, "config", "get"], capture_output=True, text=True, timeout=30)
         assert r.returncode == 0, r.stderr
         held = json.loads(r.stdout)
@@ -333,14 +319,9 @@ def test_miura_sim_announces_its_port_once_enable_is_accepted(target: str) -> No
 
     if target == "qemu" and qemu_path() is None:
         pytest.skip("qemu-system-arm is not installed (apt: qemu-system-arm)")
-    proc = subprocess.Popen([sys.executable, "-m", "miura", "sim", "--target", target],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc, port = start_sim("sim", "--target", target, timeout=120)
     try:
-        assert proc.stdout is not None
-        ready, _, _ = select.select([proc.stdout], [], [], 120)
-        first = proc.stdout.readline().strip() if ready else ""
-        assert first.startswith("port: "), first
-        client = Client(open_transport(first[len("port: "):]), timeout=2.0)
+        client = Client(open_transport(port), timeout=2.0)
         try:
             client.enable()  # at once: no connect, no status poll first
             assert client.status()["enabled"] is True

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import os
 import random
-import select
 import signal
 import sqlite3
 import subprocess
@@ -17,6 +16,8 @@ import pytest
 
 from miura.runlog import RunLog
 from miura.trials import session
+
+from sim_program import start_sim
 
 RUNS = 40
 
@@ -78,14 +79,8 @@ def test_sigkill_of_a_real_time_trial_against_miura_sim(tmp_path: Path) -> None:
     pty), the trial in another process with the controller's own tip estimate."""
     runs = 8
     db = tmp_path / "rt.sqlite"
-    sim = subprocess.Popen([sys.executable, "-m", "miura", "sim", "--rig", "continuum", "--time", "real"],
-                           stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    sim, port = start_sim("sim", "--rig", "continuum", "--time", "real", stderr=subprocess.DEVNULL)
     try:
-        assert sim.stdout is not None
-        ready, _, _ = select.select([sim.stdout], [], [], 60)
-        first = sim.stdout.readline().strip() if ready else ""
-        assert first.startswith("port: "), first
-        port = first[len("port: "):]
         child = subprocess.Popen([sys.executable, "-m", "miura", "--port", port, "trial", "repeatability", "--runs",
                                   str(runs), "--ms", "150", "--settle-s", "0", "--tip", "status", "--db", str(db)],
                                  stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
