@@ -316,6 +316,25 @@ TEST_CASE("FK clamps angles onto the folding range, as the host does within the 
     CHECK(x3 != x2);
 }
 
+TEST_CASE("kin_theta is kin_fk's Theta bit for bit, saturation included") {
+    const Design d = make(design_default_params());
+    const int64_t lo = static_cast<int64_t>(d.p.beta_min) - (1 << 24), hi = static_cast<int64_t>(d.p.beta_max) + (1 << 24);
+    const int64_t step = (hi - lo) / 97;
+    int n = 0, bad = 0;
+    for (int64_t a = lo; a <= hi; a += step)
+        for (int64_t b = lo; b <= hi; b += step + 12345, ++n) {
+            qang_t th = 0;
+            kin_fk(d, static_cast<qang_t>(a), static_cast<qang_t>(b), nullptr, nullptr, &th, nullptr);
+            bad += kin_theta(d, static_cast<qang_t>(a), static_cast<qang_t>(b)) != th;
+        }
+    qang_t th = 0;
+    kin_fk(d, INT32_MIN, INT32_MAX, nullptr, nullptr, &th, nullptr);
+    CHECK(kin_theta(d, INT32_MIN, INT32_MAX) == th);
+    CHECK(th > 0);
+    CHECK(n > 9000);
+    CHECK(bad == 0);
+}
+
 TEST_CASE("a folding range reaching 0 and 180 deg: reachable to the ends, resolution as documented") {
     const Design d = make(unit(8, 4, 30.0, 20.0, 50.0, 0, 180));
     const Ref ref(d);

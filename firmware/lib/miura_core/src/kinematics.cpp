@@ -92,12 +92,33 @@ IkStatus kin_ik(const Design& d, q16_t x, q16_t y, qang_t* beta1, qang_t* beta2)
     return IkStatus::ok;
 }
 
+namespace {
+
+// S1, S2 of a pair of folding angles, saturated onto the folding range (kin_fk's contract).
+void half_sines(const Design& d, qang_t beta1, qang_t beta2, q30_t* s1, q30_t* s2) {
+    *s1 = design_half_sine(saturate(beta1, d.p.beta_min, d.p.beta_max));
+    *s2 = design_half_sine(saturate(beta2, d.p.beta_min, d.p.beta_max));
+}
+
+// Theta = m h (S2 - S1) / r_d, odd in (S2 - S1).
+qang_t theta_of(const Design& d, q30_t s1, q30_t s2) {
+    return fx_scale(static_cast<int64_t>(s2) - s1, d.theta_per_ds);
+}
+
+}  // namespace
+
+qang_t kin_theta(const Design& d, qang_t beta1, qang_t beta2) {
+    q30_t s1, s2;
+    half_sines(d, beta1, beta2, &s1, &s2);
+    return theta_of(d, s1, s2);
+}
+
 void kin_fk(const Design& d, qang_t beta1, qang_t beta2, q16_t* x, q16_t* y, qang_t* theta, q16_t* s) {
-    const q30_t s1 = design_half_sine(saturate(beta1, d.p.beta_min, d.p.beta_max));
-    const q30_t s2 = design_half_sine(saturate(beta2, d.p.beta_min, d.p.beta_max));
-    // s = m h (S1 + S2); Theta = m h (S2 - S1) / r_d.
+    q30_t s1, s2;
+    half_sines(d, beta1, beta2, &s1, &s2);
+    // s = m h (S1 + S2).
     const q16_t arc = fx_scale(static_cast<int64_t>(s1) + s2, d.mh_per_s);
-    const qang_t th = fx_scale(static_cast<int64_t>(s2) - s1, d.theta_per_ds);  // odd in (s2 - s1)
+    const qang_t th = theta_of(d, s1, s2);
     // With u = Theta/2: x = s (1 - cos Theta)/Theta = s sinc(u) sin(u), y = s sin(Theta)/Theta =
     // s sinc(u) cos(u); s sinc(u) is the chord, finite and smooth through Theta = 0.
     const qang_t u = static_cast<qang_t>(fx_rshift_round_sym(th, 1));

@@ -67,6 +67,10 @@ IkStatus kin_check_beta(const Design& d, qang_t beta1, qang_t beta2);
 // The saturation also keeps |Theta| inside the domain of the arc polynomials. Outs may be null.
 void kin_fk(const Design& d, qang_t beta1, qang_t beta2, q16_t* x, q16_t* y, qang_t* theta, q16_t* s);
 
+// kin_fk's Theta alone, bit for bit: the servo loop needs a finger's bend every tick, and the
+// tip's sin/cos and chord cost more than the two half-angle sines Theta is made of.
+qang_t kin_theta(const Design& d, qang_t beta1, qang_t beta2);
+
 }  // namespace miura
 
 #endif

@@ -36,11 +36,7 @@ bool segmap_rig(const Config& c, const Design& d, TendonRig* rig) {
     return tendon_init(d, c.pulley_r, c.beta_rest, rig) == TendonError::ok;
 }
 
-qang_t segmap_theta(const Design& d, qang_t b1, qang_t b2) {
-    qang_t theta = 0;
-    kin_fk(d, b1, b2, nullptr, nullptr, &theta, nullptr);
-    return theta;
-}
+qang_t segmap_theta(const Design& d, qang_t b1, qang_t b2) { return kin_theta(d, b1, b2); }
 
 bool segmap_servo_q(const Config& c, const Design& d, const TendonRig& rig, const ServoConfig& s, qang_t b1,
                     qang_t b2, qang_t* q) {
