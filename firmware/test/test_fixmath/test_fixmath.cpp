@@ -26,6 +26,38 @@ uint64_t ref_isqrt(uint64_t v) {
 }
 }  // namespace
 
+TEST_CASE("fx_div_million is C's truncating division by 10^6 for any int64") {
+    int bad = 0, n = 0;
+    auto check = [&](int64_t v) {
+        ++n;
+        bad += fx_div_million(v) != v / 1000000;
+    };
+    for (int64_t v : {INT64_MIN, INT64_MIN + 1, INT64_MAX, INT64_MAX - 1, static_cast<int64_t>(0)}) check(v);
+    // Every multiple of 10^6 and its neighbours near 0 and near the ends, where rounding bites.
+    for (int64_t k = -3000; k <= 3000; ++k)
+        for (int64_t d = -1; d <= 1; ++d) {
+            check(k * 1000000 + d);
+            const int64_t a = k < 0 ? -k : k;
+            check(INT64_MAX / 1000000 * 1000000 - a * 1000000 + d);
+            check(INT64_MIN / 1000000 * 1000000 + a * 1000000 + d);
+        }
+    // A spread of magnitudes: every power of two and its neighbours, and a pseudo-random sample.
+    for (int b = 0; b < 63; ++b)
+        for (int64_t d = -2; d <= 2; ++d) {
+            check((static_cast<int64_t>(1) << b) + d);
+            check(-(static_cast<int64_t>(1) << b) + d);
+        }
+    uint64_t x = 0x9E3779B97F4A7C15ull;
+    for (int i = 0; i < 200000; ++i) {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        check(static_cast<int64_t>(x) >> (i % 40));
+    }
+    CHECK(n > 200000);
+    CHECK(bad == 0);
+}
+
 TEST_CASE("constants are pi correctly rounded") {
     CHECK(QANG_PI == static_cast<int32_t>(std::llround(kPi * kQ28)));
     CHECK(QANG_HALF_PI == static_cast<int32_t>(std::llround(kPi / 2 * kQ28)));

@@ -41,4 +41,20 @@ bool fx_make_scale(uint64_t num, uint64_t den, int pow2, Scale* out) {
     return true;
 }
 
+// |v| / 10^6 = (|v| >> 6) / 15625, and for n < 2^58 floor(n / 15625) = floor(n m / 2^72) with
+// m = ceil(2^72 / 15625), because m 15625 - 2^72 < 2^14 (Granlund and Montgomery 1994, theorem
+// 4.2 with N = 58, l = 14).
+int64_t fx_div_million(int64_t v) {
+    constexpr uint64_t m = 302231454903657294ull;  // ceil(2^72 / 15625)
+    const uint64_t n = (v < 0 ? 0u - static_cast<uint64_t>(v) : static_cast<uint64_t>(v)) >> 6;
+    // The high 64 bits of n m, from 32-bit halves (32 x 32 -> 64 multiplies only).
+    const uint64_t nl = static_cast<uint32_t>(n), nh = n >> 32;
+    const uint64_t ml = static_cast<uint32_t>(m), mh = m >> 32;
+    const uint64_t ll = nl * ml, lh = nl * mh, hl = nh * ml, hh = nh * mh;
+    const uint64_t mid = (ll >> 32) + static_cast<uint32_t>(lh) + static_cast<uint32_t>(hl);
+    const uint64_t hi = hh + (lh >> 32) + (hl >> 32) + (mid >> 32);
+    const uint64_t q = hi >> 8;
+    return v < 0 ? -static_cast<int64_t>(q) : static_cast<int64_t>(q);
+}
+
 }  // namespace miura

@@ -106,6 +106,11 @@ constexpr int32_t fx_scale(int64_t v, Scale s) {
 // Configuration time only: it is a bounded bit-serial long division.
 bool fx_make_scale(uint64_t num, uint64_t den, int pow2, Scale* out);
 
+// v / 1000000 truncated toward zero, exactly as C's division, for any int64 v, by a 64-bit
+// reciprocal: a Cortex-M has no 64-bit divide, and libgcc's costs about 100 instructions (the
+// servo loop divides microsecond products by 10^6 every tick).
+int64_t fx_div_million(int64_t v);
+
 }  // namespace miura
 
 #endif

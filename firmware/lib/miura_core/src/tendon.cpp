@@ -112,7 +112,7 @@ TendonStatus tendon_finger_servo_for_bend(const Design& d, const TendonRig& rig,
 }
 
 TendonStatus tendon_finger_bend_for_servo(const Design& d, const TendonRig& rig, const ServoCal& cal,
-                                          Routing routing, qang_t q, qang_t* theta) {
+                                          Routing routing, qang_t q, qang_t* theta, qang_t* beta1, qang_t* beta2) {
     int64_t dq;
     TendonStatus st = servo_in(cal, q, &dq);
     if (st != TendonStatus::ok) return st;
@@ -120,7 +120,7 @@ TendonStatus tendon_finger_bend_for_servo(const Design& d, const TendonRig& rig,
     int64_t th = fx_scale64(dq, rig.rp_per_rd);  // r_p dq / r_d
     if (routing == Routing::single) th = fx_rshift_round_sym(th, 1);
     const qang_t t = fx_sat32(th);  // a saturated bend fails the pose check below
-    st = tendon_finger_pose(d, rig, routing, t, nullptr, nullptr);
+    st = tendon_finger_pose(d, rig, routing, t, beta1, beta2);
     if (st != TendonStatus::ok) return st;
     *theta = t;
     return TendonStatus::ok;

@@ -78,8 +78,11 @@ TendonStatus tendon_finger_pose(const Design& d, const TendonRig& rig, Routing r
 // Servo angle for a bend, and the bend a servo angle gives (feedback; slack when not taut).
 TendonStatus tendon_finger_servo_for_bend(const Design& d, const TendonRig& rig, const ServoCal& cal,
                                           Routing routing, qang_t theta, qang_t* q);
+// beta1/beta2 (may be null): the folding angles of that bend, as tendon_finger_pose gives them
+// (the check computes them anyway).
 TendonStatus tendon_finger_bend_for_servo(const Design& d, const TendonRig& rig, const ServoCal& cal,
-                                          Routing routing, qang_t q, qang_t* theta);
+                                          Routing routing, qang_t q, qang_t* theta, qang_t* beta1 = nullptr,
+                                          qang_t* beta2 = nullptr);
 
 // Whether the servo's [q_min, q_max] covers the travel its role needs over the folding range:
 // segment_side beta_min..beta_max; finger_antagonistic both ways to the largest |Theta| with both

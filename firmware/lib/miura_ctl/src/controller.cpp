@@ -80,6 +80,7 @@ Err Controller::apply_config(const Config& c, bool initial) {
     cfg_ = c;
     design_ = d;
     rig_ = rig;
+    forget_memos();
     period_us_ = 1000000u / cfg_.loop_hz;
     const ServoBusConfig bc{cfg_.bus_baud, cfg_.bus_echo, cfg_.reply_timeout_us, cfg_.retries, cfg_.bus_gap_us};
     if (!same) {
@@ -308,16 +309,31 @@ void Controller::hold_all() {
     for (uint8_t j = 0; j < cfg_.nseg; ++j) traj_[j].traj_hold();
 }
 
+void Controller::forget_memos() {
+    est_memo_ok_ = false;
+    for (TargetMemo& m : target_memo_) m.set = false;
+}
+
 void Controller::update_estimates() {
     qang_t q[MIURA_MAX_SERVO];
     bool all_online[MIURA_MAX_SEG];
-    for (bool& b : all_online) b = true;  // whatever MIURA_MAX_SEG is
+    bool changed[MIURA_MAX_SEG];
+    for (uint8_t j = 0; j < MIURA_MAX_SEG; ++j) {
+        all_online[j] = true;
+        changed[j] = !est_memo_ok_;
+    }
     for (uint8_t i = 0; i < cfg_.nservo; ++i) {
         const ServoFeedback& f = sched_.feedback(i);
         q[i] = f.q;
-        if (!f.online) all_online[cfg_.servo[i].seg] = false;
+        const uint8_t j = cfg_.servo[i].seg;
+        if (!f.online) all_online[j] = false;
+        if (f.q != est_in_[i].q || f.online != est_in_[i].online) changed[j] = true;
+        est_in_[i] = EstInput{f.q, f.online};
     }
+    est_memo_ok_ = true;
     for (uint8_t j = 0; j < cfg_.nseg; ++j) {
+        if (!changed[j]) continue;
+        seg_[j].est_theta_ok = false;
         qang_t b1 = 0, b2 = 0;
         seg_[j].est_ok = all_online[j] && segmap_estimate(cfg_, design_, rig_, j, q, &b1, &b2);
         if (seg_[j].est_ok) {
@@ -325,6 +341,30 @@ void Controller::update_estimates() {
             seg_[j].est[1] = b2;
         }
     }
+}
+
+qang_t Controller::est_theta(uint8_t seg) {
+    SegRt& g = seg_[seg];
+    if (!g.est_theta_ok) {
+        g.est_theta = segmap_theta(design_, g.est[0], g.est[1]);
+        g.est_theta_ok = true;
+    }
+    return g.est_theta;
+}
+
+// segmap_servo_q of servo i at setpoints (b1, b2), and whether it is inside the servo's range.
+bool Controller::servo_target(uint8_t i, qang_t b1, qang_t b2, qang_t* q) {
+    TargetMemo& m = target_memo_[i];
+    if (!m.set || m.b[0] != b1 || m.b[1] != b2) {
+        const ServoConfig& sc = cfg_.servo[i];
+        m.q = 0;
+        m.ok = segmap_servo_q(cfg_, design_, rig_, sc, b1, b2, &m.q) && m.q >= sc.q_min && m.q <= sc.q_max;
+        m.b[0] = b1;
+        m.b[1] = b2;
+        m.set = true;
+    }
+    *q = m.q;
+    return m.ok;
 }
 
 void Controller::loop_step(uint32_t now_ms) {
@@ -347,11 +387,9 @@ void Controller::loop_step(uint32_t now_ms) {
         seg_[j].moving = moving;
     }
     for (uint8_t i = 0; i < cfg_.nservo && ok; ++i) {
-        const ServoConfig& sc = cfg_.servo[i];
-        const Traj& t = traj_[sc.seg];
+        const Traj& t = traj_[cfg_.servo[i].seg];
         // The last line of defence: no target outside the servo's range is ever written.
-        if (!segmap_servo_q(cfg_, design_, rig_, sc, t.setpoint(0), t.setpoint(1), &q[i]) || q[i] < sc.q_min ||
-            q[i] > sc.q_max) {
+        if (!servo_target(i, t.setpoint(0), t.setpoint(1), &q[i])) {
             ok = false;
             servo_fault(i, ServoFault::out_of_range);
         }
@@ -378,8 +416,7 @@ void Controller::grasp_step(uint32_t now_ms) {
     for (uint8_t j = 0; j < cfg_.nseg; ++j) {
         io[j].contact = seg_cond(j);
         io[j].done = traj_[j].traj_done();
-        io[j].theta_est = seg_[j].est_ok ? segmap_theta(design_, seg_[j].est[0], seg_[j].est[1])
-                                         : segmap_theta(design_, traj_[j].setpoint(0), traj_[j].setpoint(1));
+        io[j].theta_est = seg_[j].est_ok ? est_theta(j) : segmap_theta(design_, traj_[j].setpoint(0), traj_[j].setpoint(1));
     }
     GraspCmd cmd[MIURA_MAX_SEG] = {};
     bool changed = false;
@@ -655,6 +692,7 @@ Err Controller::calibrate(int seg) {
         return Err::unreachable;
     }
     cfg_ = c;  // same structure otherwise; the bus keeps running
+    forget_memos();
     for (uint8_t j = 0; j < cfg_.nseg; ++j) {
         if (seg >= 0 && seg != j) continue;
         const qang_t rest[2] = {cfg_.beta_rest, cfg_.beta_rest};

@@ -81,6 +81,21 @@ private:
         bool contact;
         bool est_ok;
         qang_t est[2];
+        bool est_theta_ok;  // est_theta is the bend of est (computed when first needed)
+        qang_t est_theta;
+    };
+    // The servo loop's memos: the same inputs give the same outputs, so the loop only recomputes
+    // an estimate when its feedback changed and a servo target when its setpoints moved.
+    // forget_memos() whenever the configuration, design or rig changes.
+    struct EstInput {
+        qang_t q;
+        bool online;
+    };
+    struct TargetMemo {
+        bool set;
+        qang_t b[2];  // the setpoints the target was computed from
+        qang_t q;
+        bool ok;
     };
 
     Err apply_config(const Config& c, bool initial);
@@ -104,6 +119,9 @@ private:
     void loop_step(uint32_t now_ms);
     void grasp_step(uint32_t now_ms);
     void update_estimates();
+    void forget_memos();
+    qang_t est_theta(uint8_t seg);
+    bool servo_target(uint8_t i, qang_t b1, qang_t b2, qang_t* q);
     // Any servo of segment seg in the contact condition.
     bool seg_cond(uint8_t seg) const;
     void emit_phase(GraspPhase ph);
@@ -128,6 +146,9 @@ private:
     Traj traj_[MIURA_MAX_SEG];
     SegRt seg_[MIURA_MAX_SEG] = {};
     ServoRt srv_[MIURA_MAX_SERVO] = {};
+    EstInput est_in_[MIURA_MAX_SERVO] = {};
+    TargetMemo target_memo_[MIURA_MAX_SERVO] = {};
+    bool est_memo_ok_ = false;
     uint32_t period_us_ = 10000;
     uint32_t next_step_us_ = 0;
     uint32_t overruns_ = 0;

@@ -68,10 +68,10 @@ bool segmap_estimate(const Config& c, const Design& d, const TendonRig& rig, uin
     const ServoConfig* s = servo_of(c, seg, 0, &i);
     if (s == nullptr) return false;
     qang_t theta = 0;
-    const TendonStatus st = tendon_finger_bend_for_servo(d, rig, cal_of(*s), c.routing, q[i], &theta);
-    if (st == TendonStatus::slack && c.routing == Routing::single) theta = 0;
-    else if (st != TendonStatus::ok) return false;
-    return tendon_finger_pose(d, rig, c.routing, theta, b1, b2) == TendonStatus::ok;
+    const TendonStatus st = tendon_finger_bend_for_servo(d, rig, cal_of(*s), c.routing, q[i], &theta, b1, b2);
+    if (st == TendonStatus::ok) return true;
+    if (st != TendonStatus::slack || c.routing != Routing::single) return false;
+    return tendon_finger_pose(d, rig, c.routing, 0, b1, b2) == TendonStatus::ok;
 }
 
 TendonStatus segmap_finger_betas(const Config& c, const Design& d, const TendonRig& rig, qang_t theta,
