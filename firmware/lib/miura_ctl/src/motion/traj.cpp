@@ -13,6 +13,14 @@ int64_t iabs(int64_t v) { return v < 0 ? -v : v; }
 
 int64_t clamp(int64_t v, int64_t lo, int64_t hi) { return v < lo ? lo : (v > hi ? hi : v); }
 
+// a / b for a >= 0, b > 0: the hardware's 32-bit divide when both fit, as near the end of a
+// braking ramp they do, libgcc's 64-bit one otherwise.
+int64_t div_nonneg(int64_t a, int64_t b) {
+    if (((static_cast<uint64_t>(a) | static_cast<uint64_t>(b)) >> 32) == 0)
+        return static_cast<uint32_t>(a) / static_cast<uint32_t>(b);
+    return a / b;
+}
+
 }  // namespace
 
 int64_t traj_min_us(int64_t dist, const TrajLimits& lim) {
@@ -41,17 +49,11 @@ int64_t traj_cruise_for(int64_t dist, int64_t t_us, const TrajLimits& lim) {
     return clamp(v, 1, lim.vel);
 }
 
-void Traj::set_cap(int i, int64_t vcap) {
-    vcap_[i] = vcap;
-    const uint64_t vc = static_cast<uint64_t>(vcap);
-    far_[i] = vc * vc / static_cast<uint64_t>(acc_) + vc;
-}
-
 void Traj::traj_reset(const qang_t p[TRAJ_AXES]) {
     for (int i = 0; i < TRAJ_AXES; ++i) {
         p_[i] = p[i];
         v_[i] = 0;
-        set_cap(i, 0);
+        vcap_[i] = 0;
         rem_[i] = 0;
         target_[i] = p[i];
     }
@@ -65,11 +67,11 @@ int32_t Traj::traj_plan(const qang_t target[TRAJ_AXES], int32_t ms, const TrajLi
     }
     if (ms >= 0 && static_cast<int64_t>(ms) * 1000 > t_us) t_us = static_cast<int64_t>(ms) * 1000;
     if (t_us > static_cast<int64_t>(TRAJ_MAX_MS) * 1000) t_us = static_cast<int64_t>(TRAJ_MAX_MS) * 1000;
-    acc_ = lim.acc;
     for (int i = 0; i < TRAJ_AXES; ++i) {
         target_[i] = target[i];
-        set_cap(i, traj_cruise_for(target[i] - p_[i], t_us, lim));
+        vcap_[i] = traj_cruise_for(target[i] - p_[i], t_us, lim);
     }
+    acc_ = lim.acc;
     return static_cast<int32_t>((t_us + 500) / 1000);
 }
 
@@ -78,17 +80,17 @@ int32_t Traj::traj_plan(const qang_t target[TRAJ_AXES], int32_t ms, const TrajLi
 // tick covers D(v) = dt * sum_k max(v - k*A, 0), so v solves v*dt + D(v) = e. With
 // v = (n + f)*A that is v = (e/dt + A*n*(n+1)/2) / (n + 1) for the n that puts v in
 // [n*A, (n+1)*A). Landing on the target then never needs a velocity step larger than A.
-// a = A / dt (qang/s^2).
-static int64_t traj_stop_speed(int64_t e, int64_t A, int64_t a, uint32_t dt_us, int64_t vcap) {
+// a = A / dt (qang/s^2); per_dt = 10^6 / dt when that is exact, else 0.
+static int64_t traj_stop_speed(int64_t e, int64_t A, int64_t a, int64_t per_dt, uint32_t dt_us, int64_t vcap) {
     if (A <= 0) return vcap;
-    const int64_t e_dt = e * kUsPerS / dt_us;  // e/dt, qang/s
+    const int64_t e_dt = per_dt != 0 ? e * per_dt : e * kUsPerS / dt_us;  // e/dt, qang/s
     // Continuous estimate of n, then a bounded search around it.
     const uint64_t h = static_cast<uint64_t>(A / 2);
     const uint64_t vv = 2ull * static_cast<uint64_t>(a) * static_cast<uint64_t>(e) + h * h;
-    int64_t n = (static_cast<int64_t>(fx_sqrt_u64(vv)) - static_cast<int64_t>(h)) / A - 1;
+    int64_t n = div_nonneg(static_cast<int64_t>(fx_sqrt_u64(vv)) - static_cast<int64_t>(h), A) - 1;
     if (n < 0) n = 0;
     for (int k = 0; k < 4; ++k, ++n) {
-        const int64_t v = (e_dt + A * n * (n + 1) / 2) / (n + 1);
+        const int64_t v = div_nonneg(e_dt + A * n * (n + 1) / 2, n + 1);
         if (v < (n + 1) * A) return v < vcap ? v : vcap;
     }
     return vcap;
@@ -101,6 +103,7 @@ void Traj::traj_step(uint32_t dt_us) {
         step_acc_ = acc_;
         step_A_ = acc_ * dt_us / kUsPerS;  // velocity change allowed a tick
         step_a_ = step_A_ * kUsPerS / dt_us;
+        step_per_dt_ = kUsPerS % dt_us == 0 ? kUsPerS / dt_us : 0;
     }
     const int64_t A = step_A_;
     for (int i = 0; i < TRAJ_AXES; ++i) {
@@ -108,9 +111,12 @@ void Traj::traj_step(uint32_t dt_us) {
         if (e == 0 && v_[i] == 0) continue;
         const int64_t s = e >= 0 ? 1 : -1;
         const int64_t ae = iabs(e);
-        // Beyond the braking distance at the cap the curve is not needed (and would overflow).
-        const bool far = static_cast<uint64_t>(ae) > far_[i];
-        const int64_t v_stop = far ? vcap_[i] : traj_stop_speed(ae, A, step_a_, dt_us, vcap_[i]);
+        // Beyond the braking distance at the cap, ae > vc^2 / acc + vc, the curve is not needed
+        // (and would overflow). Tested as vc^2 < (ae - vc) acc: floor(x / a) < k iff x < k a.
+        const uint64_t vc = static_cast<uint64_t>(vcap_[i]);
+        const bool far = static_cast<uint64_t>(ae) > vc &&
+                         vc * vc < (static_cast<uint64_t>(ae) - vc) * static_cast<uint64_t>(acc_);
+        const int64_t v_stop = far ? vcap_[i] : traj_stop_speed(ae, A, step_a_, step_per_dt_, dt_us, vcap_[i]);
         const int64_t vp = v_[i] * s;  // along the direction to the target
         const int64_t v = clamp(v_stop, vp - A, vp + A);
         // The travel below one qang is carried to the next tick: truncated, a speed under one
