@@ -189,3 +189,107 @@ TEST_CASE("traj: an axis a few qang from its target lands, however slow its plan
         CHECK(r.ticks < 30);
     }
 }
+
+namespace {
+
+// The interpolator's step written with plain 64-bit divisions: Traj divides less (cached
+// per-tick constants, a reciprocal for 10^6, products in place of quotients where they are
+// exact) and must give the same setpoints and velocities bit for bit.
+struct RefAxis {
+    int64_t p, v, vcap, rem;
+    int64_t target;
+};
+
+int64_t ref_stop_speed(int64_t e, int64_t A, uint32_t dt_us, int64_t vcap) {
+    if (A <= 0) return vcap;
+    const int64_t e_dt = e * 1000000 / dt_us;
+    const uint64_t h = static_cast<uint64_t>(A / 2);
+    const int64_t a = A * 1000000 / dt_us;
+    const uint64_t vv = 2ull * static_cast<uint64_t>(a) * static_cast<uint64_t>(e) + h * h;
+    const double root = floor(sqrt(static_cast<double>(vv)));
+    uint64_t r = static_cast<uint64_t>(root);
+    while (r * r > vv) --r;
+    while ((r + 1) * (r + 1) <= vv) ++r;
+    int64_t n = (static_cast<int64_t>(r) - static_cast<int64_t>(h)) / A - 1;
+    if (n < 0) n = 0;
+    for (int k = 0; k < 4; ++k, ++n) {
+        const int64_t v = (e_dt + A * n * (n + 1) / 2) / (n + 1);
+        if (v < (n + 1) * A) return v < vcap ? v : vcap;
+    }
+    return vcap;
+}
+
+void ref_step(RefAxis& x, int64_t acc, uint32_t dt_us) {
+    const int64_t A = acc * dt_us / 1000000;
+    const int64_t e = x.target - x.p;
+    if (e == 0 && x.v == 0) return;
+    const int64_t s = e >= 0 ? 1 : -1;
+    const int64_t ae = e < 0 ? -e : e;
+    const uint64_t vc = static_cast<uint64_t>(x.vcap);
+    const bool far = static_cast<uint64_t>(ae) > vc * vc / static_cast<uint64_t>(acc) + vc;
+    const int64_t v_stop = far ? x.vcap : ref_stop_speed(ae, A, dt_us, x.vcap);
+    const int64_t vp = x.v * s;
+    const int64_t v = v_stop < vp - A ? vp - A : (v_stop > vp + A ? vp + A : v_stop);
+    const int64_t travel = v * static_cast<int64_t>(dt_us) + x.rem;
+    const int64_t dp = travel / 1000000;
+    if (dp >= ae || (ae <= 1 && v <= A)) {
+        x.p = x.target;
+        x.v = 0;
+        x.rem = 0;
+        return;
+    }
+    x.rem = travel - dp * 1000000;
+    x.p += dp * s;
+    x.v = v * s;
+}
+
+}  // namespace
+
+TEST_CASE("traj: every tick equals the plain-division formulas, re-plans mid-motion included") {
+    uint32_t seed = 777;
+    auto rnd = [&seed](double lo, double hi) {
+        seed = seed * 1664525u + 1013904223u;
+        return lo + (hi - lo) * (seed >> 8) / double(1 << 24);
+    };
+    const uint32_t dts[] = {20000, 10000, 5000, 3003, 2000, 7001};  // some do not divide 10^6
+    long ticks = 0, bad = 0;
+    for (int k = 0; k < 120; ++k) {
+        const uint32_t dt_us = dts[k % 6];
+        Traj t;
+        const qang_t start[2] = {deg(rnd(5, 120)), deg(rnd(5, 120))};
+        t.traj_reset(start);
+        RefAxis ref[2];
+        for (int i = 0; i < 2; ++i) ref[i] = RefAxis{start[i], 0, 0, 0, start[i]};
+        for (int leg = 0; leg < 3; ++leg) {
+            const TrajLimits lim{deg(rnd(1, 300)), deg(rnd(5, 400))};
+            const qang_t target[2] = {deg(rnd(5, 120)), deg(rnd(5, 120))};
+            const int32_t ms = (k + leg) % 3 == 0 ? -1 : static_cast<int32_t>(rnd(0, 4000));
+            t.traj_plan(target, ms, lim);
+            for (int i = 0; i < 2; ++i) {
+                // The plan itself is shared code: take its caps, check the steps.
+                ref[i].target = target[i];
+                ref[i].vcap = 0;
+            }
+            // Recover the caps the plan chose from one probe copy: traj_cruise_for is public.
+            const int64_t d0 = target[0] - ref[0].p, d1 = target[1] - ref[1].p;
+            int64_t t_us = traj_min_us(d0, lim);
+            if (traj_min_us(d1, lim) > t_us) t_us = traj_min_us(d1, lim);
+            if (ms >= 0 && static_cast<int64_t>(ms) * 1000 > t_us) t_us = static_cast<int64_t>(ms) * 1000;
+            ref[0].vcap = traj_cruise_for(d0, t_us, lim);
+            ref[1].vcap = traj_cruise_for(d1, t_us, lim);
+            // A leg runs to the end, or is cut short by the next plan (mid-motion).
+            const int steps = leg < 2 ? static_cast<int>(rnd(1, 400)) : 200000;
+            for (int n = 0; n < steps && !t.traj_done(); ++n, ++ticks) {
+                t.traj_step(dt_us);
+                for (int i = 0; i < 2; ++i) {
+                    ref_step(ref[i], lim.acc, dt_us);
+                    bad += t.setpoint(i) != ref[i].p || t.velocity(i) != ref[i].v;
+                }
+            }
+        }
+        CAPTURE(k);
+        CHECK(t.traj_done());
+    }
+    CHECK(ticks > 20000);
+    CHECK(bad == 0);
+}

@@ -89,9 +89,14 @@ static int64_t traj_stop_speed(int64_t e, int64_t A, int64_t a, int64_t per_dt, 
     const uint64_t vv = 2ull * static_cast<uint64_t>(a) * static_cast<uint64_t>(e) + h * h;
     int64_t n = div_nonneg(static_cast<int64_t>(fx_sqrt_u64(vv)) - static_cast<int64_t>(h), A) - 1;
     if (n < 0) n = 0;
+    // v = floor(X / (n + 1)) < (n + 1) A exactly when X < (n + 1)^2 A: the search multiplies, and
+    // only the n found divides.
     for (int k = 0; k < 4; ++k, ++n) {
-        const int64_t v = div_nonneg(e_dt + A * n * (n + 1) / 2, n + 1);
-        if (v < (n + 1) * A) return v < vcap ? v : vcap;
+        const int64_t x = e_dt + A * n * (n + 1) / 2;
+        if (static_cast<uint64_t>(x) < static_cast<uint64_t>((n + 1) * A) * static_cast<uint64_t>(n + 1)) {
+            const int64_t v = div_nonneg(x, n + 1);
+            return v < vcap ? v : vcap;
+        }
     }
     return vcap;
 }
