@@ -101,7 +101,9 @@ def dec_c(v: Decimal) -> str:
     mant = int("".join(map(str, digits))) if digits else 0
     if v == 0:
         return "{0, 0}"
-    return f"{{{'-' if sign else ''}{mant}LL, {exp}}}"
+    if mant > 2**31 - 1 or not -128 <= exp <= 127:
+        raise SystemExit(f"gen_protocol: the limit {v} does not fit ProtoDec (32-bit mantissa, 8-bit exponent)")
+    return f"{{{'-' if sign else ''}{mant}, {exp}}}"
 
 
 def can_of(f: dict[str, Any]) -> str:
@@ -143,13 +145,18 @@ def gen_fw_h(spec: dict[str, Any]) -> str:
     out += ["// str_ and list_ only occur in replies and events.",
             "enum class ProtoType : uint8_t { int_, mm, deg, deg2, bool_, enum_, str_, list_ };", "",
             "// An exact decimal mant * 10^exp: limits are compared with the literal, not its rounding.",
-            "struct ProtoDec {", "    int64_t mant;", "    int8_t exp;", "};", "",
-            "struct ProtoArgSpec {", "    RomStr name;", "    ProtoType type;", "    bool optional;",
-            "    uint8_t can_bytes;   // CAN payload width per value; 0 = not carried on CAN", "    bool can_signed;",
-            "    uint16_t can_scale;  // int_: wire value = value / can_scale",
+            "// 32 bits of mantissa hold every limit of commands.toml (the generator checks).",
+            "struct ProtoDec {", "    int32_t mant;", "    int8_t exp;", "};", "",
+            "// Widest members first: each table row carries no padding (the command tables are most of",
+            "// the protocol's read-only data).",
+            "struct ProtoArgSpec {", "    RomStr name;",
             "    ProtoDec min, max;   // int_: integers; mm/deg/deg2: decimal mm or degrees",
             "    int32_t raw_min, raw_max;  // the same limits as raw fixed point (int_: the integers)",
-            "    const RomStr* values;  // enum_ (a MIURA_ROM table)", "    uint8_t nvalues;", "};", "",
+            "    const RomStr* values;  // enum_ (a MIURA_ROM table)",
+            "    uint16_t can_scale;  // int_: wire value = value / can_scale",
+            "    ProtoType type;", "    bool optional;",
+            "    uint8_t can_bytes;   // CAN payload width per value; 0 = not carried on CAN", "    bool can_signed;",
+            "    uint8_t nvalues;", "};", "",
             "// A reply or event field: what the CAN encoder needs to lay it out.",
             "struct ProtoFieldSpec {", "    RomStr name;", "    ProtoType type;", "    uint8_t can_bytes;",
             "    bool can_signed;", "    const ProtoFieldSpec* item;  // list_: the fields of one entry", "    uint8_t nitem;", "};", "",
@@ -229,7 +236,9 @@ def arg_spec_c(a: dict[str, Any]) -> str:
     w = can_of(a)
     if t == "int":
         lo, hi = int(a["min"]), int(a["max"])
-        dmin, dmax, rmin, rmax = f"{{{lo}LL, 0}}", f"{{{hi}LL, 0}}", lo, hi
+        if not -2**31 <= lo <= hi <= 2**31 - 1:
+            raise SystemExit(f"gen_protocol: {a['name']}: integer limits beyond 32 bits")
+        dmin, dmax, rmin, rmax = f"{{{lo}, 0}}", f"{{{hi}, 0}}", lo, hi  # int_ compares mant alone
     elif t in ("mm", "deg", "deg2"):
         lo, hi = dec(a["min"]), dec(a["max"])
         ft = "mm" if t == "mm" else "deg"
@@ -243,8 +252,9 @@ def arg_spec_c(a: dict[str, Any]) -> str:
     if t == "enum":
         vals = f"proto_values_{a['_owner']}_{a['name']}, {len(a['values'])}"
     opt = "true" if a.get("optional") else "false"
-    return (f'    {{{rs(a["name"])}, ProtoType::{TYPE_C[t]}, {opt}, {CAN_WIDTHS[w]}, {str(w[0] == "i").lower()}, '
-            f"{a.get('can_scale', 1)}, {dmin}, {dmax}, {rmin}, {rmax}, {vals}}},")
+    vals_ptr, nvals = vals.split(", ")
+    return (f'    {{{rs(a["name"])}, {dmin}, {dmax}, {rmin}, {rmax}, {vals_ptr}, {a.get("can_scale", 1)}, '
+            f'ProtoType::{TYPE_C[t]}, {opt}, {CAN_WIDTHS[w]}, {str(w[0] == "i").lower()}, {nvals}}},')
 
 
 def field_arrays(fields: list[dict[str, Any]], cname: str, out: list[str]) -> None:

@@ -32,7 +32,7 @@ int32_t to_deg(const char* s) {
 int cmp(const char* s, int64_t mant, int8_t exp) {
     ProtoNum n;
     REQUIRE(scan(s, &n));
-    return proto_num_cmp(n, ProtoDec{mant, exp});
+    return proto_num_cmp(n, ProtoDec{static_cast<int32_t>(mant), exp});
 }
 
 std::string fmt_micro(int64_t v) {

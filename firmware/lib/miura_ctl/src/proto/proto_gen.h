@@ -85,21 +85,24 @@ extern const uint8_t proto_evt_can[PROTO_EVT_COUNT];
 enum class ProtoType : uint8_t { int_, mm, deg, deg2, bool_, enum_, str_, list_ };
 
 // An exact decimal mant * 10^exp: limits are compared with the literal, not its rounding.
+// 32 bits of mantissa hold every limit of commands.toml (the generator checks).
 struct ProtoDec {
-    int64_t mant;
+    int32_t mant;
     int8_t exp;
 };
 
+// Widest members first: each table row carries no padding (the command tables are most of
+// the protocol's read-only data).
 struct ProtoArgSpec {
     RomStr name;
+    ProtoDec min, max;   // int_: integers; mm/deg/deg2: decimal mm or degrees
+    int32_t raw_min, raw_max;  // the same limits as raw fixed point (int_: the integers)
+    const RomStr* values;  // enum_ (a MIURA_ROM table)
+    uint16_t can_scale;  // int_: wire value = value / can_scale
     ProtoType type;
     bool optional;
     uint8_t can_bytes;   // CAN payload width per value; 0 = not carried on CAN
     bool can_signed;
-    uint16_t can_scale;  // int_: wire value = value / can_scale
-    ProtoDec min, max;   // int_: integers; mm/deg/deg2: decimal mm or degrees
-    int32_t raw_min, raw_max;  // the same limits as raw fixed point (int_: the integers)
-    const RomStr* values;  // enum_ (a MIURA_ROM table)
     uint8_t nvalues;
 };
 
