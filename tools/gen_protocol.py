@@ -158,10 +158,10 @@ def gen_fw_h(spec: dict[str, Any]) -> str:
             "    uint8_t can_bytes;   // CAN payload width per value; 0 = not carried on CAN", "    bool can_signed;",
             "    uint8_t nvalues;", "};", "",
             "// A reply or event field: what the CAN encoder needs to lay it out.",
-            "struct ProtoFieldSpec {", "    RomStr name;", "    ProtoType type;", "    uint8_t can_bytes;",
-            "    bool can_signed;", "    const ProtoFieldSpec* item;  // list_: the fields of one entry", "    uint8_t nitem;", "};", "",
-            "struct ProtoCmdSpec {", "    RomStr name;", "    uint8_t can_type;", "    uint8_t nargs;",
-            "    const ProtoArgSpec* args;", "    uint8_t nreply;", "    const ProtoFieldSpec* reply;",
+            "struct ProtoFieldSpec {", "    RomStr name;", "    const ProtoFieldSpec* item;  // list_: the fields of one entry",
+            "    ProtoType type;", "    uint8_t can_bytes;", "    bool can_signed;", "    uint8_t nitem;", "};", "",
+            "struct ProtoCmdSpec {", "    RomStr name;", "    const ProtoArgSpec* args;", "    const ProtoFieldSpec* reply;",
+            "    uint8_t can_type;", "    uint8_t nargs;", "    uint8_t nreply;",
             "    bool can_keyvalue;  // config_get/config_set: one field per frame", "};", "",
             "struct ProtoEvtSpec {", "    RomStr name;", "    uint8_t can_type;", "    uint8_t nfields;",
             "    const ProtoFieldSpec* fields;", "};", "",
@@ -266,12 +266,12 @@ def field_arrays(fields: list[dict[str, Any]], cname: str, out: list[str]) -> No
     for f in fields:
         t = f["type"]
         if t == "list":
-            out.append(f'    {{{rs(f["name"])}, ProtoType::list_, 1, false, {cname}_{f["name"]}, {len(f["item"])}}},')
+            out.append(f'    {{{rs(f["name"])}, {cname}_{f["name"]}, ProtoType::list_, 1, false, {len(f["item"])}}},')
         elif t == "str":
-            out.append(f'    {{{rs(f["name"])}, ProtoType::str_, 0, false, nullptr, 0}},')
+            out.append(f'    {{{rs(f["name"])}, nullptr, ProtoType::str_, 0, false, 0}},')
         else:
             w = can_of(f)
-            out.append(f'    {{{rs(f["name"])}, ProtoType::{TYPE_C[t]}, {CAN_WIDTHS[w]}, {str(w[0] == "i").lower()}, nullptr, 0}},')
+            out.append(f'    {{{rs(f["name"])}, nullptr, ProtoType::{TYPE_C[t]}, {CAN_WIDTHS[w]}, {str(w[0] == "i").lower()}, 0}},')
     out.append("};")
 
 
@@ -313,7 +313,7 @@ def gen_fw_tables(spec: dict[str, Any]) -> list[str]:
         args = f"proto_args_{c['name']}" if c["arg"] else "nullptr"
         rep = f"proto_reply_{c['name']}" if c["reply"] else "nullptr"
         kv = "true" if c.get("can_layout") == "keyvalue" else "false"
-        out.append(f'    {{{rs(c["name"])}, 0x{c["can"]:02X}, {len(c["arg"])}, {args}, {len(c["reply"])}, {rep}, {kv}}},')
+        out.append(f'    {{{rs(c["name"])}, {args}, {rep}, 0x{c["can"]:02X}, {len(c["arg"])}, {len(c["reply"])}, {kv}}},')
     out += ["};", "", "const ProtoEvtSpec proto_evt_specs[PROTO_EVT_COUNT] MIURA_ROM = {"]
     for e in spec["event"]:
         fl = f"proto_evtf_{e['name']}" if e["field"] else "nullptr"

@@ -46,6 +46,12 @@ build_flags = env.GetProjectOption("build_flags", [])
 if isinstance(build_flags, str):
     build_flags = [build_flags]
 machine = [f for raw in build_flags for f in shlex.split(raw) if f.startswith(MACHINE_PREFIXES)]
+# With -flto the link compiles the program: it gets the env's own -O and -flto (per-function
+# levels, such as custom_speed_sources' -O2, travel in the objects). Without an -O the link would
+# take the highest level any object used.
+link_opt = [f for raw in build_flags for f in shlex.split(raw) if f.startswith("-flto")]
+if link_opt:
+    link_opt += [f for raw in build_flags for f in shlex.split(raw) if f.startswith("-O")][-1:]
 if not any(f.startswith(("-mcpu=", "-march=")) for f in machine):
     sys.stderr.write("Error: build_flags must name the CPU (-mcpu=...)\n")
     env.Exit(1)
@@ -58,6 +64,7 @@ env.Append(
     CCFLAGS=["-ffunction-sections", "-fdata-sections", "-fno-common"],
     CXXFLAGS=["-fno-rtti", "-fno-threadsafe-statics", "-fno-use-cxa-atexit"],
     LINKFLAGS=machine
+    + link_opt
     + [
         "-nostartfiles",
         "--specs=nano.specs",

@@ -109,20 +109,20 @@ struct ProtoArgSpec {
 // A reply or event field: what the CAN encoder needs to lay it out.
 struct ProtoFieldSpec {
     RomStr name;
+    const ProtoFieldSpec* item;  // list_: the fields of one entry
     ProtoType type;
     uint8_t can_bytes;
     bool can_signed;
-    const ProtoFieldSpec* item;  // list_: the fields of one entry
     uint8_t nitem;
 };
 
 struct ProtoCmdSpec {
     RomStr name;
+    const ProtoArgSpec* args;
+    const ProtoFieldSpec* reply;
     uint8_t can_type;
     uint8_t nargs;
-    const ProtoArgSpec* args;
     uint8_t nreply;
-    const ProtoFieldSpec* reply;
     bool can_keyvalue;  // config_get/config_set: one field per frame
 };
 
