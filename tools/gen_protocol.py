@@ -101,8 +101,8 @@ def dec_c(v: Decimal) -> str:
     mant = int("".join(map(str, digits))) if digits else 0
     if v == 0:
         return "{0, 0}"
-    if mant > 2**31 - 1 or not -128 <= exp <= 127:
-        raise SystemExit(f"gen_protocol: the limit {v} does not fit ProtoDec (32-bit mantissa, 8-bit exponent)")
+    if mant > 2**15 - 1 or not -128 <= exp <= 127:
+        raise SystemExit(f"gen_protocol: the limit {v} does not fit ProtoDec (16-bit mantissa, 8-bit exponent)")
     return f"{{{'-' if sign else ''}{mant}, {exp}}}"
 
 
@@ -145,13 +145,13 @@ def gen_fw_h(spec: dict[str, Any]) -> str:
     out += ["// str_ and list_ only occur in replies and events.",
             "enum class ProtoType : uint8_t { int_, mm, deg, deg2, bool_, enum_, str_, list_ };", "",
             "// An exact decimal mant * 10^exp: limits are compared with the literal, not its rounding.",
-            "// 32 bits of mantissa hold every limit of commands.toml (the generator checks).",
-            "struct ProtoDec {", "    int32_t mant;", "    int8_t exp;", "};", "",
+            "// 16 bits of mantissa hold every mm/deg limit of commands.toml (the generator checks).",
+            "struct ProtoDec {", "    int16_t mant;", "    int8_t exp;", "};", "",
             "// Widest members first: each table row carries no padding (the command tables are most of",
             "// the protocol's read-only data).",
             "struct ProtoArgSpec {", "    RomStr name;",
-            "    ProtoDec min, max;   // int_: integers; mm/deg/deg2: decimal mm or degrees",
-            "    int32_t raw_min, raw_max;  // the same limits as raw fixed point (int_: the integers)",
+            "    int32_t raw_min, raw_max;  // the limits as raw fixed point; int_, bool_, enum_: the integers",
+            "    ProtoDec min, max;   // mm/deg/deg2 only: the limits as written, decimal mm or degrees",
             "    const RomStr* values;  // enum_ (a MIURA_ROM table)",
             "    uint16_t can_scale;  // int_: wire value = value / can_scale",
             "    ProtoType type;", "    bool optional;",
@@ -238,22 +238,22 @@ def arg_spec_c(a: dict[str, Any]) -> str:
         lo, hi = int(a["min"]), int(a["max"])
         if not -2**31 <= lo <= hi <= 2**31 - 1:
             raise SystemExit(f"gen_protocol: {a['name']}: integer limits beyond 32 bits")
-        dmin, dmax, rmin, rmax = f"{{{lo}, 0}}", f"{{{hi}, 0}}", lo, hi  # int_ compares mant alone
+        dmin, dmax, rmin, rmax = "{0, 0}", "{0, 0}", lo, hi
     elif t in ("mm", "deg", "deg2"):
         lo, hi = dec(a["min"]), dec(a["max"])
         ft = "mm" if t == "mm" else "deg"
         dmin, dmax, rmin, rmax = dec_c(lo), dec_c(hi), fixed_raw(ft, lo), fixed_raw(ft, hi)
     elif t == "bool":
-        dmin, dmax, rmin, rmax = "{0, 0}", "{1, 0}", 0, 1
+        dmin, dmax, rmin, rmax = "{0, 0}", "{0, 0}", 0, 1
     else:
         n = len(a["values"])
-        dmin, dmax, rmin, rmax = "{0, 0}", f"{{{n - 1}, 0}}", 0, n - 1
+        dmin, dmax, rmin, rmax = "{0, 0}", "{0, 0}", 0, n - 1
     vals = "nullptr, 0"
     if t == "enum":
         vals = f"proto_values_{a['_owner']}_{a['name']}, {len(a['values'])}"
     opt = "true" if a.get("optional") else "false"
     vals_ptr, nvals = vals.split(", ")
-    return (f'    {{{rs(a["name"])}, {dmin}, {dmax}, {rmin}, {rmax}, {vals_ptr}, {a.get("can_scale", 1)}, '
+    return (f'    {{{rs(a["name"])}, {rmin}, {rmax}, {dmin}, {dmax}, {vals_ptr}, {a.get("can_scale", 1)}, '
             f'ProtoType::{TYPE_C[t]}, {opt}, {CAN_WIDTHS[w]}, {str(w[0] == "i").lower()}, {nvals}}},')
 
 

@@ -29,10 +29,10 @@ int32_t to_deg(const char* s) {
     return proto_num_to_fixed(n, ProtoUnit::deg);
 }
 
-int cmp(const char* s, int64_t mant, int8_t exp) {
+int cmp(const char* s, int16_t mant, int8_t exp) {
     ProtoNum n;
     REQUIRE(scan(s, &n));
-    return proto_num_cmp(n, ProtoDec{static_cast<int32_t>(mant), exp});
+    return proto_num_cmp(n, ProtoDec{mant, exp});
 }
 
 std::string fmt_micro(int64_t v) {

@@ -30,7 +30,12 @@ void add_token(ProtoMsg& m, const ProtoJson& j, int k) {
 
 ProtoErr range_error(const ProtoArgSpec& a, ProtoOut& out) {
     out.msg.clear();
-    out.msg.add(a.name).add(MIURA_STR(": outside [")).add_dec(a.min).add(", ").add_dec(a.max).add("]");
+    out.msg.add(a.name).add(MIURA_STR(": outside ["));
+    if (a.type == ProtoType::mm || a.type == ProtoType::deg || a.type == ProtoType::deg2)
+        out.msg.add_dec(a.min).add(", ").add_dec(a.max);
+    else
+        out.msg.add_int(a.raw_min).add(", ").add_int(a.raw_max);
+    out.msg.add("]");
     out.msg.add(kUnit[static_cast<int>(a.type)]);
     return ProtoErr::bad_arg;
 }
@@ -61,7 +66,7 @@ ProtoErr parse_value(const ProtoJson& j, int v, const ProtoArgSpec& a, ProtoVal*
         int64_t i = 0;
         if (!proto_num_scan(j.src + t.start, static_cast<size_t>(t.end - t.start), &num) || !num.integer)
             return type_error(a, MIURA_STR("must be an integer literal"), out);
-        if (!proto_num_to_int(num, &i) || i < a.min.mant || i > a.max.mant) return range_error(a, out);
+        if (!proto_num_to_int(num, &i) || i < a.raw_min || i > a.raw_max) return range_error(a, out);
         val->v[0] = static_cast<int32_t>(i);
         return ProtoErr::ok;
     }

@@ -85,9 +85,9 @@ extern const uint8_t proto_evt_can[PROTO_EVT_COUNT];
 enum class ProtoType : uint8_t { int_, mm, deg, deg2, bool_, enum_, str_, list_ };
 
 // An exact decimal mant * 10^exp: limits are compared with the literal, not its rounding.
-// 32 bits of mantissa hold every limit of commands.toml (the generator checks).
+// 16 bits of mantissa hold every mm/deg limit of commands.toml (the generator checks).
 struct ProtoDec {
-    int32_t mant;
+    int16_t mant;
     int8_t exp;
 };
 
@@ -95,8 +95,8 @@ struct ProtoDec {
 // the protocol's read-only data).
 struct ProtoArgSpec {
     RomStr name;
-    ProtoDec min, max;   // int_: integers; mm/deg/deg2: decimal mm or degrees
-    int32_t raw_min, raw_max;  // the same limits as raw fixed point (int_: the integers)
+    int32_t raw_min, raw_max;  // the limits as raw fixed point; int_, bool_, enum_: the integers
+    ProtoDec min, max;   // mm/deg/deg2 only: the limits as written, decimal mm or degrees
     const RomStr* values;  // enum_ (a MIURA_ROM table)
     uint16_t can_scale;  // int_: wire value = value / can_scale
     ProtoType type;
