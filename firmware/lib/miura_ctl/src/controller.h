@@ -92,9 +92,9 @@ private:
         bool online;
     };
     struct TargetMemo {
-        bool set;
         qang_t b[2];  // the setpoints the target was computed from
         qang_t q;
+        bool set;
         bool ok;
     };
 

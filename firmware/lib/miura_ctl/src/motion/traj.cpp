@@ -80,12 +80,13 @@ int32_t Traj::traj_plan(const qang_t target[TRAJ_AXES], int32_t ms, const TrajLi
 // tick covers D(v) = dt * sum_k max(v - k*A, 0), so v solves v*dt + D(v) = e. With
 // v = (n + f)*A that is v = (e/dt + A*n*(n+1)/2) / (n + 1) for the n that puts v in
 // [n*A, (n+1)*A). Landing on the target then never needs a velocity step larger than A.
-// a = A / dt (qang/s^2); per_dt = 10^6 / dt when that is exact, else 0.
-static int64_t traj_stop_speed(int64_t e, int64_t A, int64_t a, int64_t per_dt, uint32_t dt_us, int64_t vcap) {
+// per_dt = 10^6 / dt when that is exact (then x 10^6 / dt is a product), else 0.
+static int64_t traj_stop_speed(int64_t e, int64_t A, int64_t per_dt, uint32_t dt_us, int64_t vcap) {
     if (A <= 0) return vcap;
     const int64_t e_dt = per_dt != 0 ? e * per_dt : e * kUsPerS / dt_us;  // e/dt, qang/s
     // Continuous estimate of n, then a bounded search around it.
     const uint64_t h = static_cast<uint64_t>(A / 2);
+    const int64_t a = per_dt != 0 ? A * per_dt : A * kUsPerS / dt_us;  // A/dt, qang/s^2
     const uint64_t vv = 2ull * static_cast<uint64_t>(a) * static_cast<uint64_t>(e) + h * h;
     int64_t n = div_nonneg(static_cast<int64_t>(fx_sqrt_u64(vv)) - static_cast<int64_t>(h), A) - 1;
     if (n < 0) n = 0;
@@ -103,14 +104,8 @@ static int64_t traj_stop_speed(int64_t e, int64_t A, int64_t a, int64_t per_dt, 
 
 void Traj::traj_step(uint32_t dt_us) {
     if (dt_us == 0) return;
-    if (dt_us != step_dt_us_ || acc_ != step_acc_) {
-        step_dt_us_ = dt_us;
-        step_acc_ = acc_;
-        step_A_ = acc_ * dt_us / kUsPerS;  // velocity change allowed a tick
-        step_a_ = step_A_ * kUsPerS / dt_us;
-        step_per_dt_ = kUsPerS % dt_us == 0 ? kUsPerS / dt_us : 0;
-    }
-    const int64_t A = step_A_;
+    const int64_t A = fx_div_million(acc_ * dt_us);  // velocity change allowed this tick
+    const int64_t per_dt = 1000000u % dt_us == 0 ? 1000000u / dt_us : 0;  // 32-bit divides
     for (int i = 0; i < TRAJ_AXES; ++i) {
         const int64_t e = target_[i] - p_[i];
         if (e == 0 && v_[i] == 0) continue;
@@ -121,7 +116,7 @@ void Traj::traj_step(uint32_t dt_us) {
         const uint64_t vc = static_cast<uint64_t>(vcap_[i]);
         const bool far = static_cast<uint64_t>(ae) > vc &&
                          vc * vc < (static_cast<uint64_t>(ae) - vc) * static_cast<uint64_t>(acc_);
-        const int64_t v_stop = far ? vcap_[i] : traj_stop_speed(ae, A, step_a_, step_per_dt_, dt_us, vcap_[i]);
+        const int64_t v_stop = far ? vcap_[i] : traj_stop_speed(ae, A, per_dt, dt_us, vcap_[i]);
         const int64_t vp = v_[i] * s;  // along the direction to the target
         const int64_t v = clamp(v_stop, vp - A, vp + A);
         // The travel below one qang is carried to the next tick: truncated, a speed under one

@@ -54,13 +54,6 @@ private:
     int64_t rem_[TRAJ_AXES] = {0, 0};   // travel below one qang carried to the next tick, qang*us/s
     qang_t target_[TRAJ_AXES] = {0, 0};
     int64_t acc_ = 1;
-    // Per (tick length, acc_): the velocity step A of one tick (qang/s), A / dt (qang/s^2) and
-    // 10^6 / dt when dt divides 10^6 exactly (else 0), so that a tick divides only where it brakes.
-    uint32_t step_dt_us_ = 0;
-    int64_t step_acc_ = 0;
-    int64_t step_A_ = 0;
-    int64_t step_a_ = 0;
-    int64_t step_per_dt_ = 0;
 };
 
 }  // namespace miura
