@@ -95,6 +95,12 @@ static Uart g_u0, g_u1;
 static int g_dir_high;
 static unsigned long g_dir_errors, g_rx_while_tx, g_resets;
 static volatile sig_atomic_t g_stop, g_stats_asked;
+/* The deepest point of the stack since the last reset: where the program was (pc, a byte
+   address) and the stack as it stood, to name the call chain that needs the most
+   (MIURA_AVR_STACK_DUMP=FILE writes it at exit: RAMEND - sp bytes from sp + 1 up). */
+static uint16_t g_min_sp;
+static uint32_t g_min_sp_pc;
+static uint8_t g_deep_stack[8192];
 static uint8_t g_saved[FLASH_SIZE + EEPROM_SIZE];
 
 static int64_t now_ns(void) {
@@ -270,15 +276,36 @@ static void stats_print(const char *why) {
     for (int a = RAM_START; a <= top; ++a) untouched += g_avr->data[a] == STACK_PATTERN;
     fprintf(stderr,
             "avr_sim: %s: peak_stack %d B, untouched_ram %u of %d B, static_ram %d B, resets %lu, bus_dir_errors %lu, "
-            "bus_rx_while_tx %lu, dropped %lu/%lu, cycles %llu\n",
+            "bus_rx_while_tx %lu, dropped %lu/%lu, cycles %llu, deepest_pc %#x\n",
             why, top + 1 - lo, untouched, top + 1 - (int)RAM_START, gap - (int)RAM_START, g_resets, g_dir_errors,
             g_rx_while_tx,
-            g_u0.dropped, g_u1.dropped, (unsigned long long)g_avr->cycle);
+            g_u0.dropped, g_u1.dropped, (unsigned long long)g_avr->cycle, g_min_sp_pc);
+}
+
+static uint16_t sp_now(void) { return (uint16_t)(g_avr->data[R_SPL] | g_avr->data[R_SPH] << 8); }
+
+static void note_sp(void) {
+    uint16_t sp = sp_now();
+    if (sp >= g_min_sp || sp < RAM_START) return;
+    g_min_sp = sp;
+    g_min_sp_pc = g_avr->pc;
+    memcpy(g_deep_stack, g_avr->data + sp + 1, (size_t)(g_avr->ramend - sp));
+}
+
+static void stack_dump(void) {
+    const char *path = getenv("MIURA_AVR_STACK_DUMP");
+    if (!path || g_min_sp == UINT16_MAX) return;
+    FILE *f = fopen(path, "wb");
+    if (!f) return;
+    fprintf(f, "sp %#x pc %#x ramend %#x\n", g_min_sp, g_min_sp_pc, g_avr->ramend);
+    fwrite(g_deep_stack, 1, (size_t)(g_avr->ramend - g_min_sp), f);
+    fclose(f);
 }
 
 static void mcu_reset(void) {
     avr_reset(g_avr);
     g_avr->pc = BOOT_BASE;
+    g_min_sp = UINT16_MAX;
     ram_fill();
     g_resets++;
 }
@@ -432,6 +459,7 @@ int main(int argc, char **argv) {
     while (!g_stop) {
         for (int i = 0; i < SLICE; ++i) {
             int st = avr_run(g_avr);
+            note_sp();
             if (st == cpu_Done || st == cpu_Crashed) {
                 /* A crashed core (e.g. a jump into nowhere) restarts as the reset pin would. */
                 fprintf(stderr, "avr_sim: the MCU %s at pc %#x; reset\n", st == cpu_Done ? "stopped" : "crashed", g_avr->pc);
@@ -488,5 +516,6 @@ int main(int argc, char **argv) {
     }
     board_save(board);
     stats_print("exit");
+    stack_dump();
     return 0;
 }

@@ -5,6 +5,8 @@
 #define JSMN_STATIC
 #include <jsmn.h>
 
+#include <string.h>
+
 #include "proto_num.h"
 
 namespace miura {
@@ -56,21 +58,19 @@ bool string_ok(const char* s, const ProtoTok& t) {
     return true;
 }
 
-// Working arrays of structure_ok, per token.
+// Working arrays of structure_ok, per token, in ProtoJson::work past the converted tokens
+// (where jsmn's tokens were, dead by then).
 struct StructScratch {
-    int16_t cursor[MIURA_PROTO_TOKENS];  // containers and keys: end of what was consumed so far
-    int16_t children[MIURA_PROTO_TOKENS];
+    int16_t* cursor;    // containers and keys: end of what was consumed so far
+    int16_t* children;
 };
 
-// jsmn's tokens are dead once converted, so structure_ok's arrays reuse their memory: on an AVR
-// the parse is the deepest use of the stack (about 2.5 KB with the tokens), this saves 352 bytes.
-union ParseScratch {
-    jsmntok_t raw[MIURA_PROTO_TOKENS];
-    StructScratch st;
-};
+static_assert(sizeof(jsmntok_t) <= PROTO_JSON_RAW_TOK, "ProtoJson::work holds jsmn's tokens");
+static_assert(sizeof(ProtoTok) <= sizeof(jsmntok_t), "tokens convert in place, front to back");
+static_assert(sizeof(ProtoTok) % alignof(int16_t) == 0, "the working arrays follow the tokens");
 
 // Checks the grammar jsmn does not: the text between consecutive tokens, keys, sizes.
-bool structure_ok(const ProtoJson& j, StructScratch& w) {
+bool structure_ok(const ProtoJson& j, const StructScratch& w) {
     const ProtoTok* t = j.tok;
     const char* s = j.src;
     if (j.ntok < 1 || t[0].type != ProtoJsonType::object || t[0].parent != -1) return false;
@@ -128,28 +128,32 @@ ProtoJsonStatus proto_json_parse(ProtoJson* j, const char* src, size_t len) {
         if (src[i] == '\0') return ProtoJsonStatus::malformed;  // jsmn would stop there silently
     jsmn_parser parser;
     jsmn_init(&parser);
-    ParseScratch scratch;
-    jsmntok_t* const raw = scratch.raw;
+    jsmntok_t* const raw = reinterpret_cast<jsmntok_t*>(j->work);
     const int n = jsmn_parse(&parser, src, len, raw, MIURA_PROTO_TOKENS);
     if (n == JSMN_ERROR_NOMEM) return ProtoJsonStatus::too_many_tokens;
     if (n <= 0) return ProtoJsonStatus::malformed;
+    // Front to back, token i through copies: tok[i] overlaps raw[i] (read before) and
+    // raw[i - 1] (dead), never raw[i + 1].
     for (int i = 0; i < n; ++i) {
-        ProtoTok& t = j->tok[i];
-        switch (raw[i].type) {
+        jsmntok_t r;
+        memcpy(&r, j->work + static_cast<size_t>(i) * sizeof(jsmntok_t), sizeof r);
+        ProtoTok t;
+        switch (r.type) {
         case JSMN_OBJECT: t.type = ProtoJsonType::object; break;
         case JSMN_ARRAY: t.type = ProtoJsonType::array; break;
         case JSMN_STRING: t.type = ProtoJsonType::string; break;
         case JSMN_PRIMITIVE: t.type = ProtoJsonType::primitive; break;
         default: return ProtoJsonStatus::malformed;
         }
-        t.start = static_cast<int16_t>(raw[i].start);
-        t.end = static_cast<int16_t>(raw[i].end);
-        t.size = static_cast<int16_t>(raw[i].size);
-        t.parent = static_cast<int16_t>(raw[i].parent);
+        t.start = static_cast<int16_t>(r.start);
+        t.end = static_cast<int16_t>(r.end);
+        t.size = static_cast<int16_t>(r.size);
+        t.parent = static_cast<int16_t>(r.parent);
+        memcpy(j->work + static_cast<size_t>(i) * sizeof(ProtoTok), &t, sizeof t);
     }
     j->ntok = n;
-    // From here on only scratch.st is used (switching the union's active member).
-    if (!structure_ok(*j, scratch.st)) {
+    int16_t* const scratch = reinterpret_cast<int16_t*>(j->work + MIURA_PROTO_TOKENS * sizeof(ProtoTok));
+    if (!structure_ok(*j, StructScratch{scratch, scratch + MIURA_PROTO_TOKENS})) {
         j->ntok = 0;
         return ProtoJsonStatus::malformed;
     }

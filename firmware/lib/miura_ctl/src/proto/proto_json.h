@@ -23,11 +23,23 @@ struct ProtoTok {
 
 enum class ProtoJsonStatus : uint8_t { ok, malformed, too_many_tokens };
 
+// The parse's working memory per token, in one place so that no second token array sits on the
+// stack beneath it (on an AVR the parse is the deepest call chain): room for jsmn's own token
+// (five ints: type, start, end, size, parent; checked against jsmn in proto_json.cpp), which is
+// converted in place into tok, and for tok plus the two int16 working arrays of the grammar check.
+constexpr size_t PROTO_JSON_RAW_TOK = 5 * sizeof(int);
+constexpr size_t PROTO_JSON_CHECK_TOK = sizeof(ProtoTok) + 2 * sizeof(int16_t);
+constexpr size_t PROTO_JSON_WORK =
+    MIURA_PROTO_TOKENS * (PROTO_JSON_RAW_TOK > PROTO_JSON_CHECK_TOK ? PROTO_JSON_RAW_TOK : PROTO_JSON_CHECK_TOK);
+
 struct ProtoJson {
     const char* src;
     size_t len;
     int ntok;
-    ProtoTok tok[MIURA_PROTO_TOKENS];
+    union {
+        ProtoTok tok[MIURA_PROTO_TOKENS];
+        alignas(int) unsigned char work[PROTO_JSON_WORK];  // proto_json_parse's only
+    };
 };
 
 // Parses src[0..len) (len < 32768). ok only for exactly one JSON object with nothing but
