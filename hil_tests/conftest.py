@@ -36,6 +36,7 @@ from miura.sim.realtime import RealtimeSim
 from miura.sim.world import WorldConfig
 from miura.transport import Transport, open_transport
 from miura.transport.inproc import InprocTransport
+from miura.transport.serial_backend import ClockedSerialTransport
 
 from rig import RIG_DIR, Rig, Session, load_rig
 
@@ -153,7 +154,8 @@ def open_rig(target: str, hardware_rig: Rig | None, remote_faults: Faults | None
             mega = AvrSim(WorldConfig(rig=kind, servo=rig.servo, obj=obj,
                                       imperfections=imperfections or Imperfections(), payload_g=payload_g))
             boards.append(mega)
-            transport = open_transport(mega.start_background())
+            # The board's time, not the wall's: simavr may run slower than the real Mega.
+            transport = ClockedSerialTransport(mega.start_background(), mega.clock)
             sim = None
             channel = FaultChannel(mega.world, mega.lock)
             fault_client = FaultClient(channel.start())

@@ -2,7 +2,7 @@
  * miura_avr_sim: an Arduino Mega 2560 board in simavr (libsimavr), for `miura sim --target avr`
  * and `miura flash --board megaatmega2560`.
  *
- *   miura_avr_sim --board-file FILE --bootloader HEX [--image HEX] [--bus HOST:PORT]
+ *   miura_avr_sim --board-file FILE --bootloader HEX [--image HEX] [--bus HOST:PORT] [--clock FILE]
  *
  * - The ATmega2560 at 16 MHz boots at the boot section (0x3E000, as with the BOOTRST fuse), where
  *   the stk500v2 bootloader hex is kept; avrdude (-c wiring) speaks to that bootloader, which
@@ -26,7 +26,10 @@
  *   MIURA_BUS_DIR_PIN) is observed: a byte sent while it is low (receiving) is counted as a
  *   direction error, and a byte arriving while it is high (the transceiver's receiver is off)
  *   is held until it is low again and counted.
- * - Simulated time never runs ahead of the wall clock (the host's servos run on it).
+ * - Simulated time never runs ahead of the wall clock, and may fall behind it (simavr on a busy
+ *   machine runs at a fraction of 16 MHz): --clock FILE publishes it, as int64 nanoseconds since
+ *   start (host byte order, at offset 0, updated every few hundred simulated microseconds), so
+ *   that the host's servos and plant, and its clients' deadlines, run on the board's time.
  * - SRAM is filled with a pattern at every reset; the statistics line gives the static RAM (up
  *   to the first untouched run), the peak stack (RAMEND down to the deepest byte written above
  *   the static RAM) and the bytes never written since the reset.
@@ -43,6 +46,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/mman.h>
 #include <sys/socket.h>
 #include <termios.h>
 #include <time.h>
@@ -382,11 +386,20 @@ static void on_signal(int sig) {
 }
 
 static void usage(void) {
-    fprintf(stderr, "usage: miura_avr_sim --board-file FILE --bootloader HEX [--image HEX] [--bus HOST:PORT]\n");
+    fprintf(stderr, "usage: miura_avr_sim --board-file FILE --bootloader HEX [--image HEX] [--bus HOST:PORT] [--clock FILE]\n");
+}
+
+/* The published simulated time (--clock): one int64 in a shared mapping of FILE. */
+static int64_t *open_clock(const char *path) {
+    int fd = open(path, O_RDWR | O_CREAT | O_TRUNC, 0644);
+    if (fd < 0 || ftruncate(fd, sizeof(int64_t)) != 0) return NULL;
+    void *p = mmap(NULL, sizeof(int64_t), PROT_READ | PROT_WRITE, MAP_SHARED, fd, 0);
+    close(fd);
+    return p == MAP_FAILED ? NULL : (int64_t *)p;
 }
 
 int main(int argc, char **argv) {
-    const char *board = NULL, *boot = NULL, *image = NULL, *bus = NULL;
+    const char *board = NULL, *boot = NULL, *image = NULL, *bus = NULL, *clock_path = NULL;
     for (int i = 1; i < argc; ++i) {
         const char *v = i + 1 < argc ? argv[i + 1] : NULL;
         if (!v) { usage(); return 2; }
@@ -394,6 +407,7 @@ int main(int argc, char **argv) {
         else if (!strcmp(argv[i], "--bootloader")) boot = v;
         else if (!strcmp(argv[i], "--image")) image = v;
         else if (!strcmp(argv[i], "--bus")) bus = v;
+        else if (!strcmp(argv[i], "--clock")) clock_path = v;
         else { usage(); return 2; }
         ++i;
     }
@@ -433,6 +447,11 @@ int main(int argc, char **argv) {
 
     int slave = -1, master = open_pty(&slave);
     if (master < 0) { fprintf(stderr, "avr_sim: no pty: %s\n", strerror(errno)); return 1; }
+    int64_t *clock_out = NULL;
+    if (clock_path && !(clock_out = open_clock(clock_path))) {
+        fprintf(stderr, "avr_sim: cannot map the clock file %s: %s\n", clock_path, strerror(errno));
+        return 1;
+    }
     int bus_fd = -1;
     if (bus && (bus_fd = connect_bus(bus)) < 0) {
         fprintf(stderr, "avr_sim: cannot connect the servo bus to %s: %s\n", bus, strerror(errno));
@@ -453,7 +472,8 @@ int main(int argc, char **argv) {
     fflush(stdout);
 
     int64_t t0 = now_ns(), last_save = t0;
-    avr_cycle_count_t c0 = g_avr->cycle;
+    /* Simulated time, counted in cycles across resets (a reset may restart the core's count). */
+    avr_cycle_count_t last_cycle = g_avr->cycle, sim_cycles = 0;
     speed_t speed = B115200;
     int app_seen = 0;
     while (!g_stop) {
@@ -497,8 +517,11 @@ int main(int argc, char **argv) {
             stats_print("stats");
         }
 
-        /* Never ahead of the wall clock: the host's servos and the client's deadlines run on it. */
-        int64_t sim = (int64_t)((g_avr->cycle - c0) * 1000000000ULL / FREQ_HZ);
+        sim_cycles += g_avr->cycle >= last_cycle ? g_avr->cycle - last_cycle : g_avr->cycle;
+        last_cycle = g_avr->cycle;
+        int64_t sim = (int64_t)(sim_cycles * 1000000000ULL / FREQ_HZ);
+        if (clock_out) __atomic_store_n(clock_out, sim, __ATOMIC_RELEASE);
+        /* Never ahead of the wall clock: a client that does not read the clock file runs on it. */
         int64_t wall = now_ns() - t0;
         if (sim > wall + 1000000) {
             struct pollfd p[2] = {{.fd = master, .events = POLLIN}, {.fd = bus_fd, .events = POLLIN}};

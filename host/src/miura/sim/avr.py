@@ -6,15 +6,22 @@ bootloader, with flash and EEPROM kept in a board file; UART0 is a pty (the link
 avrdude and `miura flash` use), UART1 a TCP connection to the bus server here, which runs the
 same simulated servos and plant as the other targets (RealtimeSim.serve). The 1200 baud touch on
 the pty resets the board into its bootloader (a pty has no DTR). See tools/avr_sim/avr_sim.c.
+
+simavr may run slower than the board would (a fraction of 16 MHz on a busy machine), so the
+world here runs on the board's own simulated time, which the harness publishes in a clock file:
+`now` (the servos and plant) and `clock` (for a client's deadlines and waits,
+miura.transport.serial_backend.ClockedSerialTransport) stay in step with the firmware's millis().
 """
 
 from __future__ import annotations
 
+import mmap
 import os
 import re
 import select
 import signal
 import socket
+import struct
 import subprocess
 import tempfile
 import time
@@ -55,6 +62,28 @@ class AvrSim(RealtimeSim):
         self._tmp: tempfile.TemporaryDirectory[str] | None = None
         self._log: Path | None = None
         self._last_log = ""
+        self._clock: mmap.mmap | None = None
+        self._clock_last = 0.0
+        self._wall_at_stop: float | None = None
+
+    @property
+    def now(self) -> float:
+        return self.clock()
+
+    def clock(self) -> float:
+        """Seconds of simulated time since the board started. Once the harness has gone, it runs
+        on with the wall clock from there, so that a deadline on it still passes."""
+        if self._clock is not None and (self.proc is None or self.proc.poll() is None):
+            while True:  # the harness writes it whole (one aligned store); read it whole too
+                a = struct.unpack_from("=q", self._clock, 0)[0]
+                if struct.unpack_from("=q", self._clock, 0)[0] == a:
+                    break
+            self._clock_last = max(self._clock_last, a / 1e9)
+            self._wall_at_stop = None
+            return self._clock_last
+        if self._wall_at_stop is None:
+            self._wall_at_stop = time.monotonic()
+        return self._clock_last + (time.monotonic() - self._wall_at_stop)
 
     def start(self) -> str:
         if not BOOTLOADER.is_file():
@@ -63,6 +92,7 @@ class AvrSim(RealtimeSim):
         self._tmp = tempfile.TemporaryDirectory(prefix="miura-avr-")
         board = self.board_file or Path(self._tmp.name) / "board.bin"
         self._log = Path(self._tmp.name) / "avr_sim.log"
+        clock_file = Path(self._tmp.name) / "clock"
         image = self.image
         if image is None:
             from miura.flash import avr
@@ -77,7 +107,7 @@ class AvrSim(RealtimeSim):
         server.listen(1)
         server.settimeout(START_TIMEOUT_S)
         cmd = [str(exe), "--board-file", str(board), "--bootloader", str(BOOTLOADER), "--image", str(image),
-               "--bus", f"127.0.0.1:{server.getsockname()[1]}"]
+               "--bus", f"127.0.0.1:{server.getsockname()[1]}", "--clock", str(clock_file)]
         with open(self._log, "wb") as log:
             self.proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=log)
         try:
@@ -89,6 +119,9 @@ class AvrSim(RealtimeSim):
             server.close()
         self._bus.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         self._bus.setblocking(False)
+        # The harness maps the file before it connects the bus.
+        with open(clock_file, "rb") as f:
+            self._clock = mmap.mmap(f.fileno(), 8, access=mmap.ACCESS_READ)
         first = self._line(START_TIMEOUT_S)
         if not first.startswith("port: "):
             self.stop()
@@ -133,7 +166,11 @@ class AvrSim(RealtimeSim):
     def stop(self) -> None:
         """SIGTERM: the harness writes the board file and its last statistics (kept for stats());
         then the temporary folder goes (its log, and the board file when none was given)."""
+        self.clock()  # the last simulated time, from which the clock runs on with the wall
         super().stop()
+        if self._clock is not None:
+            self._clock.close()
+            self._clock = None
         if self._tmp is not None:
             self._last_log = self.log_text()
             self._tmp.cleanup()

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import select
 import time
+from collections.abc import Callable
 
 import serial
 
@@ -105,3 +106,26 @@ class LockstepSerialTransport(SerialTransport):
                 kept += line
         self._buf[:0] = kept
         raise TransportError(f"{self.url}: the simulator did not confirm advancing {ms} ms")
+
+
+class ClockedSerialTransport(SerialTransport):
+    """A serial link to a simulated board whose time may run slower than the wall clock (the
+    Mega 2560 in simavr, miura.sim.avr): `now`, reply deadlines and `wait` run on the board's
+    clock (`clock()`, seconds), so that a client waits as long as it would beside a real board,
+    however fast the simulation runs. Reads still block on the wall clock: a board second lasts
+    at least a wall second, so they return early at worst, and recv_line reads on."""
+
+    #: The longest wall-clock sleep of one wait step: the board's clock is polled this often.
+    POLL_S = 0.002
+
+    def __init__(self, url: str, clock: Callable[[], float], baudrate: int = DEFAULT_BAUD) -> None:
+        super().__init__(url, baudrate)
+        self._clock = clock
+
+    def now(self) -> float:
+        return self._clock()
+
+    def wait(self, seconds: float) -> None:
+        end = self._clock() + seconds
+        while (left := end - self._clock()) > 0:
+            time.sleep(min(left, self.POLL_S))
