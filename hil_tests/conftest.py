@@ -32,7 +32,7 @@ from miura.sim.avr import AvrSim
 from miura.sim.emulated import QemuSim, qemu_path, wait_online
 from miura.sim.faults import FaultChannel, FaultClient, Faults, LocalFaults
 from miura.sim.plant import Imperfections
-from miura.sim.realtime import RealtimeSim
+from miura.sim.realtime import RealtimeSim, SimStartError
 from miura.sim.world import WorldConfig
 from miura.transport import Transport, open_transport
 from miura.transport.inproc import InprocTransport
@@ -54,6 +54,21 @@ def pytest_addoption(parser: pytest.Parser) -> None:
                      help="fault channel of the simulated rig behind --target (the 'faults:' line of miura sim --faults)")
     parser.addoption("--artifacts", default=None,
                      help="folder for the trials' run database and figures (default build/hil-artifacts/<UTC time>/)")
+
+
+#: The statistics of every simulated Mega of the run, as each stopped (AvrSim.stats).
+AVR_STATS: list[dict[str, int]] = []
+
+
+def pytest_terminal_summary(terminalreporter: Any) -> None:
+    """The Mega's stack headroom over the whole run: its deepest stack and the least RAM that
+    stayed untouched on any one board."""
+    if AVR_STATS:
+        peak = max(s["peak_stack"] for s in AVR_STATS)
+        free = min(s["untouched_ram"] for s in AVR_STATS)
+        static = max(s["static_ram"] for s in AVR_STATS)
+        terminalreporter.write_line(f"avr: {len(AVR_STATS)} boards, peak stack {peak} B, static RAM {static} B, "
+                                    f"least untouched RAM {free} B of {AVR_STATS[0]['ram']} B")
 
 
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
@@ -211,6 +226,13 @@ def open_rig(target: str, hardware_rig: Rig | None, remote_faults: Faults | None
         ch.close()
     for b in boards:
         b.stop()
+        if isinstance(b, AvrSim):
+            # Shown with a failing test's output; the run's peaks in the terminal summary.
+            print(b.log_text().splitlines()[-1] if b.log_text() else "avr: no statistics")
+            try:
+                AVR_STATS.append(b.stats())
+            except SimStartError:
+                pass
 
 
 @pytest.fixture

@@ -579,3 +579,17 @@ TEST_CASE("controller: status reports the events its sink had to drop") {
     CHECK(sink.n >= 10);
     CHECK(s.evt_dropped == sink.dropped());
 }
+
+TEST_CASE("controller: a loop held up steps its trajectories by the time that passed, so a move keeps its pace") {
+    // Ticks 25 ms apart against the default 10 ms period (a pass slower than the period, as on a
+    // Mega 2560, or a wide reply leaving its UART): every tick is late, and counted.
+    Rig r(RigKind::gripper, SimServoBus::Kind::sts);
+    REQUIRE(r.enable() == Err::ok);
+    int32_t planned = 0;
+    REQUIRE(r.ctl.bend(2, deg(30), 1000, &planned) == Err::ok);
+    const uint32_t o0 = r.st().loop_overruns;
+    // Stepped one period a tick, the move would take 2.5 times as long.
+    CHECK(r.run_until([&] { return r.state() == State::idle; }, static_cast<uint32_t>(planned) + 100, 25000));
+    CHECK(r.st().loop_overruns > o0 + 20);
+    CHECK(r.st().fault == FaultReason::none);
+}

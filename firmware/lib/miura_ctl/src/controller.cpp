@@ -179,14 +179,20 @@ void Controller::tick(uint32_t now_ms) {
     }
     if (safety_.safety_watchdog_due(now_ms, cfg_.watchdog_ms)) trip(FaultReason::watchdog, kNoServo);
     // Fixed-rate servo loop. A late tick runs once and re-phases: catching up in a burst
-    // would step the trajectories faster than their limits allow.
+    // would step the trajectories faster than their limits allow. It steps them by the time
+    // that passed, though (up to kMaxStepPeriods periods), so that a loop held up (a pass slower
+    // than the period on a small MCU, a wide reply leaving the UART) keeps the motion's pace
+    // instead of stretching it, which the follow check would take for a servo lagging behind.
     if (static_cast<int32_t>(now_us - next_step_us_) >= 0) {
-        if (now_us - next_step_us_ >= period_us_) {
+        uint32_t dt_us = period_us_;
+        const uint32_t late_us = now_us - next_step_us_;
+        if (late_us >= period_us_) {
             ++overruns_;
             next_step_us_ = now_us;
+            dt_us = late_us < (kMaxStepPeriods - 1) * period_us_ ? period_us_ + late_us : kMaxStepPeriods * period_us_;
         }
         next_step_us_ += period_us_;
-        loop_step(now_ms);
+        loop_step(now_ms, dt_us);
     }
     if (cfg_.telemetry_ms != 0 && now_ms - last_telemetry_ms_ >= cfg_.telemetry_ms) {
         last_telemetry_ms_ = now_ms;
@@ -327,7 +333,7 @@ void Controller::update_estimates() {
     }
 }
 
-void Controller::loop_step(uint32_t now_ms) {
+void Controller::loop_step(uint32_t now_ms, uint32_t dt_us) {
     update_estimates();
     const bool drive = safety_.enabled();
     if (!drive) {
@@ -341,7 +347,7 @@ void Controller::loop_step(uint32_t now_ms) {
     qang_t q[MIURA_MAX_SERVO];
     bool ok = true;
     for (uint8_t j = 0; j < cfg_.nseg; ++j) {
-        traj_[j].traj_step(period_us_);
+        traj_[j].traj_step(dt_us);
         const bool moving = !traj_[j].traj_done();
         if (seg_[j].moving && !moving) emit_simple(EventKind::motion_done, static_cast<int8_t>(j), true, 0);
         seg_[j].moving = moving;

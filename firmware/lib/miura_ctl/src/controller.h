@@ -101,7 +101,8 @@ private:
     void hold_all();
     void end_cycle_holding();
     void abort_grasp();
-    void loop_step(uint32_t now_ms);
+    // dt_us: the time since the last step (one period, more after a late tick).
+    void loop_step(uint32_t now_ms, uint32_t dt_us);
     void grasp_step(uint32_t now_ms);
     void update_estimates();
     // Any servo of segment seg in the contact condition.
@@ -128,6 +129,8 @@ private:
     Traj traj_[MIURA_MAX_SEG];
     SegRt seg_[MIURA_MAX_SEG] = {};
     ServoRt srv_[MIURA_MAX_SERVO] = {};
+    // The longest step of the trajectories after a late tick, in loop periods.
+    static constexpr uint32_t kMaxStepPeriods = 4;
     uint32_t period_us_ = 10000;
     uint32_t next_step_us_ = 0;
     uint32_t overruns_ = 0;
