@@ -10,6 +10,8 @@
 #include "proto/proto_num.h"
 #include "proto/proto_board.h"
 #include "proto/proto_status.h"
+#include "proto/proto.h"
+#include "servo/servo_proto.h"
 
 using namespace miura;
 
@@ -132,4 +134,33 @@ TEST_CASE("the widest status of the default gripper fits the Mega's reply buffer
     MESSAGE("widest 3-segment 3-servo status: " << n << " B");
     CHECK(n > 768);  // the Mega's former buffer, which a grasp's status overflowed
     CHECK(n <= MIURA_AVR_REPLY_CAP);
+}
+
+// The Mega's event buffer (proto_board.h) is smaller than its reply buffer: every event but a
+// telemetry status must still fit, or it is dropped. The widest: a scan result whose version
+// text (any bytes a ZP servo sent) is all \u00XX escapes, and a fault with the longest hint.
+TEST_CASE("every event but telemetry fits the Mega's event buffer") {
+    ProtoEventWriter w;
+    char buf[PROTO_MAX_REPLY];
+    size_t widest = 0;
+    Event e{};
+    e.kind = EventKind::scan_result;
+    e.servo_id = 255;
+    e.mode = 255;
+    const std::string garbage(kServoVersionMax - 1, '\x01');
+    e.text = garbage.c_str();
+    widest = w.format(e, buf, sizeof buf);
+    CHECK(widest > 39 * 6);
+    e = Event{};
+    e.kind = EventKind::fault;
+    e.servo_id = 255;
+    e.error = INT32_MIN;
+    for (uint8_t r = 0; r < PROTO_ENUM_EVT_FAULT_REASON_COUNT; ++r) {
+        e.fault = static_cast<FaultReason>(r);
+        const size_t n = w.format(e, buf, sizeof buf);
+        CHECK(n > 0);
+        if (n > widest) widest = n;
+    }
+    MESSAGE("widest event but telemetry: " << widest << " B");
+    CHECK(widest <= MIURA_AVR_EVENT_CAP);
 }

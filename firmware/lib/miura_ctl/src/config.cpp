@@ -1,5 +1,6 @@
 #include "config.h"
 
+#include "miura_rom.h"
 #include "model_constants_gen.h"
 #include "servo/servo_feetech.h"
 #include "servo/servo_zp.h"
@@ -26,18 +27,19 @@ void servo_range(BusKind bus, qang_t* lo, qang_t* hi) {
     }
 }
 
-// "servo[i].field": composed on demand, because a table of every name would sit in an AVR's
-// RAM. The result stays valid until the next failing validation.
-const char* servo_field_name(int i, const char* field) {
+// A field's name as the protocol spells it, "servo[i]." before it when servo >= 0, composed on
+// demand from MIURA_ROM: as plain literals (or a table of every servo's names) they would sit in
+// an AVR's RAM. The result stays valid until the next failing validation.
+const char* field_name(int servo, RomStr field) {
     static char buf[24];
-    const char head[] = "servo[";
     size_t k = 0;
-    for (size_t j = 0; head[j] != 0; ++j) buf[k++] = head[j];
-    buf[k++] = static_cast<char>('0' + i % 10);
-    buf[k++] = ']';
-    buf[k++] = '.';
-    for (size_t j = 0; field[j] != 0 && k + 1 < sizeof buf; ++j) buf[k++] = field[j];
-    buf[k] = 0;
+    if (servo >= 0) {
+        k = rom_copy(buf, sizeof buf, MIURA_STR("servo["));
+        buf[k++] = static_cast<char>('0' + servo % 10);
+        buf[k++] = ']';
+        buf[k++] = '.';
+    }
+    rom_copy(buf + k, sizeof buf - k, field);
     return buf;
 }
 
@@ -109,98 +111,98 @@ void config_bus_defaults(Config* c, BusKind bus) {
 RigKind config_default_kind() { return rig_kind_of(MIURA_DEFAULT_RIG_KIND); }
 
 bool config_validate(const Config& c, const char** bad_field) {
-    const char* bad = nullptr;
-    int bad_servo = -1;
     Design design{};
     const DesignError de = design_init(c.design, &design);
     if (de != DesignError::ok) {
-        bad = design_error_param(de);
-    } else if (c.kind != RigKind::continuum && c.kind != RigKind::gripper) {
-        bad = "kind";
+        if (bad_field != nullptr) *bad_field = design_error_param(de);
+        return false;
+    }
+    RomStr bad{nullptr};
+    int bad_servo = -1;
+    if (c.kind != RigKind::continuum && c.kind != RigKind::gripper) {
+        bad = MIURA_STR("kind");
     } else if (c.nseg < 1 || c.nseg > MIURA_MAX_SEG) {
-        bad = "nseg";
+        bad = MIURA_STR("nseg");
     } else if (c.nservo != (c.kind == RigKind::gripper ? c.nseg : 2 * c.nseg)) {
-        bad = "nservo";
+        bad = MIURA_STR("nservo");
     } else if (c.pulley_r <= 0 || c.pulley_r > 1000 * Q16_ONE) {
-        bad = "pulley_r";
+        bad = MIURA_STR("pulley_r");
     } else if (c.base_radius < 0 || c.base_radius > 1000 * Q16_ONE) {
-        bad = "base_radius";
+        bad = MIURA_STR("base_radius");
     } else if (c.routing != Routing::antagonistic && c.routing != Routing::single) {
-        bad = "routing";
+        bad = MIURA_STR("routing");
     } else if (c.beta_rest < c.design.beta_min || c.beta_rest > c.design.beta_max) {
-        bad = "beta_rest";
+        bad = MIURA_STR("beta_rest");
     } else if (c.bus != BusKind::zp && c.bus != BusKind::sts && c.bus != BusKind::scs) {
-        bad = "bus";
+        bad = MIURA_STR("bus");
     } else if (c.bus_baud < 1200 || c.bus_baud > 4000000) {
-        bad = "bus_baud";
+        bad = MIURA_STR("bus_baud");
     } else if (c.reply_timeout_us < 100) {
-        bad = "reply_timeout_us";
+        bad = MIURA_STR("reply_timeout_us");
     } else if (c.retries > 5) {
-        bad = "retries";
+        bad = MIURA_STR("retries");
     } else if (c.loop_hz < 50 || c.loop_hz > 500) {
-        bad = "loop_hz";
+        bad = MIURA_STR("loop_hz");
     } else if (c.vel_max < deg_q(1) || c.vel_max > deg_q(450)) {
-        bad = "vel_max";
+        bad = MIURA_STR("vel_max");
     } else if (c.acc_max < deg_q(1) || c.acc_max > deg_q(450)) {
-        bad = "acc_max";
+        bad = MIURA_STR("acc_max");
     } else if (c.contact_err <= 0 || c.contact_err > deg_q(180)) {
-        bad = "contact_err";
+        bad = MIURA_STR("contact_err");
     } else if (c.contact_load <= 0 || c.contact_load > 1000) {
-        bad = "contact_load";
+        bad = MIURA_STR("contact_load");
     } else if (c.preload < 0 || c.preload > deg_q(90)) {
-        bad = "preload";
+        bad = MIURA_STR("preload");
     } else if (c.follow_ms != 0 && c.follow_err <= 0) {
-        bad = "follow_err";
+        bad = MIURA_STR("follow_err");
     } else if (c.stall_ms < 50) {
-        bad = "stall_ms";
+        bad = MIURA_STR("stall_ms");
     } else if (c.grasp_ms < 500) {
-        bad = "grasp_ms";
+        bad = MIURA_STR("grasp_ms");
     } else if (c.watchdog_ms > 60000) {
-        bad = "watchdog_ms";
+        bad = MIURA_STR("watchdog_ms");
     } else if (c.telemetry_ms > 60000 || (c.telemetry_ms != 0 && c.telemetry_ms < 20)) {
-        bad = "telemetry_ms";
+        bad = MIURA_STR("telemetry_ms");
     }
     // Servos: each segment must have exactly the servos its kind needs, ids unique, ranges
     // inside the bus family's and able to cover the tendon travel of the folding range.
-    static const char* const kServoField[6] = {"servo_id", "seg", "side", "sign", "q_min", "q_max"};
     TendonRig rig{};
-    if (bad == nullptr && !segmap_rig(c, design, &rig)) bad = "pulley_r";
-    if (bad == nullptr) {
+    if (bad.p == nullptr && !segmap_rig(c, design, &rig)) bad = MIURA_STR("pulley_r");
+    if (bad.p == nullptr) {
         qang_t lo = 0, hi = 0;
         servo_range(c.bus, &lo, &hi);
         const uint8_t max_id = c.bus == BusKind::zp ? 254 : 253;
         uint8_t have[MIURA_MAX_SEG][3] = {};
-        for (uint8_t i = 0; i < c.nservo && bad == nullptr; ++i) {
+        for (uint8_t i = 0; i < c.nservo && bad.p == nullptr; ++i) {
             bad_servo = i;
             const ServoConfig& s = c.servo[i];
-            const char* const* f = kServoField;
             if (s.id > max_id) {
-                bad = f[0];
+                bad = MIURA_STR("servo_id");
             } else if (s.seg >= c.nseg) {
-                bad = f[1];
+                bad = MIURA_STR("seg");
             } else if ((c.kind == RigKind::gripper) != (s.side == 0) || s.side > 2 ||
                        have[s.seg][s.side] != 0) {
-                bad = f[2];
+                bad = MIURA_STR("side");
             } else if (s.sign != 1 && s.sign != -1) {
-                bad = f[3];
+                bad = MIURA_STR("sign");
             } else if (s.q_min < lo || s.q_min >= s.q_max || s.q0 < s.q_min || s.q0 > s.q_max) {
-                bad = f[4];
+                bad = MIURA_STR("q_min");
             } else if (s.q_max > hi) {
-                bad = f[5];
+                bad = MIURA_STR("q_max");
             } else {
                 // The range must cover the tendon travel of the folding range (tendon.h).
                 const TendonStatus ts = segmap_servo_range(c, design, rig, s);
-                if (ts == TendonStatus::servo_below_min) bad = f[4];
-                else if (ts != TendonStatus::ok) bad = f[5];
+                if (ts == TendonStatus::servo_below_min) bad = MIURA_STR("q_min");
+                else if (ts != TendonStatus::ok) bad = MIURA_STR("q_max");
             }
-            for (uint8_t j = 0; j < i && bad == nullptr; ++j)
-                if (c.servo[j].id == s.id) bad = f[0];
-            if (bad == nullptr) have[s.seg][s.side] = 1;
+            for (uint8_t j = 0; j < i && bad.p == nullptr; ++j)
+                if (c.servo[j].id == s.id) bad = MIURA_STR("servo_id");
+            if (bad.p == nullptr) have[s.seg][s.side] = 1;
         }
-        if (bad == nullptr) bad_servo = -1;
+        if (bad.p == nullptr) bad_servo = -1;
     }
-    if (bad_field != nullptr) *bad_field = bad == nullptr ? nullptr : (bad_servo >= 0 ? servo_field_name(bad_servo, bad) : bad);
-    return bad == nullptr;
+    if (bad_field != nullptr) *bad_field = bad.p == nullptr ? nullptr : field_name(bad_servo, bad);
+    return bad.p == nullptr;
 }
 
 }  // namespace miura

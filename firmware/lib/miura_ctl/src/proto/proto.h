@@ -65,16 +65,21 @@ void proto_init(Proto& p, Controller& ctl, const char* fw, const char* build,
 // Handles one line (without its newline; a trailing '\r' is ignored) and writes the reply line,
 // newline included, into reply[0..cap). Returns the reply length; 0 for an empty or whitespace
 // line, which gets no reply. cap must be at least MIURA_PROTO_REPLY_CAP (proto_board.h); a reply
-// that does not fit is answered as internal "reply too long".
+// that does not fit is answered as internal "reply too long". reply may be the line's own
+// memory: the line is read in full before the first byte of the reply is written.
 size_t proto_handle_line(Proto& p, const char* line, size_t len, char* reply, size_t cap, uint32_t now_ms);
 
 // A serial link: bytes in, one reply per non-empty line out through sink.
 struct ProtoStream {
     Proto* proto;
     ProtoSink* sink;
-    ProtoLine line;
     bool overrun;  // bytes of the line in progress were lost: answer overrun, run nothing
-    char reply[MIURA_PROTO_REPLY_CAP];
+    // A reply is written only once its line has ended, and the line starts again after it, so
+    // the two share their memory (a Mega 2560 has 8 KB of RAM in all).
+    union {
+        ProtoLine line;
+        char reply[MIURA_PROTO_REPLY_CAP];
+    };
 };
 
 void proto_stream_init(ProtoStream& s, Proto& p, ProtoSink& sink);

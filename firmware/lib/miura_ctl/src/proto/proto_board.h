@@ -10,9 +10,11 @@
 // ATmega2560: 8 KB of RAM for data, heap-free buffers and the stack. The reply buffer holds the
 // widest status of the default gripper (3 segments, 3 servos, extreme values: test_proto_write);
 // a rig with more servos can have a status that is answered as "reply too long" there. Events
-// have a smaller buffer: a telemetry event (a status) does not fit it and is counted as dropped.
+// have a smaller buffer, room for every other event (the widest: a scan result whose version
+// text is all escapes, test_proto_write): a telemetry event (a status) does not fit it and is
+// counted as dropped.
 #define MIURA_AVR_REPLY_CAP 1024
-#define MIURA_AVR_EVENT_CAP 512
+#define MIURA_AVR_EVENT_CAP 320
 #if defined(__AVR__)
 #ifndef MIURA_PROTO_REPLY_CAP
 #define MIURA_PROTO_REPLY_CAP MIURA_AVR_REPLY_CAP

@@ -31,6 +31,7 @@ size_t proto_stream_feed(ProtoStream& s, const uint8_t* data, size_t len, uint32
         if (n != 0) {
             s.sink->write(s.reply, n);
             ++replies;
+            proto_line_reset(s.line);  // the reply overwrote it; it had ended anyway
         }
     }
     return replies;
