@@ -125,8 +125,7 @@ void SerialLineSink::write(const char* line, size_t len) {
 }
 
 bool SerialLineSink::offer(const char* line, size_t len) {
-    if (len > kRing - used_) return false;  // an event: counted by its writer, the loop goes on
-    push(line, len);
+    write(line, len);  // an event waits for room as a reply does (see the class)
     return true;
 }
 

@@ -55,9 +55,11 @@ public:
     bool write(size_t off, const uint8_t* buf, size_t len) override;
 };
 
-// Reply and event lines to the USB serial port without waiting for it: lines queue in a ring
-// and drain as the port takes them. A line that does not fit whole is dropped and counted
-// (the SIL's policy): never half a line, never a stall of the loop.
+// Reply and event lines to the USB serial port: lines queue in a ring and drain as the port
+// takes them, never half a line. A line that does not fit waits for room, an event as well as a
+// reply: the Mega's ring is smaller than one status reply, so a host polling status keeps it
+// full, and refusing events then would lose most of them (a fault's event among them). The wait
+// is bounded by the ring, kRing + 320 bytes: 61 ms at 115200 baud.
 class SerialLineSink final : public ProtoSink {
 public:
     explicit SerialLineSink(Stream& port) : port_(port) {}
