@@ -19,18 +19,18 @@ TEST_CASE("a reply with every kind of field is valid JSON with the values writte
     char buf[512];
     ProtoJsonOut o(buf, sizeof buf);
     o.begin_reply(42);
-    o.put_int("n", -7);
-    o.put_mm("x", -65536 * 3 / 2);
-    o.put_deg("a", 843314857);
-    o.put_deg2("b", 0, 421657428);
-    o.put_bool("t", true);
+    o.put_int(MIURA_STR("n"), -7);
+    o.put_mm(MIURA_STR("x"), -65536 * 3 / 2);
+    o.put_deg(MIURA_STR("a"), 843314857);
+    o.put_deg2(MIURA_STR("b"), 0, 421657428);
+    o.put_bool(MIURA_STR("t"), true);
     static const RomStr names[] = {{"zero"}, {"one"}};  // a MIURA_ROM table is plain memory here
-    o.put_enum("e", names, 2, 1);
-    o.put_enum("bad", names, 2, 9);
-    o.put_str("s", "q\"b\\\x01\xe9");
-    o.list_begin("l", 2);
+    o.put_enum(MIURA_STR("e"), names, 2, 1);
+    o.put_enum(MIURA_STR("bad"), names, 2, 9);
+    o.put_str(MIURA_STR("s"), "q\"b\\\x01\xe9");
+    o.list_begin(MIURA_STR("l"), 2);
     o.item_begin();
-    o.put_int("k", 1);
+    o.put_int(MIURA_STR("k"), 1);
     o.item_end();
     o.item_begin();
     o.item_end();
@@ -57,7 +57,7 @@ TEST_CASE("overflow is sticky and never yields a truncated line") {
     char buf[40];
     ProtoJsonOut o(buf, sizeof buf);
     o.begin_reply(1);
-    for (int i = 0; i < 10; ++i) o.put_int("field", 123456);
+    for (int i = 0; i < 10; ++i) o.put_int(MIURA_STR("field"), 123456);
     CHECK_FALSE(o.ok());
     CHECK(o.finish() == 0);
     // The error line replaces it and fits a small buffer.

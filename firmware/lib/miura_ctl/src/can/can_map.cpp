@@ -13,7 +13,14 @@ constexpr uint8_t kLast = 0x80;
 constexpr uint8_t kNoDetail = 0xFF;
 constexpr uint8_t kMaxRequestType = PROTO_CAN_EVENT_BASE - PROTO_CAN_REPLY_BASE;  // exclusive
 
-bool name_eq(RomStr a, const char* b) { return rom_eq(a, b, strlen(b)); }
+// Two MIURA_ROM names (a field table's and a handler's key).
+bool name_eq(RomStr a, RomStr b) {
+    for (size_t i = 0;; ++i) {
+        const char c = rom_char(a, i);
+        if (c != rom_char(b, i)) return false;
+        if (c == '\0') return true;
+    }
+}
 
 int64_t clamp_width(int64_t v, uint8_t bytes, bool sign) {
     const int bits = 8 * bytes;
@@ -47,19 +54,19 @@ public:
         for (uint8_t i = 0; i < bytes; ++i) byte(static_cast<uint8_t>(static_cast<uint64_t>(v) >> (8 * i)));
     }
 
-    void put_int(const char* k, int64_t v) override { value(k, v); }
-    void put_mm(const char* k, int32_t q16) override { value(k, coarse(q16)); }
-    void put_deg(const char* k, int32_t qang) override { value(k, coarse(qang)); }
-    void put_deg2(const char* k, int32_t a, int32_t b) override {
+    void put_int(RomStr k, int64_t v) override { value(k, v); }
+    void put_mm(RomStr k, int32_t q16) override { value(k, coarse(q16)); }
+    void put_deg(RomStr k, int32_t qang) override { value(k, coarse(qang)); }
+    void put_deg2(RomStr k, int32_t a, int32_t b) override {
         ProtoFieldSpec f;
         if (!find(k, &f)) return;
         put_le(clamp_width(coarse(a), f.can_bytes, f.can_signed), f.can_bytes);
         put_le(clamp_width(coarse(b), f.can_bytes, f.can_signed), f.can_bytes);
     }
-    void put_bool(const char* k, bool v) override { value(k, v ? 1 : 0); }
-    void put_enum(const char* k, const RomStr*, uint8_t, uint8_t v) override { value(k, v); }
-    void put_str(const char*, const char*) override {}
-    void list_begin(const char* k, uint8_t count) override {
+    void put_bool(RomStr k, bool v) override { value(k, v ? 1 : 0); }
+    void put_enum(RomStr k, const RomStr*, uint8_t, uint8_t v) override { value(k, v); }
+    void put_str(RomStr, const char*) override {}
+    void list_begin(RomStr k, uint8_t count) override {
         ProtoFieldSpec f;
         if (!find(k, &f) || f.type != ProtoType::list_) return;
         byte(count);
@@ -74,7 +81,7 @@ public:
     }
 
 private:
-    bool find(const char* k, ProtoFieldSpec* out) const {
+    bool find(RomStr k, ProtoFieldSpec* out) const {
         for (uint8_t i = 0; i < ncur_; ++i) {
             const ProtoFieldSpec f = rom_get(cur_[i]);
             if (!name_eq(f.name, k)) continue;
@@ -84,7 +91,7 @@ private:
         }
         return false;
     }
-    void value(const char* k, int64_t v) {
+    void value(RomStr k, int64_t v) {
         ProtoFieldSpec f;
         if (!find(k, &f) || f.type == ProtoType::list_) return;
         put_le(clamp_width(v, f.can_bytes, f.can_signed), f.can_bytes);
@@ -265,29 +272,29 @@ size_t can_encode_event(uint8_t node, const Event& e, CanFrame* out, size_t max)
     const ProtoEvtSpec spec = rom_get(proto_evt_specs[static_cast<uint8_t>(k)]);
     CanOut o(spec.fields, spec.nfields);
     switch (e.kind) {
-    case EventKind::grasp_phase: o.put_int("phase", static_cast<uint8_t>(e.phase)); break;
+    case EventKind::grasp_phase: o.put_int(MIURA_STR("phase"), static_cast<uint8_t>(e.phase)); break;
     case EventKind::fault:
-        o.put_int("reason", static_cast<uint8_t>(e.fault));
-        o.put_int("servo", e.servo_id);
-        o.put_deg("error", e.error);
+        o.put_int(MIURA_STR("reason"), static_cast<uint8_t>(e.fault));
+        o.put_int(MIURA_STR("servo"), e.servo_id);
+        o.put_deg(MIURA_STR("error"), e.error);
         break;
     case EventKind::scan_result:
-        o.put_int("servo", e.servo_id);
-        o.put_int("mode", e.mode);
+        o.put_int(MIURA_STR("servo"), e.servo_id);
+        o.put_int(MIURA_STR("mode"), e.mode);
         break;
-    case EventKind::scan_done: o.put_int("count", e.value); break;
+    case EventKind::scan_done: o.put_int(MIURA_STR("count"), e.value); break;
     case EventKind::telemetry:
         if (e.status == nullptr) return 0;
         proto_put_status(o, *e.status);
         break;
     case EventKind::contact:
-        o.put_int("seg", e.seg);
-        o.put_bool("contact", e.flag);
+        o.put_int(MIURA_STR("seg"), e.seg);
+        o.put_bool(MIURA_STR("contact"), e.flag);
         break;
-    case EventKind::motion_done: o.put_int("seg", e.seg); break;
+    case EventKind::motion_done: o.put_int(MIURA_STR("seg"), e.seg); break;
     case EventKind::calibrated:
-        o.put_int("seg", e.seg);
-        o.put_bool("success", e.flag);
+        o.put_int(MIURA_STR("seg"), e.seg);
+        o.put_bool(MIURA_STR("success"), e.flag);
         break;
     default: return 0;
     }

@@ -29,7 +29,7 @@ static ProtoErr cmd_config_get(ProtoCtx& ctx, const ProtoArgs&, ProtoOut& out) {
         if (!cf.servo) proto_put_typed(out, cf.name, set_arg(cf), proto_config_read(c, f, 0));
     }
     const uint8_t n = c.nservo <= MIURA_MAX_SERVO ? c.nservo : MIURA_MAX_SERVO;
-    out.list_begin("servos", n);
+    out.list_begin(MIURA_STR("servos"), n);
     for (uint8_t s = 0; s < n; ++s) {
         out.item_begin();
         for (uint8_t f = 0; f < PROTO_CONFIG_COUNT; ++f) {
@@ -81,7 +81,7 @@ static ProtoErr cmd_watchdog(ProtoCtx& ctx, const ProtoArgs& a, ProtoOut& out) {
         const ProtoErr r = apply(ctx, c, out);
         if (r != ProtoErr::ok) return r;
     }
-    out.put_int("ms", ctx.ctl->config().watchdog_ms);
+    out.put_int(MIURA_STR("ms"), ctx.ctl->config().watchdog_ms);
     return ProtoErr::ok;
 }
 PROTO_DECL_COMMAND(watchdog, cmd_watchdog)
@@ -93,7 +93,7 @@ static ProtoErr cmd_telemetry(ProtoCtx& ctx, const ProtoArgs& a, ProtoOut& out) 
         const ProtoErr r = apply(ctx, c, out);
         if (r != ProtoErr::ok) return r;
     }
-    out.put_int("ms", ctx.ctl->config().telemetry_ms);
+    out.put_int(MIURA_STR("ms"), ctx.ctl->config().telemetry_ms);
     return ProtoErr::ok;
 }
 PROTO_DECL_COMMAND(telemetry, cmd_telemetry)

@@ -35,15 +35,15 @@ ProtoErr proto_unreachable(ProtoOut& out, IkStatus st, RomStr what) {
 
 static ProtoErr cmd_hello(ProtoCtx& ctx, const ProtoArgs&, ProtoOut& out) {
     const Config& c = ctx.ctl->config();
-    out.put_int("proto", PROTO_MAJOR);
-    out.put_int("minor", PROTO_MINOR);
-    out.put_int("segments", c.nseg);
-    out.put_int("max_line", PROTO_MAX_LINE);
-    out.put_enum("kind", proto_enum_hello_kind, PROTO_ENUM_HELLO_KIND_COUNT, static_cast<uint8_t>(c.kind));
-    out.put_str("fw", ctx.fw);
-    out.put_str("build", ctx.build);
-    out.put_int("window", MIURA_PROTO_WINDOW);
-    out.put_enum("reset", proto_enum_hello_reset, PROTO_ENUM_HELLO_RESET_COUNT, static_cast<uint8_t>(ctx.reset));
+    out.put_int(MIURA_STR("proto"), PROTO_MAJOR);
+    out.put_int(MIURA_STR("minor"), PROTO_MINOR);
+    out.put_int(MIURA_STR("segments"), c.nseg);
+    out.put_int(MIURA_STR("max_line"), PROTO_MAX_LINE);
+    out.put_enum(MIURA_STR("kind"), proto_enum_hello_kind, PROTO_ENUM_HELLO_KIND_COUNT, static_cast<uint8_t>(c.kind));
+    out.put_str(MIURA_STR("fw"), ctx.fw);
+    out.put_str(MIURA_STR("build"), ctx.build);
+    out.put_int(MIURA_STR("window"), MIURA_PROTO_WINDOW);
+    out.put_enum(MIURA_STR("reset"), proto_enum_hello_reset, PROTO_ENUM_HELLO_RESET_COUNT, static_cast<uint8_t>(ctx.reset));
     return ProtoErr::ok;
 }
 PROTO_DECL_COMMAND(hello, cmd_hello)
@@ -54,7 +54,7 @@ static ProtoErr cmd_ik(ProtoCtx& ctx, const ProtoArgs& a, ProtoOut& out) {
     qang_t b1 = 0, b2 = 0;
     const IkStatus st = kin_ik(ctx.ctl->design(), a.get(A::x), a.get(A::y), &b1, &b2);
     if (st != IkStatus::ok) return proto_unreachable(out, st, MIURA_STR("unreachable"));
-    out.put_deg2("beta", b1, b2);
+    out.put_deg2(MIURA_STR("beta"), b1, b2);
     return ProtoErr::ok;
 }
 PROTO_DECL_COMMAND(ik, cmd_ik)
@@ -69,10 +69,10 @@ static ProtoErr cmd_fk(ProtoCtx& ctx, const ProtoArgs& a, ProtoOut& out) {
     q16_t x = 0, y = 0, s = 0;
     qang_t theta = 0;
     kin_fk(d, b1, b2, &x, &y, &theta, &s);
-    out.put_mm("x", x);
-    out.put_mm("y", y);
-    out.put_deg("theta", theta);
-    out.put_mm("s", s);
+    out.put_mm(MIURA_STR("x"), x);
+    out.put_mm(MIURA_STR("y"), y);
+    out.put_deg(MIURA_STR("theta"), theta);
+    out.put_mm(MIURA_STR("s"), s);
     return ProtoErr::ok;
 }
 PROTO_DECL_COMMAND(fk, cmd_fk)
@@ -88,55 +88,53 @@ PROTO_DECL_COMMAND(status, cmd_status)
 static ProtoErr cmd_heartbeat(ProtoCtx& ctx, const ProtoArgs&, ProtoOut& out) {
     Status s;
     ctx.ctl->status(&s);
-    out.put_int("uptime_ms", s.uptime_ms);
+    out.put_int(MIURA_STR("uptime_ms"), s.uptime_ms);
     return ProtoErr::ok;
 }
 PROTO_DECL_COMMAND(heartbeat, cmd_heartbeat)
 
 void proto_put_status(ProtoOut& out, const Status& s) {
-    out.put_enum("state", proto_enum_status_state, PROTO_ENUM_STATUS_STATE_COUNT, static_cast<uint8_t>(s.state));
-    out.put_enum("fault", proto_enum_status_fault, PROTO_ENUM_STATUS_FAULT_COUNT, static_cast<uint8_t>(s.fault));
-    out.put_enum("phase", proto_enum_status_phase, PROTO_ENUM_STATUS_PHASE_COUNT, static_cast<uint8_t>(s.phase));
-    out.put_bool("enabled", s.enabled);
-    out.put_bool("config_defaulted", s.config_defaulted);
-    out.put_int("uptime_ms", s.uptime_ms);
-    out.put_int("overruns", s.loop_overruns);
-    out.put_int("bus_stale", s.bus_stale);
-    out.put_int("bus_junk", s.bus_junk);
-    out.put_int("evt_dropped", s.evt_dropped);
+    out.put_enum(MIURA_STR("state"), proto_enum_status_state, PROTO_ENUM_STATUS_STATE_COUNT, static_cast<uint8_t>(s.state));
+    out.put_enum(MIURA_STR("fault"), proto_enum_status_fault, PROTO_ENUM_STATUS_FAULT_COUNT, static_cast<uint8_t>(s.fault));
+    out.put_enum(MIURA_STR("phase"), proto_enum_status_phase, PROTO_ENUM_STATUS_PHASE_COUNT, static_cast<uint8_t>(s.phase));
+    out.put_bool(MIURA_STR("enabled"), s.enabled);
+    out.put_bool(MIURA_STR("config_defaulted"), s.config_defaulted);
+    out.put_int(MIURA_STR("uptime_ms"), s.uptime_ms);
+    out.put_int(MIURA_STR("overruns"), s.loop_overruns);
+    out.put_int(MIURA_STR("bus_stale"), s.bus_stale);
+    out.put_int(MIURA_STR("bus_junk"), s.bus_junk);
+    out.put_int(MIURA_STR("evt_dropped"), s.evt_dropped);
     const uint8_t nseg = s.nseg <= MIURA_MAX_SEG ? s.nseg : MIURA_MAX_SEG;
-    out.list_begin("segs", nseg);
+    out.list_begin(MIURA_STR("segs"), nseg);
     for (uint8_t i = 0; i < nseg; ++i) {
         const SegStatus& g = s.seg[i];
         out.item_begin();
-        out.put_deg2("beta", g.beta[0], g.beta[1]);
-        out.put_deg2("target", g.target[0], g.target[1]);
-        out.put_mm("x", g.x);
-        out.put_mm("y", g.y);
-        out.put_bool("contact", g.contact);
-        out.put_bool("moving", g.moving);
+        out.put_deg2(MIURA_STR("beta"), g.beta[0], g.beta[1]);
+        out.put_deg2(MIURA_STR("target"), g.target[0], g.target[1]);
+        out.put_mm(MIURA_STR("x"), g.x);
+        out.put_mm(MIURA_STR("y"), g.y);
+        out.put_bool(MIURA_STR("contact"), g.contact);
+        out.put_bool(MIURA_STR("moving"), g.moving);
         out.item_end();
     }
     out.list_end();
     const uint8_t nservo = s.nservo <= MIURA_MAX_SERVO ? s.nservo : MIURA_MAX_SERVO;
-    out.list_begin("servos", nservo);
+    out.list_begin(MIURA_STR("servos"), nservo);
     for (uint8_t i = 0; i < nservo; ++i) {
         const ServoStatus& v = s.servo[i];
         out.item_begin();
-        out.put_int("id", v.id);
-        out.put_deg("pos", v.position);
-        out.put_int("load", v.load);
-        out.put_enum("fault", proto_enum_status_servos_fault, PROTO_ENUM_STATUS_SERVOS_FAULT_COUNT, v.fault);
-        out.put_bool("online", v.online);
-        out.put_int("err", v.err);
+        out.put_int(MIURA_STR("id"), v.id);
+        out.put_deg(MIURA_STR("pos"), v.position);
+        out.put_int(MIURA_STR("load"), v.load);
+        out.put_enum(MIURA_STR("fault"), proto_enum_status_servos_fault, PROTO_ENUM_STATUS_SERVOS_FAULT_COUNT, v.fault);
+        out.put_bool(MIURA_STR("online"), v.online);
+        out.put_int(MIURA_STR("err"), v.err);
         out.item_end();
     }
     out.list_end();
 }
 
-void proto_put_typed(ProtoOut& out, RomStr name, const ProtoArgSpec& spec, int32_t raw) {
-    char key[ROM_NAME_MAX];  // the ProtoOut writers take keys in RAM
-    rom_copy(key, sizeof key, name);
+void proto_put_typed(ProtoOut& out, RomStr key, const ProtoArgSpec& spec, int32_t raw) {
     switch (spec.type) {
     case ProtoType::int_: out.put_int(key, raw); break;
     case ProtoType::mm: out.put_mm(key, raw); break;

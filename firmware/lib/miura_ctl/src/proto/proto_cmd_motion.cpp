@@ -19,7 +19,7 @@ static const char kServoRange[] MIURA_ROM = "target needs a servo angle outside 
 static ProtoErr motion_reply(Err e, int32_t planned, RomStr unreachable, ProtoOut& out) {
     if (e == Err::unreachable) return out.fail(ProtoErr::unreachable, unreachable);
     if (e != Err::ok) return proto_from_err(e, out);
-    out.put_int("ms", planned);
+    out.put_int(MIURA_STR("ms"), planned);
     return ProtoErr::ok;
 }
 

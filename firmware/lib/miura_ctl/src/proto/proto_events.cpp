@@ -31,24 +31,24 @@ size_t ProtoEventWriter::format(const Event& e, char* buf, size_t cap) const {
     switch (e.kind) {
     case EventKind::grasp_phase:
         out.begin_event(evt_name(ProtoEvt::grasp));
-        out.put_enum("phase", proto_enum_evt_grasp_phase, PROTO_ENUM_EVT_GRASP_PHASE_COUNT, static_cast<uint8_t>(e.phase));
+        out.put_enum(MIURA_STR("phase"), proto_enum_evt_grasp_phase, PROTO_ENUM_EVT_GRASP_PHASE_COUNT, static_cast<uint8_t>(e.phase));
         break;
     case EventKind::fault:
         out.begin_event(evt_name(ProtoEvt::fault));
-        out.put_enum("reason", proto_enum_evt_fault_reason, PROTO_ENUM_EVT_FAULT_REASON_COUNT, static_cast<uint8_t>(e.fault));
-        out.put_int("servo", e.servo_id);
-        out.put_deg("error", e.error);
-        out.put_enum("hint", kFaultHint, kFaultHints, static_cast<uint8_t>(e.fault));  // a text per reason
+        out.put_enum(MIURA_STR("reason"), proto_enum_evt_fault_reason, PROTO_ENUM_EVT_FAULT_REASON_COUNT, static_cast<uint8_t>(e.fault));
+        out.put_int(MIURA_STR("servo"), e.servo_id);
+        out.put_deg(MIURA_STR("error"), e.error);
+        out.put_enum(MIURA_STR("hint"), kFaultHint, kFaultHints, static_cast<uint8_t>(e.fault));  // a text per reason
         break;
     case EventKind::scan_result:
         out.begin_event(evt_name(ProtoEvt::scan_result));
-        out.put_int("servo", e.servo_id);
-        out.put_int("mode", e.mode);
-        out.put_str("version", e.text != nullptr ? e.text : "");
+        out.put_int(MIURA_STR("servo"), e.servo_id);
+        out.put_int(MIURA_STR("mode"), e.mode);
+        out.put_str(MIURA_STR("version"), e.text != nullptr ? e.text : "");
         break;
     case EventKind::scan_done:
         out.begin_event(evt_name(ProtoEvt::scan_done));
-        out.put_int("count", e.value);
+        out.put_int(MIURA_STR("count"), e.value);
         break;
     case EventKind::telemetry:
         if (e.status == nullptr) return 0;
@@ -57,17 +57,17 @@ size_t ProtoEventWriter::format(const Event& e, char* buf, size_t cap) const {
         break;
     case EventKind::contact:
         out.begin_event(evt_name(ProtoEvt::contact));
-        out.put_int("seg", e.seg);
-        out.put_bool("contact", e.flag);
+        out.put_int(MIURA_STR("seg"), e.seg);
+        out.put_bool(MIURA_STR("contact"), e.flag);
         break;
     case EventKind::motion_done:
         out.begin_event(evt_name(ProtoEvt::done));
-        out.put_int("seg", e.seg);
+        out.put_int(MIURA_STR("seg"), e.seg);
         break;
     case EventKind::calibrated:
         out.begin_event(evt_name(ProtoEvt::calibrated));
-        out.put_int("seg", e.seg);
-        out.put_bool("success", e.flag);
+        out.put_int(MIURA_STR("seg"), e.seg);
+        out.put_bool(MIURA_STR("success"), e.flag);
         break;
     default:
         return 0;

@@ -42,15 +42,15 @@ struct ProtoMsg {
 
 class ProtoOut {
 public:
-    virtual void put_int(const char* key, int64_t v) = 0;
-    virtual void put_mm(const char* key, int32_t q16) = 0;
-    virtual void put_deg(const char* key, int32_t qang) = 0;
-    virtual void put_deg2(const char* key, int32_t a, int32_t b) = 0;
-    virtual void put_bool(const char* key, bool v) = 0;
+    virtual void put_int(RomStr key, int64_t v) = 0;
+    virtual void put_mm(RomStr key, int32_t q16) = 0;
+    virtual void put_deg(RomStr key, int32_t qang) = 0;
+    virtual void put_deg2(RomStr key, int32_t a, int32_t b) = 0;
+    virtual void put_bool(RomStr key, bool v) = 0;
     // names: a MIURA_ROM table (the generated proto_enum_* and argument value lists).
-    virtual void put_enum(const char* key, const RomStr* names, uint8_t count, uint8_t v) = 0;
-    virtual void put_str(const char* key, const char* v) = 0;
-    virtual void list_begin(const char* key, uint8_t count) = 0;
+    virtual void put_enum(RomStr key, const RomStr* names, uint8_t count, uint8_t v) = 0;
+    virtual void put_str(RomStr key, const char* v) = 0;
+    virtual void list_begin(RomStr key, uint8_t count) = 0;
     virtual void item_begin() = 0;
     virtual void item_end() = 0;
     virtual void list_end() = 0;

@@ -83,10 +83,10 @@ void ProtoJsonOut::quoted_from(const char* s, bool rom) {
     ch('"');
 }
 
-void ProtoJsonOut::key(const char* k) {
+void ProtoJsonOut::key(RomStr k) {
     if (!first_[depth_]) ch(',');
     first_[depth_] = false;
-    if (k != nullptr) {
+    if (k.p != nullptr) {
         quoted(k);
         ch(':');
     }
@@ -105,8 +105,8 @@ void ProtoJsonOut::begin_reply(int64_t id) {
     depth_ = 0;
     first_[0] = true;
     ch('{');
-    if (id >= 0) put_int("id", id);
-    key("ok");
+    if (id >= 0) put_int(MIURA_STR("id"), id);
+    key(MIURA_STR("ok"));
     raw("true");
 }
 
@@ -116,7 +116,7 @@ void ProtoJsonOut::begin_event(RomStr name) {
     depth_ = 0;
     first_[0] = true;
     ch('{');
-    key("evt");
+    key(MIURA_STR("evt"));
     quoted(name);
 }
 
@@ -135,18 +135,18 @@ size_t ProtoJsonOut::error_from(int64_t id, ProtoErr e, const char* text, bool r
     depth_ = 0;
     first_[0] = true;
     ch('{');
-    if (id >= 0) put_int("id", id);
-    key("ok");
+    if (id >= 0) put_int(MIURA_STR("id"), id);
+    key(MIURA_STR("ok"));
     raw("false");
-    key("error");
+    key(MIURA_STR("error"));
     const uint8_t code = static_cast<uint8_t>(e);
     quoted(rom_get(proto_err_names[code <= PROTO_ERR_MAX ? code : static_cast<uint8_t>(ProtoErr::internal)]));
     if (e == ProtoErr::unreachable && limit < PROTO_LIMIT_COUNT) {
-        key("limit");
+        key(MIURA_STR("limit"));
         quoted(rom_get(proto_limit_names[limit]));
     }
-    if ((e == ProtoErr::not_ready || e == ProtoErr::fault) && servo != PROTO_NO_SERVO) put_int("servo", servo);
-    key("msg");
+    if ((e == ProtoErr::not_ready || e == ProtoErr::fault) && servo != PROTO_NO_SERVO) put_int(MIURA_STR("servo"), servo);
+    key(MIURA_STR("msg"));
     quoted_from(text, rom);
     return finish();
 }
@@ -161,7 +161,7 @@ size_t ProtoJsonOut::finish() {
     return len_;
 }
 
-void ProtoJsonOut::put_int(const char* k, int64_t v) {
+void ProtoJsonOut::put_int(RomStr k, int64_t v) {
     key(k);
     char tmp[24];
     const size_t n = proto_fmt_int(tmp, sizeof tmp - 1, v);
@@ -169,17 +169,17 @@ void ProtoJsonOut::put_int(const char* k, int64_t v) {
     raw(tmp);
 }
 
-void ProtoJsonOut::put_mm(const char* k, int32_t q16) {
+void ProtoJsonOut::put_mm(RomStr k, int32_t q16) {
     key(k);
     micro(proto_fixed_to_micro(q16, ProtoUnit::mm));
 }
 
-void ProtoJsonOut::put_deg(const char* k, int32_t qang) {
+void ProtoJsonOut::put_deg(RomStr k, int32_t qang) {
     key(k);
     micro(proto_fixed_to_micro(qang, ProtoUnit::deg));
 }
 
-void ProtoJsonOut::put_deg2(const char* k, int32_t a, int32_t b) {
+void ProtoJsonOut::put_deg2(RomStr k, int32_t a, int32_t b) {
     key(k);
     ch('[');
     micro(proto_fixed_to_micro(a, ProtoUnit::deg));
@@ -188,12 +188,12 @@ void ProtoJsonOut::put_deg2(const char* k, int32_t a, int32_t b) {
     ch(']');
 }
 
-void ProtoJsonOut::put_bool(const char* k, bool v) {
+void ProtoJsonOut::put_bool(RomStr k, bool v) {
     key(k);
     raw(v ? "true" : "false");
 }
 
-void ProtoJsonOut::put_enum(const char* k, const RomStr* names, uint8_t count, uint8_t v) {
+void ProtoJsonOut::put_enum(RomStr k, const RomStr* names, uint8_t count, uint8_t v) {
     key(k);
     if (v < count) {
         quoted(rom_get(names[v]));
@@ -202,12 +202,12 @@ void ProtoJsonOut::put_enum(const char* k, const RomStr* names, uint8_t count, u
     }
 }
 
-void ProtoJsonOut::put_str(const char* k, const char* v) {
+void ProtoJsonOut::put_str(RomStr k, const char* v) {
     key(k);
     quoted(v != nullptr ? v : "");
 }
 
-void ProtoJsonOut::nest_open(const char* k, char c) {
+void ProtoJsonOut::nest_open(RomStr k, char c) {
     key(k);
     ch(c);
     if (depth_ + 1 < static_cast<int>(sizeof first_)) {
@@ -222,8 +222,8 @@ void ProtoJsonOut::nest_close(char c) {
     if (depth_ > 0) --depth_;
 }
 
-void ProtoJsonOut::list_begin(const char* k, uint8_t) { nest_open(k, '['); }
-void ProtoJsonOut::item_begin() { nest_open(nullptr, '{'); }
+void ProtoJsonOut::list_begin(RomStr k, uint8_t) { nest_open(k, '['); }
+void ProtoJsonOut::item_begin() { nest_open(RomStr{nullptr}, '{'); }
 void ProtoJsonOut::item_end() { nest_close('}'); }
 void ProtoJsonOut::list_end() { nest_close(']'); }
 

@@ -28,14 +28,14 @@ public:
     size_t finish();
     bool ok() const { return !overflow_; }
 
-    void put_int(const char* key, int64_t v) override;
-    void put_mm(const char* key, int32_t q16) override;
-    void put_deg(const char* key, int32_t qang) override;
-    void put_deg2(const char* key, int32_t a, int32_t b) override;
-    void put_bool(const char* key, bool v) override;
-    void put_enum(const char* key, const RomStr* names, uint8_t count, uint8_t v) override;
-    void put_str(const char* key, const char* v) override;
-    void list_begin(const char* key, uint8_t count) override;
+    void put_int(RomStr key, int64_t v) override;
+    void put_mm(RomStr key, int32_t q16) override;
+    void put_deg(RomStr key, int32_t qang) override;
+    void put_deg2(RomStr key, int32_t a, int32_t b) override;
+    void put_bool(RomStr key, bool v) override;
+    void put_enum(RomStr key, const RomStr* names, uint8_t count, uint8_t v) override;
+    void put_str(RomStr key, const char* v) override;
+    void list_begin(RomStr key, uint8_t count) override;
     void item_begin() override;
     void item_end() override;
     void list_end() override;
@@ -43,8 +43,8 @@ public:
 private:
     void raw(const char* s);
     void ch(char c);
-    void key(const char* k);  // separator, then "k": (k null inside a list)
-    void nest_open(const char* k, char c);  // key, bracket, one nesting level deeper
+    void key(RomStr k);  // separator, then "k": (k.p null inside a list)
+    void nest_open(RomStr k, char c);  // key, bracket, one nesting level deeper
     void nest_close(char c);
     void quoted(const char* s);
     void quoted(RomStr s);
