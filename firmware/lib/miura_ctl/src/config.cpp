@@ -32,9 +32,10 @@ void servo_range(BusKind bus, qang_t* lo, qang_t* hi) {
 // an AVR's RAM. The result stays valid until the next failing validation.
 const char* field_name(int servo, RomStr field) {
     static char buf[24];
+    static const char kHead[] MIURA_ROM = "servo[";
     size_t k = 0;
     if (servo >= 0) {
-        k = rom_copy(buf, sizeof buf, MIURA_STR("servo["));
+        for (; k + 1 < sizeof kHead; ++k) buf[k] = rom_char(RomStr{kHead}, k);
         buf[k++] = static_cast<char>('0' + servo % 10);
         buf[k++] = ']';
         buf[k++] = '.';
