@@ -212,15 +212,39 @@ TEST_CASE("safety: a single lost reply is retried, not a fault") {
     CHECK(r.state() == State::idle);
 }
 
-TEST_CASE("safety: a servo blocked outside a grasp stalls into a fault after stall_ms") {
+TEST_CASE("safety: a servo blocked outside a grasp is a stall as soon as its setpoint runs on without it") {
     Rig r;
     REQUIRE(r.enable() == Err::ok);
-    r.bus.servo[1].has_block = true;
-    r.bus.servo[1].block_q = 0.2;  // 11.5 deg of servo angle, then it cannot turn further
-    r.bus.servo[1].block_dir = +1;
+    fakes::SimServo& sv = r.bus.servo[1];
+    sv.has_block = true;
+    sv.block_q = 0.2;  // 11.5 deg of servo angle, then it cannot turn further
+    sv.block_dir = +1;
     int32_t planned = 0;
     REQUIRE(r.ctl.bend(0, deg(90), -1, &planned) == Err::ok);
+    REQUIRE(r.run_until([&] { return sv.q >= sv.block_q - 1e-9; }, static_cast<uint32_t>(planned)));
+    const uint64_t blocked_us = r.clock.us;
+    REQUIRE(r.run_until([&] { return r.state() == State::fault; }, static_cast<uint32_t>(planned)));
+    // The setpoint needs 2 degrees on it, then two ZP reads (~40 ms apart) show it stands: far
+    // inside stall_ms (1.5 s), which used to be the only way out.
+    CHECK(r.clock.us - blocked_us < 150000);
+    const Status s = r.st();
+    CHECK(s.fault == FaultReason::servo_stalled);
+    CHECK(s.servo[0].fault == static_cast<uint8_t>(ServoFault::stalled));
+}
+
+TEST_CASE("safety: a static load outside a grasp (setpoint standing) is a stall after stall_ms") {
+    Rig r;
+    REQUIRE(r.enable() == Err::ok);
+    int32_t planned = 0;
+    REQUIRE(r.ctl.bend(0, deg(60), -1, &planned) == Err::ok);
     r.run_ms(static_cast<uint32_t>(planned) + 300);
+    REQUIRE(r.state() == State::idle);
+    // Something pushes the finger 10 degrees back and holds it there; the setpoint stands.
+    fakes::SimServo& sv = r.bus.servo[1];
+    sv.has_block = true;
+    sv.block_q = sv.q - 10 * M_PI / 180;
+    sv.block_dir = +1;
+    r.run_ms(300);
     Status s = r.st();
     CHECK(s.seg[0].contact);  // contact seen by position error (ZP has no load feedback)
     CHECK(s.state != State::fault);  // not yet: within stall_ms
@@ -230,6 +254,55 @@ TEST_CASE("safety: a servo blocked outside a grasp stalls into a fault after sta
     CHECK(s.fault == FaultReason::servo_stalled);
     CHECK(s.servo[0].fault == static_cast<uint8_t>(ServoFault::stalled));
     CHECK(r.events.count(EventKind::contact) >= 1);
+}
+
+TEST_CASE("safety: with torque on, the first failed read of a servo is its fault") {
+    Rig r;  // ZP: a read and its retry take ~22 ms, and a servo's next read is ~40 ms on
+    REQUIRE(r.enable() == Err::ok);
+    int32_t planned = 0;
+    REQUIRE(r.ctl.bend(0, deg(80), 3000, &planned) == Err::ok);
+    r.run_ms(500);
+    r.bus.servo[3].mute = true;
+    const uint64_t t0 = r.clock.us;
+    REQUIRE(r.run_until([&] { return r.state() == State::fault; }, 1000));
+    const Status s = r.st();
+    CHECK(s.fault == FaultReason::servo_no_reply);
+    CHECK(s.servo[2].misses == 1);  // one failed read (after its retry), not two
+    CHECK(r.clock.us - t0 < 70000);
+    // On STS (1 Mbit/s) the same is within 3 servo ticks (30 ms at 100 Hz).
+    Rig f(RigKind::gripper, SimServoBus::Kind::sts);
+    REQUIRE(f.enable() == Err::ok);
+    REQUIRE(f.ctl.bend(0, deg(80), 3000, &planned) == Err::ok);
+    f.run_ms(500);
+    f.bus.servo[2].mute = true;
+    const uint64_t t1 = f.clock.us;
+    REQUIRE(f.run_until([&] { return f.state() == State::fault; }, 1000));
+    CHECK(f.clock.us - t1 <= 3u * 1000000u / f.ctl.config().loop_hz);
+}
+
+TEST_CASE("safety: a faulted servo gets no setpoints until clear, the others hold theirs") {
+    Rig r;
+    REQUIRE(r.enable() == Err::ok);
+    int32_t planned = 0;
+    REQUIRE(r.ctl.bend(0, deg(80), 3000, &planned) == Err::ok);
+    r.run_ms(500);
+    r.bus.servo[2].mute = true;
+    REQUIRE(r.run_until([&] { return r.state() == State::fault; }, 1000));
+    // It answers again (a servo back from a reboot, torque off): the hold must not drive it.
+    r.bus.servo[2].mute = false;
+    r.bus.servo[2].torque = false;
+    r.run_ms(20);
+    const int moves = r.bus.servo[2].moves;
+    const double goal2 = r.bus.servo[2].goal, goal1 = r.bus.servo[1].goal;
+    r.run_ms(1000);  // four hold refreshes of the others
+    CHECK(r.bus.servo[2].moves == moves);
+    CHECK(r.bus.servo[2].goal == goal2);
+    CHECK_FALSE(r.bus.servo[2].torque);
+    CHECK(r.bus.servo[1].goal == goal1);
+    CHECK(r.bus.servo[1].moves > 0);
+    REQUIRE(r.ctl.clear() == Err::ok);
+    r.run_ms(500);
+    CHECK(r.bus.servo[2].moves > moves);  // driven again after clear
 }
 
 TEST_CASE("safety: feedback outside the servo's range is an out_of_range fault") {

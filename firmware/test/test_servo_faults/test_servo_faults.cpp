@@ -37,8 +37,7 @@ void check_not_following(Rig& r, uint8_t id) {
     const Event* e = fault_event(r);
     REQUIRE(e != nullptr);
     CHECK(e->servo_id == id);
-    const Config& c = r.ctl.config();
-    CHECK(fabs(static_cast<double>(e->error)) > static_cast<double>(c.follow_err));  // the error, in the event
+    CHECK(fabs(static_cast<double>(e->error)) > static_cast<double>(deg(2)));  // the error, in the event
     // The others are held; no motion until clear.
     int32_t planned = 0;
     CHECK(r.ctl.bend(1, deg(30), -1, &planned) == Err::fault);
@@ -53,9 +52,8 @@ TEST_CASE("servo faults: an STS servo that ignores its goals is not following") 
     Rig r(RigKind::gripper, SimServoBus::Kind::sts);
     REQUIRE(r.enable() == Err::ok);
     r.bus.servo[1].ignore_goals = true;
-    bend_finger0(r, 300);
-    CHECK(r.state() != State::fault);  // within follow_ms of the first error
-    r.run_ms(r.ctl.config().follow_ms + 1500);
+    // Seen by progress: standing while the setpoint runs 2 degrees on, no load; not after follow_ms.
+    bend_finger0(r, 150);
     check_not_following(r, 1);
 }
 

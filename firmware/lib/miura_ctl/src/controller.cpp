@@ -8,12 +8,24 @@ namespace miura {
 
 namespace {
 
-constexpr uint8_t kFailLimit = 2;       // failed reads in a row (each after retries) = fault
+// Failed reads in a row (each after the bus' retries, which stay inside one read's window) that
+// make a fault. With torque on, the first one does: a silent servo may be driving into something,
+// and the next read of it on a ZP bus is some 40 ms away. With torque off a second read confirms
+// before enable is refused on it.
+constexpr uint8_t kFailLimitDriven = 1;
+constexpr uint8_t kFailLimitIdle = 2;
 constexpr uint8_t kNoServo = 0xFF;
 constexpr int kPollsPerTick = 4;        // bus completions handled per tick() call, bounded
 // Feedback beyond the servo's configured range by more than this is out of range (the servo
 // overshoots and its pot is noisy by a degree or two).
 constexpr qang_t kRangeMargin = static_cast<qang_t>(5LL * QANG_PI / 180);
+
+// A jam, judged by progress: the servo stands still (within kStillTol, above a ZP reading's
+// 0.14 degree step) for kJamMs while its setpoint runs on to more than kJamErr away. kJamMs spans
+// one ZP read interval, so a healthy servo always shows its motion in between.
+constexpr qang_t kStillTol = static_cast<qang_t>(QANG_PI / 360);       // 0.5 degree
+constexpr qang_t kJamErr = static_cast<qang_t>(2LL * QANG_PI / 180);   // 2 degrees
+constexpr uint32_t kJamMs = 30;
 
 qang_t qabs(qang_t v) { return v < 0 ? -v : v; }
 
@@ -207,7 +219,7 @@ void Controller::on_read(uint8_t i, uint32_t now_ms) {
     const ServoFeedback& f = sched_.feedback(i);
     ServoRt& s = srv_[i];
     if (f.last != BusResult::ok) {
-        if (f.fail_streak >= kFailLimit)
+        if (f.fail_streak >= (safety_.enabled() ? kFailLimitDriven : kFailLimitIdle))
             servo_fault(i, f.last == BusResult::no_reply ? ServoFault::no_reply : ServoFault::garbled);
         return;
     }
@@ -240,8 +252,28 @@ void Controller::on_read(uint8_t i, uint32_t now_ms) {
                                              : (qabs(s.set_q - f.q) > thr_err);
     if (cond && !s.cond) s.cond_since_ms = now_ms;
     s.cond = cond;
+    // Pushing with the setpoint standing (a static load) is a stall only after stall_ms; a setpoint
+    // that runs away from a servo that does not move is one at once. A grasp's fingers are meant
+    // to stop at the object: the cycle judges those (grasp.h).
     if (cond && !grasp_owned && now_ms - s.cond_since_ms > cfg_.stall_ms) servo_fault(i, ServoFault::stalled);
+    if (!grasp_owned) check_progress(i, f.q, now_ms);
     check_following(i, f.q, now_ms);
+}
+
+void Controller::check_progress(uint8_t i, qang_t q, uint32_t now_ms) {
+    ServoRt& s = srv_[i];
+    const qang_t err = qabs(s.set_q - q);
+    if (!s.still_valid || qabs(q - s.still_q) > kStillTol) {
+        s.still_valid = true;
+        s.still_q = q;
+        s.still_since_ms = now_ms;
+        s.still_err = err;
+        return;
+    }
+    if (now_ms - s.still_since_ms < kJamMs || err <= kJamErr || err <= s.still_err + kStillTol) return;
+    // Where a load sense says nothing pushes back, the servo is not following; where the contact
+    // sense is this same position error (ZP), standing still is all there is to see: a stall.
+    servo_fault(i, protocol()->has_load() && !s.cond ? ServoFault::not_following : ServoFault::stalled);
 }
 
 // A servo far from its setpoint for long, while its contact sense says nothing pushes back,
@@ -270,6 +302,9 @@ void Controller::on_mode(uint8_t i) {
 void Controller::servo_fault(uint8_t i, ServoFault f) {
     if (srv_[i].fault == ServoFault::none) srv_[i].fault = f;
     if (!safety_.enabled()) return;  // reported in status; enable refuses it
+    // A faulted servo gets no more setpoints until clear: one that rebooted (torque off at power-on)
+    // would otherwise be driven back by the hold's re-sends, and a jammed one pushed on.
+    sched_.sched_hold_servo(i);
     FaultReason r = FaultReason::servo_no_reply;
     if (f == ServoFault::garbled) r = FaultReason::servo_garbled;
     if (f == ServoFault::stalled) r = FaultReason::servo_stalled;
@@ -398,8 +433,7 @@ void Controller::grasp_step(uint32_t now_ms) {
     if (r == GraspResult::stalled) {
         for (uint8_t i = 0; i < cfg_.nservo; ++i)
             if (cfg_.servo[i].seg == stalled) {
-                srv_[i].fault = ServoFault::stalled;
-                trip(FaultReason::servo_stalled, cfg_.servo[i].id, srv_[i].set_q - sched_.feedback(i).q);
+                servo_fault(i, ServoFault::stalled);
                 break;
             }
     }
@@ -463,6 +497,7 @@ Err Controller::enable(uint8_t* blame) {
         srv_[i].set_q = sched_.feedback(i).q;
         srv_[i].cond = false;
         srv_[i].lagging = false;
+        srv_[i].still_valid = false;
     }
     grip_held_ = false;
     safety_.safety_enable(now_ms_);
@@ -506,6 +541,7 @@ Err Controller::clear() {
         srv_[i].fault = ServoFault::none;
         srv_[i].cond = false;
         srv_[i].lagging = false;
+        srv_[i].still_valid = false;
     }
     sched_.sched_reset_faults();
     if (!safety_.faulted()) return Err::ok;

@@ -75,6 +75,10 @@ private:
         uint32_t seen_reads;
         bool lagging;          // beyond follow_err, without the contact condition
         uint32_t lag_since_ms;
+        bool still_valid;      // still_*: where the servo last showed progress (check_progress)
+        qang_t still_q;
+        uint32_t still_since_ms;
+        qang_t still_err;      // its setpoint error then
     };
     struct SegRt {
         bool moving;
@@ -95,6 +99,7 @@ private:
     void on_read(uint8_t i, uint32_t now_ms);
     void on_mode(uint8_t i);
     void check_following(uint8_t i, qang_t q, uint32_t now_ms);
+    void check_progress(uint8_t i, qang_t q, uint32_t now_ms);
     void servo_fault(uint8_t i, ServoFault f);
     // error: the servo's position error, for the fault event.
     void trip(FaultReason r, uint8_t servo_id, qang_t error = 0);
