@@ -21,11 +21,11 @@ constexpr int kPollsPerTick = 4;        // bus completions handled per tick() ca
 constexpr qang_t kRangeMargin = static_cast<qang_t>(5LL * QANG_PI / 180);
 
 // A jam, judged by progress: the servo stands still (within kStillTol, above a ZP reading's
-// 0.14 degree step) for kJamMs while its setpoint runs on to more than kJamErr away. kJamMs spans
-// one ZP read interval, so a healthy servo always shows its motion in between.
+// 0.14 degree step) for kJamMs while a goal it was sent at least kJamMs ago has moved on and lies
+// more than kJamErr away. kJamMs is the ZP bus gap: a healthy servo shows motion by then.
 constexpr qang_t kStillTol = static_cast<qang_t>(QANG_PI / 360);       // 0.5 degree
 constexpr qang_t kJamErr = static_cast<qang_t>(2LL * QANG_PI / 180);   // 2 degrees
-constexpr uint32_t kJamMs = 30;
+constexpr uint32_t kJamMs = ServoScheduler::kGoalAgeUs / 1000;
 
 qang_t qabs(qang_t v) { return v < 0 ? -v : v; }
 
@@ -262,15 +262,20 @@ void Controller::on_read(uint8_t i, uint32_t now_ms) {
 
 void Controller::check_progress(uint8_t i, qang_t q, uint32_t now_ms) {
     ServoRt& s = srv_[i];
-    const qang_t err = qabs(s.set_q - q);
+    // A goal the servo has had kJamMs to act on; the frame now starting does not count yet.
+    qang_t sent = 0;
+    const bool aged = sched_.sched_goal_aged(i, clock_->now_us(), &sent);
     if (!s.still_valid || qabs(q - s.still_q) > kStillTol) {
         s.still_valid = true;
         s.still_q = q;
+        s.still_sent = aged ? sent : q;
         s.still_since_ms = now_ms;
-        s.still_err = err;
         return;
     }
-    if (now_ms - s.still_since_ms < kJamMs || err <= kJamErr || err <= s.still_err + kStillTol) return;
+    // Goals that stand (a static load) are stall_ms' to judge; this is a motion that goes nowhere.
+    if (!aged || now_ms - s.still_since_ms < kJamMs || qabs(sent - q) <= kJamErr ||
+        qabs(sent - s.still_sent) <= kStillTol)
+        return;
     // Where a load sense says nothing pushes back, the servo is not following; where the contact
     // sense is this same position error (ZP), standing still is all there is to see: a stall.
     servo_fault(i, protocol()->has_load() && !s.cond ? ServoFault::not_following : ServoFault::stalled);

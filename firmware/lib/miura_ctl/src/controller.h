@@ -75,10 +75,10 @@ private:
         uint32_t seen_reads;
         bool lagging;          // beyond follow_err, without the contact condition
         uint32_t lag_since_ms;
-        bool still_valid;      // still_*: where the servo last showed progress (check_progress)
-        qang_t still_q;
+        bool still_valid;      // still_*: where the servo last showed progress (check_progress),
+        qang_t still_q;        // when, and the goal it had been sent by then
+        qang_t still_sent;
         uint32_t still_since_ms;
-        qang_t still_err;      // its setpoint error then
     };
     struct SegRt {
         bool moving;

@@ -44,6 +44,27 @@ void ServoScheduler::sched_set_targets(const qang_t* q) {
     moves_on_ = true;
 }
 
+void ServoScheduler::note_sent(uint8_t i, qang_t q, uint32_t now_us) {
+    if (now_us - sent_us_[i][0] >= kGoalAgeUs / 2) {
+        for (uint8_t k = kSentKept - 1; k > 0; --k) {
+            sent_[i][k] = sent_[i][k - 1];
+            sent_us_[i][k] = sent_us_[i][k - 1];
+        }
+    }
+    sent_[i][0] = q;
+    sent_us_[i][0] = now_us;
+}
+
+bool ServoScheduler::sched_goal_aged(uint8_t i, uint32_t now_us, qang_t* goal) const {
+    if (i >= n_) return false;
+    for (uint8_t k = 0; k < kSentKept; ++k) {
+        if (now_us - sent_us_[i][k] < kGoalAgeUs) continue;
+        *goal = sent_[i][k];
+        return true;
+    }
+    return false;
+}
+
 void ServoScheduler::sched_stop_moves() {
     moves_on_ = false;
     dirty_ = false;
@@ -51,6 +72,14 @@ void ServoScheduler::sched_stop_moves() {
 
 void ServoScheduler::sched_torque(bool on) {
     torque_on_ = on;
+    if (on) {
+        // Torque on holds where it stands: that is the goal, sent now (older goals are void).
+        for (uint8_t i = 0; i < n_; ++i)
+            for (uint8_t k = 0; k < kSentKept; ++k) {
+                sent_[i][k] = fb_[i].q;
+                sent_us_[i][k] = last_poll_us_;
+            }
+    }
     const bool grouped = bus_ == nullptr || bus_->protocol() == nullptr || bus_->protocol()->torque_grouped();
     torque_sends_ = static_cast<uint8_t>(kTorqueSends * (grouped ? 1 : n_));
 }
@@ -116,6 +145,8 @@ bool ServoScheduler::start_next(uint32_t now_us) {
         for (uint8_t i = 0; i < n_; ++i)
             if (!skip_[i]) driven[nd++] = targets_[i];
         if (nd > 0 && bus_->start_move(driven, nd, static_cast<uint16_t>(t_ms), now_us)) {
+            for (uint8_t i = 0; i < n_; ++i)
+                if (!skip_[i]) note_sent(i, targets_[i].q, now_us);
             dirty_ = false;
             reads_since_move_ = 0;
             last_move_us_ = now_us;
@@ -196,6 +227,7 @@ void ServoScheduler::report_found(SchedReport* r) {
 
 void ServoScheduler::sched_poll(uint32_t now_us, SchedReport* r) {
     r->news = SchedNews::none;
+    last_poll_us_ = now_us;
     if (bus_ == nullptr) return;
     if (done_pending_) {
         done_pending_ = false;

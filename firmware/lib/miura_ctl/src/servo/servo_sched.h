@@ -69,6 +69,10 @@ public:
     void sched_poll(uint32_t now_us, SchedReport* r);
 
     const ServoFeedback& feedback(uint8_t i) const { return fb_[i]; }
+    // The newest goal of servo i that has been on the wire for at least kGoalAgeUs (its position
+    // when torque went on counts as one, sent then); false when none is that old yet.
+    static constexpr uint32_t kGoalAgeUs = 20000;
+    bool sched_goal_aged(uint8_t i, uint32_t now_us, qang_t* goal) const;
     uint8_t count() const { return n_; }
     uint32_t move_frames() const { return move_frames_; }
     uint32_t read_count() const { return read_count_; }
@@ -78,6 +82,7 @@ private:
 
     bool start_next(uint32_t now_us);
     bool start_torque(uint32_t now_us);
+    void note_sent(uint8_t i, qang_t q, uint32_t now_us);
     bool start_scan(uint32_t now_us);
     void on_scan(const ServoBusCompletion& done, SchedReport* r);
     void scan_next_id(SchedReport* r);
@@ -88,6 +93,11 @@ private:
     ServoFeedback fb_[MIURA_MAX_SERVO] = {};
     ServoTarget targets_[MIURA_MAX_SERVO] = {};
     bool skip_[MIURA_MAX_SERVO] = {};
+    // Goals sent per servo, newest first, at least kGoalAgeUs / 2 apart (a newer frame within that
+    // replaces the newest), so that the third is always kGoalAgeUs old: when each went out.
+    static constexpr uint8_t kSentKept = 3;
+    qang_t sent_[MIURA_MAX_SERVO][kSentKept] = {};
+    uint32_t sent_us_[MIURA_MAX_SERVO][kSentKept] = {};
     bool dirty_ = false;
     bool moves_on_ = false;
     uint8_t torque_sends_ = 0;  // torque frames still to send
@@ -108,6 +118,7 @@ private:
     bool found_pending_ = false;
     uint32_t move_frames_ = 0;
     uint32_t read_count_ = 0;
+    uint32_t last_poll_us_ = 0;
 };
 
 }  // namespace miura
