@@ -1,6 +1,6 @@
 """Servos that do not follow their goals, on the simulated STS bus: one that ignores them, one at
 half speed, one that stops halfway. Each is a not_following fault naming the servo and its
-error; the other fingers are held, and motion is refused until clear. A servo that follows is
+error (the two that stand still as soon as their goals run 2 degrees on, by progress); the other fingers are held, and motion is refused until clear. A servo that follows is
 left alone."""
 
 from __future__ import annotations
@@ -39,7 +39,10 @@ def test_a_servo_that_does_not_follow_is_a_fault(open_rig: Any, quirk: str) -> N
     st = c.wait_state(lambda x: x["state"] == "fault", timeout=10.0, poll=0.05)
     assert st["fault"] == "servo_not_following", st
     assert [sv["fault"] for sv in st["servos"] if sv["id"] == sid] == ["not_following"]
-    assert faults and faults[0]["servo"] == sid and abs(faults[0]["error"]) > 10.0, faults
+    # Standing while its goals run on is seen by progress, once they are 2 degrees away (spec.md);
+    # a servo that moves, too slowly, only past follow_err (10 degrees).
+    least = 10.0 if quirk == "half_speed" else 2.0
+    assert faults and faults[0]["servo"] == sid and abs(faults[0]["error"]) > least, faults
     assert not any(seg["moving"] for seg in st["segs"])  # the others are held
     with pytest.raises(ControllerError) as e:
         c.bend(0, 10.0)
