@@ -18,17 +18,25 @@ stale=0
 for t in "${TARGETS[@]}"; do [ -x "$OUT/$t" ] || stale=1; done
 # Rebuild only when a source or header is newer than the oldest binary.
 oldest=$(ls -tr "${TARGETS[@]/#/$OUT/}" 2>/dev/null | head -1 || true)
-if [ "$stale" = 1 ] || [ -n "$(find lib fuzz test/support test/fakes -newer "$oldest" -type f | head -1)" ]; then
+if [ "$stale" = 1 ] || [ -n "$(find lib fuzz test/support test/fakes "$ROOT/tools/fuzz_build.sh" -newer "$oldest" -type f | head -1)" ]; then
   objs=()
   pids=()
   mkdir -p "$OUT/obj"
-  # Two compilers at a time: the machine's cores are shared. The harnesses (fuzz/: the checks,
-  # the simulated servos, the stub) get no coverage instrumentation: only the firmware's edges
-  # steer the fuzzer, and the checks cost a fraction of what they would instrumented.
+  # Two compilers at a time: the machine's cores are shared. -O2: the fast targets' inputs/s is
+  # a goal (issue 10). The harnesses (fuzz/: the checks, the simulated servos, the stub) get no
+  # coverage and no ASan instrumentation: only the firmware's edges steer the fuzzer, ASan
+  # watches the firmware's every access (the harness' heap is still the checked allocator's), and
+  # the checks, half of a fast input's cost, run at compiled speed. The reply writer keeps its
+  # edges but not its comparison tracing: its compares are against buffer room, nothing an input
+  # steers toward, and they cost the fast line target a fifth of its time.
   for f in $srcs fuzz/*.cpp; do
     o="$OUT/obj/$(echo "$f" | tr '/' '_').o"
-    case "$f" in fuzz/*) cov=() ;; *) objs+=("$o"); cov=(-fsanitize=fuzzer-no-link) ;; esac
-    "$CXX" -std=c++17 -g -O1 "${cov[@]}" -fsanitize=address,undefined -fno-sanitize-recover=undefined \
+    case "$f" in
+      fuzz/*) san=(-fsanitize=undefined) ;;
+      */proto/proto_write.cpp) objs+=("$o"); san=(-fsanitize=fuzzer-no-link -fno-sanitize-coverage=trace-cmp -fsanitize=address,undefined) ;;
+      *) objs+=("$o"); san=(-fsanitize=fuzzer-no-link -fsanitize=address,undefined) ;;
+    esac
+    "$CXX" -std=c++17 -g -O2 "${san[@]}" -fno-sanitize-recover=undefined \
       -Ilib/miura_ctl/src -Ilib/miura_core/src -Ilib/miura_hal/src -c "$f" -o "$o" &
     pids+=($!)
     if [ ${#pids[@]} -ge 2 ]; then wait "${pids[0]}"; pids=("${pids[@]:1}"); fi

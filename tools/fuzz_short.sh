@@ -38,7 +38,7 @@ run() {  # target, seconds, seed dir or "", dictionary
   local t="$1" secs="$2" seeds="$3" dict="$4" log="$RESULTS/$1.log"
   mkdir -p "$work/$t/corpus" "$work/$t/artifacts"
   # shellcheck disable=SC2086
-  ASAN_OPTIONS=malloc_context_size=0 "$ROOT/build/fuzz/$t" -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 \
+  ASAN_OPTIONS=malloc_context_size=0:quarantine_size_mb=16 "$ROOT/build/fuzz/$t" -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 \
     -seed=1 -print_final_stats=1 -dict="$ROOT/firmware/fuzz/$dict.dict" \
     -artifact_prefix="$work/$t/artifacts/" "$work/$t/corpus" $seeds >"$log" 2>&1
   local rc=$?

@@ -187,13 +187,18 @@ private:
         (*out_)[path] = sc;
         return true;
     }
+    // One probe string reused: the fuzz targets run this for every key of every line.
     bool dup_prefix(const std::string& p) const {
-        auto it = out_->lower_bound(p + ".");
-        if (it != out_->end() && it->first.compare(0, p.size() + 1, p + ".") == 0) return true;
-        it = out_->lower_bound(p + "[");
-        return it != out_->end() && it->first.compare(0, p.size() + 1, p + "[") == 0;
+        for (const char sep : {'.', '['}) {
+            probe_.assign(p);
+            probe_.push_back(sep);
+            auto it = out_->lower_bound(probe_);
+            if (it != out_->end() && it->first.compare(0, probe_.size(), probe_) == 0) return true;
+        }
+        return false;
     }
 
+    mutable std::string probe_;
     const std::string& s_;
     bool allow_dup_;
     bool saw_dup_ = false;
