@@ -92,11 +92,36 @@ class FK(NamedTuple, Generic[T]):
     kappa: T
 
 
-def _sinc_into(sin_u: FloatArray, u: FloatArray, out: FloatArray) -> None:
-    """out = sin(u)/u with the limit 1 at u = 0 (see the module docstring)."""
-    with np.errstate(invalid="ignore", divide="ignore"):
-        np.divide(sin_u, u, out=out)
-    np.fmin(out, 1.0, out=out)
+def _half_tan_to_sin_cos(t: FloatArray, sin_out: FloatArray, cos_out: FloatArray) -> None:
+    """t = tan(z/2) to sin(z)/2 and cos(z); sin_out may be t, cos_out may not.
+
+    numpy's float64 tan is vectorized and its sin and cos are not (about 5 against 25 ns a value
+    here), so one tan and a few operations beat a sin and a cos. cos z = 2/(1 + t^2) - 1 loses
+    nothing where cos z >= 0: 2/(1 + t^2) is in [1, 2], so the subtraction is exact.
+    """
+    np.multiply(t, t, out=cos_out)
+    np.add(cos_out, 1.0, out=cos_out)
+    np.divide(t, cos_out, out=sin_out)
+    np.divide(2.0, cos_out, out=cos_out)
+    np.subtract(cos_out, 1.0, out=cos_out)
+
+
+def _sines_into(
+    beta1: FloatArray, beta2: FloatArray, ssum: FloatArray, sdif: FloatArray, t1: FloatArray, t2: FloatArray
+) -> None:
+    """ssum = (S1 + S2)/4 and sdif = (S2 - S1)/4 (t1, t2: scratch), as the sum-to-product forms
+    S1 + S2 = 2 sin A cos B and S2 - S1 = 2 cos A sin B, A = (beta1 + beta2)/4,
+    B = (beta2 - beta1)/4: sdif has exactly the sign of beta2 - beta1 and no cancellation."""
+    np.add(beta1, beta2, out=t1)
+    np.multiply(t1, 0.125, out=t1)
+    np.tan(t1, out=t1)
+    _half_tan_to_sin_cos(t1, ssum, sdif)  # sin(A)/2, cos A
+    np.subtract(beta2, beta1, out=t2)
+    np.multiply(t2, 0.125, out=t2)
+    np.tan(t2, out=t2)
+    _half_tan_to_sin_cos(t2, t2, t1)  # sin(B)/2, cos B
+    np.multiply(ssum, t1, out=ssum)
+    np.multiply(sdif, t2, out=sdif)
 
 
 def fk_xy_into(
@@ -115,40 +140,48 @@ def fk_xy_into(
     shape (FK_SCRATCH_ROWS, *shape), reused so that nothing is allocated per call. Meant for
     cache-sized chunks of a Monte Carlo run; ``fk`` is the convenient form. theta_out and s_out,
     if given, receive the arc parameters, bit for bit those of ``arc``.
+
+    The tip x = c sin u, y = c cos u, c = s sin(u)/u, u = Theta/2, in terms of t = tan(u/2)
+    and g = t/(u/2): sin u = 2t/(1 + t^2), cos u = (1 - t^2)/(1 + t^2) and
+    sin(u)/u = g/(1 + t^2), so with G = g s / (1 + t^2)^2 it is x = 2 t G, y = (1 - t^2) G.
+    g >= 1 everywhere (tan z >= z), and its one 0/0 at u = 0 is replaced by that limit
+    (``fmax(., 1)``, no mask).
     """
     if scratch is None:
         scratch = np.empty((FK_SCRATCH_ROWS, *x_out.shape))
     a, b = scratch[0, ...], scratch[1, ...]
-    np.multiply(beta1, 0.5, out=a)
-    np.sin(a, out=a)  # S1
-    np.multiply(beta2, 0.5, out=b)
-    np.sin(b, out=b)  # S2
-    np.add(a, b, out=x_out)  # S1 + S2 = s / (m h)
-    np.subtract(b, a, out=a)
-    if s_out is not None:
-        np.multiply(x_out, design.mh, out=s_out)
+    mh, rd = design.mh, design.r_d
+    _sines_into(beta1, beta2, x_out, a, y_out, b)
+    s = x_out if s_out is None else s_out
+    np.multiply(x_out, 4.0 * mh, out=s)
     if theta_out is not None:
-        np.multiply(a, design.mh, out=theta_out)
-        np.divide(theta_out, design.r_d, out=theta_out)
-    np.multiply(a, 0.5 * design.mh / design.r_d, out=a)  # u = Theta / 2
-    np.sin(a, out=b)
-    # np.cos, not sqrt(1 - sin^2): the latter is only 12% faster overall, and would make a
-    # pose's last bits depend on the rest of its chunk (the shortcut needs |u| < pi/2).
-    np.cos(a, out=y_out)
-    _sinc_into(b, a, a)
-    np.multiply(x_out, a, out=x_out)
-    np.multiply(x_out, design.mh, out=x_out)  # chord c
-    np.multiply(y_out, x_out, out=y_out)
-    np.multiply(x_out, b, out=x_out)
+        np.multiply(a, 4.0 * mh / rd, out=theta_out)
+    np.multiply(a, mh / rd, out=a)  # u / 2, bit for bit Theta / 4
+    np.tan(a, out=b)  # t
+    with np.errstate(invalid="ignore", divide="ignore"):
+        np.divide(b, a, out=a)  # 2 h
+    np.fmax(a, 1.0, out=a)
+    np.multiply(a, s, out=a)
+    np.multiply(b, b, out=y_out)  # t^2
+    np.add(y_out, 1.0, out=x_out)
+    np.multiply(x_out, x_out, out=x_out)
+    np.divide(a, x_out, out=a)  # G
+    np.subtract(1.0, y_out, out=y_out)
+    np.multiply(y_out, a, out=y_out)  # y = (1 - t^2) G
+    np.add(b, b, out=b)
+    np.multiply(b, a, out=x_out)  # x = 2 t G
 
 
 def arc(design: ArcGeometry, beta1: T, beta2: T) -> tuple[T, T]:
-    """Arc parameters (s, Theta) of the folding angles (the paper's f2)."""
-    s1 = np.sin(np.multiply(beta1, 0.5))
-    s2 = np.sin(np.multiply(beta2, 0.5))
-    s = design.mh * (s1 + s2)
-    theta = design.mh * (s2 - s1) / design.r_d
-    return s, theta
+    """Arc parameters (s, Theta) of the folding angles (the paper's f2), as fk_xy_into has them."""
+    b1, b2 = np.broadcast_arrays(np.asarray(beta1, dtype=np.float64), np.asarray(beta2, dtype=np.float64))
+    ssum, sdif, t1, t2 = (np.empty(b1.shape) for _ in range(4))
+    _sines_into(b1, b2, ssum, sdif, t1, t2)
+    s = np.multiply(ssum, 4.0 * design.mh)
+    theta = np.multiply(sdif, 4.0 * design.mh / design.r_d)
+    if np.ndim(beta1) == 0 and np.ndim(beta2) == 0:
+        return float(s), float(theta)  # type: ignore[return-value]
+    return s, theta  # type: ignore[return-value]
 
 
 @overload
@@ -218,20 +251,35 @@ class IkSolution(NamedTuple):
 
 
 def ik_solve(design: Design, x: FloatArray, y: FloatArray) -> IkSolution:
-    """The closed-form IK of model.md s.4 for arrays of targets, with every intermediate."""
-    u = np.arctan2(x, y)
-    theta = 2.0 * u
-    sin_u = np.sin(u)
-    ratio = np.empty(u.shape)
-    _sinc_into(sin_u, u, ratio)
+    """The closed-form IK of model.md s.4 for arrays of targets, with every intermediate.
+
+    With u = atan2(x, y) and r^2 = x^2 + y^2, sin u = x / r, so s = r u / sin(u) = r^2 / q with
+    q = x / u = r sin(u)/u: no sin, no hypot (both unvectorized in numpy, 25 and 45 ns a value
+    here, against 6 for atan2). q >= y = r cos u everywhere (sin(u)/u >= cos u), and its one 0/0,
+    on the axis (u = 0), is replaced by its limit y there (``fmax(q, y)``, no mask).
+    """
+    x, y = np.broadcast_arrays(np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64))
+    u, theta, s, q, s2, beta1, beta2 = (np.empty(x.shape) for _ in range(7))
+    np.arctan2(x, y, out=u)
+    np.add(u, u, out=theta)
+    np.multiply(x, x, out=s)
+    np.multiply(y, y, out=q)
+    np.add(s, q, out=s)  # r^2
     with np.errstate(invalid="ignore", divide="ignore"):
-        s = np.hypot(x, y) / ratio
+        np.divide(x, u, out=q)
+        np.fmax(q, y, out=q)
+        np.divide(s, q, out=s)
+    rt = np.multiply(u, 2.0 * design.r_d, out=u)  # r_d Theta
     k = 1.0 / (2.0 * design.mh)
-    s1 = (s - design.r_d * theta) * k
-    s2 = (s + design.r_d * theta) * k
+    s1 = np.subtract(s, rt, out=q)
+    np.multiply(s1, k, out=s1)
+    np.add(s, rt, out=s2)
+    np.multiply(s2, k, out=s2)
     with np.errstate(invalid="ignore"):
-        beta1 = 2.0 * np.arcsin(s1)
-        beta2 = 2.0 * np.arcsin(s2)
+        np.arcsin(s1, out=beta1)
+        np.arcsin(s2, out=beta2)
+    np.add(beta1, beta1, out=beta1)
+    np.add(beta2, beta2, out=beta2)
     on_axis = x == 0.0
     # Later conditions overwrite earlier ones, so that the first failing one in IkStatus order wins.
     status = beta_status(design, beta1, beta2)
