@@ -27,6 +27,7 @@ lies exactly on the limit, and FK of it differs from the target by at most ~tol 
 from __future__ import annotations
 
 import math
+import threading
 from collections.abc import Callable
 from enum import IntEnum
 from typing import Generic, NamedTuple, Protocol, TypeVar, overload
@@ -40,11 +41,30 @@ from miura.model.design import Design
 FloatArray = npt.NDArray[np.float64]
 T = TypeVar("T", float, FloatArray)
 
-# fk_xy_into needs this many float64 scratch rows of the output's shape.
+# fk_xy_into and ik_solve need this many float64 scratch rows of the output's shape.
 FK_SCRATCH_ROWS = 2
-# fk and ik_array split batches of at least this many poses into chunks on threads; below it one
-# call is faster than starting threads.
+IK_SCRATCH_ROWS = 7
+# fk and ik_array run batches larger than this in chunks of it: the FK kernel's nine float64
+# arrays of 16 Ki values (1.2 MB) stay in one core's L2 (1.25 MiB here); 64 Ki chunks spill to
+# L3 and ran ~1.4x slower.
+CHUNK = 16384
+# Batches of at least this many poses run their chunks on threads; below it one thread is faster
+# than starting threads.
 PARALLEL_MIN = 131072
+# Each thread's scratch rows, reused by every chunk it runs (a fresh 128 KiB array per chunk
+# costs page faults).
+_local = threading.local()
+
+
+def _rows_for(like: FloatArray, name: str, rows: int) -> FloatArray | None:
+    """This thread's scratch rows shaped like ``like``; None (the callee allocates) past CHUNK."""
+    if like.size > CHUNK:
+        return None
+    buf: FloatArray | None = getattr(_local, name, None)
+    if buf is None:
+        buf = np.empty((rows, CHUNK))
+        setattr(_local, name, buf)
+    return buf[:, : like.size].reshape(rows, *like.shape)
 
 
 class ArcGeometry(Protocol):
@@ -195,12 +215,12 @@ def fk(design: ArcGeometry, beta1: FloatArray, beta2: FloatArray) -> FK[FloatArr
 def fk(design: ArcGeometry, beta1: float | FloatArray, beta2: float | FloatArray) -> FK[float] | FK[FloatArray]:
     """Tip and arc parameters of folding angles (rad); arrays broadcast, floats give floats.
 
-    Batches of PARALLEL_MIN poses or more run in cache-sized chunks on every core
+    Batches of more than CHUNK poses run in cache-sized chunks, from PARALLEL_MIN on every core
     (miura.workspace.engine.map_chunks), with the same element-wise operations: the same bits.
     """
     b1, b2 = np.broadcast_arrays(np.asarray(beta1, dtype=np.float64), np.asarray(beta2, dtype=np.float64))
     out = [np.empty(b1.shape) for _ in range(5)]  # x, y, theta, s, kappa
-    if b1.size >= PARALLEL_MIN:
+    if b1.size > CHUNK:
         fb1, fb2 = b1.reshape(-1), b2.reshape(-1)  # views unless broadcast
         flat = [o.reshape(-1) for o in out]
 
@@ -218,7 +238,7 @@ def fk(design: ArcGeometry, beta1: float | FloatArray, beta2: float | FloatArray
 
 def _fk_chunk(design: ArcGeometry, b1: FloatArray, b2: FloatArray, out: list[FloatArray]) -> None:
     x, y, theta, s, kappa = out
-    fk_xy_into(design, b1, b2, x, y, theta_out=theta, s_out=s)
+    fk_xy_into(design, b1, b2, x, y, _rows_for(x, "fk", FK_SCRATCH_ROWS), theta_out=theta, s_out=s)
     with np.errstate(invalid="ignore", divide="ignore"):
         np.divide(theta, s, out=kappa)
 
@@ -227,7 +247,7 @@ def _map_chunks(n: int, body: Callable[[int, int], None]) -> None:
     # Imported here: the workspace package builds on this module.
     from miura.workspace.engine import map_chunks
 
-    map_chunks(n, body)
+    map_chunks(n, body, threads=None if n >= PARALLEL_MIN else 1, chunk=CHUNK)
 
 
 def theta_limit(design: Design) -> float:
@@ -250,8 +270,11 @@ class IkSolution(NamedTuple):
     status: npt.NDArray[np.int8]
 
 
-def ik_solve(design: Design, x: FloatArray, y: FloatArray) -> IkSolution:
+def ik_solve(design: Design, x: FloatArray, y: FloatArray, work: FloatArray | None = None) -> IkSolution:
     """The closed-form IK of model.md s.4 for arrays of targets, with every intermediate.
+
+    work, if given, is a float64 array of shape (IK_SCRATCH_ROWS, *shape) that the solution's
+    arrays are views of (the chunked ik_array reuses one per thread).
 
     With u = atan2(x, y) and r^2 = x^2 + y^2, sin u = x / r, so s = r u / sin(u) = r^2 / q with
     q = x / u = r sin(u)/u: no sin, no hypot (both unvectorized in numpy, 25 and 45 ns a value
@@ -259,7 +282,9 @@ def ik_solve(design: Design, x: FloatArray, y: FloatArray) -> IkSolution:
     on the axis (u = 0), is replaced by its limit y there (``fmax(q, y)``, no mask).
     """
     x, y = np.broadcast_arrays(np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64))
-    u, theta, s, q, s2, beta1, beta2 = (np.empty(x.shape) for _ in range(7))
+    if work is None:
+        work = np.empty((IK_SCRATCH_ROWS, *x.shape))
+    u, theta, s, q, s2, beta1, beta2 = (work[i, ...] for i in range(IK_SCRATCH_ROWS))
     np.arctan2(x, y, out=u)
     np.add(u, u, out=theta)
     np.multiply(x, x, out=s)
@@ -301,12 +326,12 @@ def ik_solve(design: Design, x: FloatArray, y: FloatArray) -> IkSolution:
 def ik_array(design: Design, x: FloatArray, y: FloatArray) -> tuple[FloatArray, FloatArray, npt.NDArray[np.int8]]:
     """(beta1, beta2, status) of many targets; betas are NaN where status != IkStatus.ok.
 
-    Batches of PARALLEL_MIN targets or more run in chunks on every core, as ``fk`` does.
+    Batches run in chunks, on every core from PARALLEL_MIN targets, as ``fk``'s do.
     """
     xa, ya = np.broadcast_arrays(np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64))
     beta1, beta2 = np.empty(xa.shape), np.empty(xa.shape)
     status = np.empty(xa.shape, dtype=np.int8)
-    if xa.size >= PARALLEL_MIN:
+    if xa.size > CHUNK:
         fx, fy = xa.reshape(-1), ya.reshape(-1)
         f1, f2, fs = beta1.reshape(-1), beta2.reshape(-1), status.reshape(-1)
 
@@ -322,7 +347,7 @@ def ik_array(design: Design, x: FloatArray, y: FloatArray) -> tuple[FloatArray, 
 def _ik_chunk(
     design: Design, x: FloatArray, y: FloatArray, b1: FloatArray, b2: FloatArray, status: npt.NDArray[np.int8]
 ) -> None:
-    sol = ik_solve(design, x, y)
+    sol = ik_solve(design, x, y, _rows_for(x, "ik", IK_SCRATCH_ROWS))
     np.clip(sol.beta1, design.beta_min, design.beta_max, out=b1)
     np.clip(sol.beta2, design.beta_min, design.beta_max, out=b2)
     bad = sol.status != 0
