@@ -76,17 +76,18 @@ def test_round_trip_of_a_large_batch(d: Design) -> None:
 
 def test_map_chunks_covers_each_index_once_on_several_threads() -> None:
     n, seen, lock = 1_000_003, np.zeros(1_000_003, dtype=np.int64), threading.Lock()
-    idents: set[int] = set()
+    # Thread objects, not idents: the ident of a thread that has finished may be reused by the next.
+    runners: set[threading.Thread] = set()
 
     def body(lo: int, hi: int) -> None:
         assert hi - lo <= 4096
         seen[lo:hi] += 1
         with lock:
-            idents.add(threading.get_ident())
+            runners.add(threading.current_thread())
 
     map_chunks(n, body, threads=3, chunk=4096)
     assert np.all(seen == 1)
-    assert len(idents) == 3
+    assert len(runners) == 3
     map_chunks(0, body)  # nothing to do
 
 

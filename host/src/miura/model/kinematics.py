@@ -42,7 +42,7 @@ FloatArray = npt.NDArray[np.float64]
 T = TypeVar("T", float, FloatArray)
 
 # fk_xy_into and ik_solve need this many float64 scratch rows of the output's shape.
-FK_SCRATCH_ROWS = 2
+FK_SCRATCH_ROWS = 4
 IK_SCRATCH_ROWS = 7
 # fk and ik_array run batches larger than this in chunks of it: the FK kernel's nine float64
 # arrays of 16 Ki values (1.2 MB) stay in one core's L2 (1.25 MiB here); 64 Ki chunks spill to
@@ -112,36 +112,30 @@ class FK(NamedTuple, Generic[T]):
     kappa: T
 
 
-def _half_tan_to_sin_cos(t: FloatArray, sin_out: FloatArray, cos_out: FloatArray) -> None:
-    """t = tan(z/2) to sin(z)/2 and cos(z); sin_out may be t, cos_out may not.
+def _sines_into(beta1: FloatArray, beta2: FloatArray, ssum: FloatArray, sdif: FloatArray, work: FloatArray) -> None:
+    """ssum = (S1 + S2)/4 and sdif = (S2 - S1)/4, S_i = sin(beta_i/2); work: 4 scratch rows.
 
-    numpy's float64 tan is vectorized and its sin and cos are not (about 5 against 25 ns a value
-    here), so one tan and a few operations beat a sin and a cos. cos z = 2/(1 + t^2) - 1 loses
-    nothing where cos z >= 0: 2/(1 + t^2) is in [1, 2], so the subtraction is exact.
+    The sum-to-product forms S1 + S2 = 2 sin A cos B and S2 - S1 = 2 cos A sin B, with
+    A = (beta1 + beta2)/4 and B = (beta2 - beta1)/4, give sdif exactly the sign of
+    beta2 - beta1 and no cancellation near the diagonal. The sines and cosines come from
+    p = tan(A/2), q = tan(B/2), P = 1 + p^2, Q = 1 + q^2 (sin = 2p/P, cos = (2 - P)/P):
+    ssum = p (2 - Q)/(P Q), sdif = q (2 - P)/(P Q). numpy's float64 tan is vectorized and its sin
+    and cos are not (about 5 against 25 ns a value here), so two tans beat four sines and cosines;
+    2 - P is exact (P lies in [1, 2] for |A| <= pi/2), so nothing is lost to it.
     """
-    np.multiply(t, t, out=cos_out)
-    np.add(cos_out, 1.0, out=cos_out)
-    np.divide(t, cos_out, out=sin_out)
-    np.divide(2.0, cos_out, out=cos_out)
-    np.subtract(cos_out, 1.0, out=cos_out)
-
-
-def _sines_into(
-    beta1: FloatArray, beta2: FloatArray, ssum: FloatArray, sdif: FloatArray, t1: FloatArray, t2: FloatArray
-) -> None:
-    """ssum = (S1 + S2)/4 and sdif = (S2 - S1)/4 (t1, t2: scratch), as the sum-to-product forms
-    S1 + S2 = 2 sin A cos B and S2 - S1 = 2 cos A sin B, A = (beta1 + beta2)/4,
-    B = (beta2 - beta1)/4: sdif has exactly the sign of beta2 - beta1 and no cancellation."""
-    np.add(beta1, beta2, out=t1)
-    np.multiply(t1, 0.125, out=t1)
-    np.tan(t1, out=t1)
-    _half_tan_to_sin_cos(t1, ssum, sdif)  # sin(A)/2, cos A
-    np.subtract(beta2, beta1, out=t2)
-    np.multiply(t2, 0.125, out=t2)
-    np.tan(t2, out=t2)
-    _half_tan_to_sin_cos(t2, t2, t1)  # sin(B)/2, cos B
-    np.multiply(ssum, t1, out=ssum)
-    np.multiply(sdif, t2, out=sdif)
+    pq, big = work[0:2, ...], work[2:4, ...]  # (p, q) and (P, Q), then (2 - P, 2 - Q)
+    np.add(beta1, beta2, out=pq[0, ...])
+    np.subtract(beta2, beta1, out=pq[1, ...])
+    np.multiply(pq, 0.125, out=pq)
+    np.tan(pq, out=pq)
+    np.multiply(pq, pq, out=big)
+    np.add(big, 1.0, out=big)
+    np.multiply(big[0, ...], big[1, ...], out=ssum)  # P Q
+    np.subtract(2.0, big, out=big)
+    np.divide(pq[1, ...], ssum, out=sdif)
+    np.multiply(sdif, big[0, ...], out=sdif)
+    np.divide(pq[0, ...], ssum, out=ssum)
+    np.multiply(ssum, big[1, ...], out=ssum)
 
 
 def fk_xy_into(
@@ -171,12 +165,12 @@ def fk_xy_into(
         scratch = np.empty((FK_SCRATCH_ROWS, *x_out.shape))
     a, b = scratch[0, ...], scratch[1, ...]
     mh, rd = design.mh, design.r_d
-    _sines_into(beta1, beta2, x_out, a, y_out, b)
+    _sines_into(beta1, beta2, x_out, y_out, scratch)
     s = x_out if s_out is None else s_out
     np.multiply(x_out, 4.0 * mh, out=s)
     if theta_out is not None:
-        np.multiply(a, 4.0 * mh / rd, out=theta_out)
-    np.multiply(a, mh / rd, out=a)  # u / 2, bit for bit Theta / 4
+        np.multiply(y_out, 4.0 * mh / rd, out=theta_out)
+    np.multiply(y_out, mh / rd, out=a)  # u / 2, bit for bit Theta / 4
     np.tan(a, out=b)  # t
     with np.errstate(invalid="ignore", divide="ignore"):
         np.divide(b, a, out=a)  # 2 h
@@ -195,8 +189,9 @@ def fk_xy_into(
 def arc(design: ArcGeometry, beta1: T, beta2: T) -> tuple[T, T]:
     """Arc parameters (s, Theta) of the folding angles (the paper's f2), as fk_xy_into has them."""
     b1, b2 = np.broadcast_arrays(np.asarray(beta1, dtype=np.float64), np.asarray(beta2, dtype=np.float64))
-    ssum, sdif, t1, t2 = (np.empty(b1.shape) for _ in range(4))
-    _sines_into(b1, b2, ssum, sdif, t1, t2)
+    shape: tuple[int, ...] = b1.shape
+    ssum, sdif = np.empty(shape), np.empty(shape)
+    _sines_into(b1, b2, ssum, sdif, np.empty((FK_SCRATCH_ROWS, *shape)))
     s = np.multiply(ssum, 4.0 * design.mh)
     theta = np.multiply(sdif, 4.0 * design.mh / design.r_d)
     if np.ndim(beta1) == 0 and np.ndim(beta2) == 0:
