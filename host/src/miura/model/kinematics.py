@@ -5,11 +5,12 @@ u = Theta/2 the chord c = s sin(u)/u gives the tip
 
     x = c sin(u) = s (1 - cos Theta) / Theta,   y = c cos(u) = s sin(Theta) / Theta,
 
-which needs no series at Theta = 0: sin(u)/u is accurate to an ulp for any tiny u != 0, and the
-single 0/0 at u = 0 is replaced by its limit 1 (sin(u)/u <= 1 everywhere, so ``fmin(., 1)`` does
-it without a mask). Sign: x > 0 exactly when beta2 > beta1.
+which needs no series at Theta = 0. The code evaluates these through tan half-angle identities
+(numpy vectorizes tan, not sin or cos: _sines_into and fk_xy_into say how), with one 0/0 at
+u = 0 replaced by its limit without a mask. Sign: x > 0 exactly when beta2 > beta1.
 
-Inverse: Theta = 2 atan2(x, y), s = hypot(x, y) u / sin(u), S_{1,2} = (s -+ r_d Theta)/(2 m h).
+Inverse: Theta = 2 atan2(x, y), s = hypot(x, y) u / sin(u) = (x^2 + y^2) u / x (ik_solve),
+S_{1,2} = (s -+ r_d Theta)/(2 m h).
 
 Reachability, checked in the order of ``IkStatus`` (the firmware's enum class, same names and
 codes) and reported as the first that fails:
