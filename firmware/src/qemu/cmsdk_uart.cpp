@@ -1,7 +1,6 @@
 #include "cmsdk_uart.h"
 
 #include "decimal.h"
-#include "rx_kick.h"
 
 #include "systick.h"
 
@@ -80,8 +79,7 @@ size_t port_read(const Port& p, uint8_t* buf, size_t max) {
 void port_isr(const Port& p) {
     Ring& r = p.ring;
     p.regs->intclear = kIntRx;  // clear first: a byte arriving while draining re-raises it
-    int taken = 0;
-    for (; taken < 64 && (p.regs->state & kStateRxFull); ++taken) {
+    for (int guard = 0; guard < 64 && (p.regs->state & kStateRxFull); ++guard) {
         const uint8_t byte = static_cast<uint8_t>(p.regs->data);
         const uint32_t head = r.head;
         if (((head - r.tail) & kIndexMask) >= kRxCapacity) {
@@ -91,8 +89,6 @@ void port_isr(const Port& p) {
         r.rx[head & (kRxCapacity - 1u)] = byte;
         r.head = (head + 1u) & kIndexMask;
     }
-    // The register is free again: have QEMU bring the next byte now (rx_kick.h).
-    if (taken > 0) rx_kick();
 }
 
 // Interrupts are masked while checking, so a byte that lands between the check and wfi still
