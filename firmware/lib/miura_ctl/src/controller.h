@@ -75,6 +75,10 @@ private:
         uint32_t seen_reads;
         bool lagging;          // beyond follow_err, without the contact condition
         uint32_t lag_since_ms;
+        bool still_valid;      // still_*: where the servo last showed progress (check_progress),
+        qang_t still_q;        // when, and the goal it had been sent by then
+        qang_t still_sent;
+        uint32_t still_since_ms;
     };
     struct SegRt {
         bool moving;
@@ -110,13 +114,15 @@ private:
     void on_read(uint8_t i, uint32_t now_ms);
     void on_mode(uint8_t i);
     void check_following(uint8_t i, qang_t q, uint32_t now_ms);
+    void check_progress(uint8_t i, qang_t q, uint32_t now_ms);
     void servo_fault(uint8_t i, ServoFault f);
     // error: the servo's position error, for the fault event.
     void trip(FaultReason r, uint8_t servo_id, qang_t error = 0);
     void hold_all();
     void end_cycle_holding();
     void abort_grasp();
-    void loop_step(uint32_t now_ms);
+    // dt_us: the time since the last step (one period, more after a late tick).
+    void loop_step(uint32_t now_ms, uint32_t dt_us);
     void grasp_step(uint32_t now_ms);
     void update_estimates();
     void forget_memos();
@@ -149,6 +155,8 @@ private:
     EstInput est_in_[MIURA_MAX_SERVO] = {};
     TargetMemo target_memo_[MIURA_MAX_SERVO] = {};
     bool est_memo_ok_ = false;
+    // The longest step of the trajectories after a late tick, in loop periods.
+    static constexpr uint32_t kMaxStepPeriods = 4;
     uint32_t period_us_ = 10000;
     uint32_t next_step_us_ = 0;
     uint32_t overruns_ = 0;

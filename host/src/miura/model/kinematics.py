@@ -5,11 +5,12 @@ u = Theta/2 the chord c = s sin(u)/u gives the tip
 
     x = c sin(u) = s (1 - cos Theta) / Theta,   y = c cos(u) = s sin(Theta) / Theta,
 
-which needs no series at Theta = 0: sin(u)/u is accurate to an ulp for any tiny u != 0, and the
-single 0/0 at u = 0 is replaced by its limit 1 (sin(u)/u <= 1 everywhere, so ``fmin(., 1)`` does
-it without a mask). Sign: x > 0 exactly when beta2 > beta1.
+which needs no series at Theta = 0. The code evaluates these through tan half-angle identities
+(numpy vectorizes tan, not sin or cos: _sines_into and fk_xy_into say how), with one 0/0 at
+u = 0 replaced by its limit without a mask. Sign: x > 0 exactly when beta2 > beta1.
 
-Inverse: Theta = 2 atan2(x, y), s = hypot(x, y) u / sin(u), S_{1,2} = (s -+ r_d Theta)/(2 m h).
+Inverse: Theta = 2 atan2(x, y), s = hypot(x, y) u / sin(u) = (x^2 + y^2) u / x (ik_solve),
+S_{1,2} = (s -+ r_d Theta)/(2 m h).
 
 Reachability, checked in the order of ``IkStatus`` (the firmware's enum class, same names and
 codes) and reported as the first that fails:
@@ -27,6 +28,7 @@ lies exactly on the limit, and FK of it differs from the target by at most ~tol 
 from __future__ import annotations
 
 import math
+import threading
 from collections.abc import Callable
 from enum import IntEnum
 from typing import Generic, NamedTuple, Protocol, TypeVar, overload
@@ -40,11 +42,30 @@ from miura.model.design import Design
 FloatArray = npt.NDArray[np.float64]
 T = TypeVar("T", float, FloatArray)
 
-# fk_xy_into needs this many float64 scratch rows of the output's shape.
-FK_SCRATCH_ROWS = 2
-# fk and ik_array split batches of at least this many poses into chunks on threads; below it one
-# call is faster than starting threads.
+# fk_xy_into and ik_solve need this many float64 scratch rows of the output's shape.
+FK_SCRATCH_ROWS = 4
+IK_SCRATCH_ROWS = 7
+# fk and ik_array run batches larger than this in chunks of it: the FK kernel's nine float64
+# arrays of 16 Ki values (1.2 MB) stay in one core's L2 (1.25 MiB here); 64 Ki chunks spill to
+# L3 and ran ~1.4x slower.
+CHUNK = 16384
+# Batches of at least this many poses run their chunks on threads; below it one thread is faster
+# than starting threads.
 PARALLEL_MIN = 131072
+# Each thread's scratch rows, reused by every chunk it runs (a fresh 128 KiB array per chunk
+# costs page faults).
+_local = threading.local()
+
+
+def _rows_for(like: FloatArray, name: str, rows: int) -> FloatArray | None:
+    """This thread's scratch rows shaped like ``like``; None (the callee allocates) past CHUNK."""
+    if like.size > CHUNK:
+        return None
+    buf: FloatArray | None = getattr(_local, name, None)
+    if buf is None:
+        buf = np.empty((rows, CHUNK))
+        setattr(_local, name, buf)
+    return buf[:, : like.size].reshape(rows, *like.shape)
 
 
 class ArcGeometry(Protocol):
@@ -92,11 +113,30 @@ class FK(NamedTuple, Generic[T]):
     kappa: T
 
 
-def _sinc_into(sin_u: FloatArray, u: FloatArray, out: FloatArray) -> None:
-    """out = sin(u)/u with the limit 1 at u = 0 (see the module docstring)."""
-    with np.errstate(invalid="ignore", divide="ignore"):
-        np.divide(sin_u, u, out=out)
-    np.fmin(out, 1.0, out=out)
+def _sines_into(beta1: FloatArray, beta2: FloatArray, ssum: FloatArray, sdif: FloatArray, work: FloatArray) -> None:
+    """ssum = (S1 + S2)/4 and sdif = (S2 - S1)/4, S_i = sin(beta_i/2); work: 4 scratch rows.
+
+    The sum-to-product forms S1 + S2 = 2 sin A cos B and S2 - S1 = 2 cos A sin B, with
+    A = (beta1 + beta2)/4 and B = (beta2 - beta1)/4, give sdif exactly the sign of
+    beta2 - beta1 and no cancellation near the diagonal. The sines and cosines come from
+    p = tan(A/2), q = tan(B/2), P = 1 + p^2, Q = 1 + q^2 (sin = 2p/P, cos = (2 - P)/P):
+    ssum = p (2 - Q)/(P Q), sdif = q (2 - P)/(P Q). numpy's float64 tan is vectorized and its sin
+    and cos are not (about 5 against 25 ns a value here), so two tans beat four sines and cosines;
+    2 - P is exact (P lies in [1, 2] for |A| <= pi/2), so nothing is lost to it.
+    """
+    pq, big = work[0:2, ...], work[2:4, ...]  # (p, q) and (P, Q), then (2 - P, 2 - Q)
+    np.add(beta1, beta2, out=pq[0, ...])
+    np.subtract(beta2, beta1, out=pq[1, ...])
+    np.multiply(pq, 0.125, out=pq)
+    np.tan(pq, out=pq)
+    np.multiply(pq, pq, out=big)
+    np.add(big, 1.0, out=big)
+    np.multiply(big[0, ...], big[1, ...], out=ssum)  # P Q
+    np.subtract(2.0, big, out=big)
+    np.divide(pq[1, ...], ssum, out=sdif)
+    np.multiply(sdif, big[0, ...], out=sdif)
+    np.divide(pq[0, ...], ssum, out=ssum)
+    np.multiply(ssum, big[1, ...], out=ssum)
 
 
 def fk_xy_into(
@@ -115,40 +155,49 @@ def fk_xy_into(
     shape (FK_SCRATCH_ROWS, *shape), reused so that nothing is allocated per call. Meant for
     cache-sized chunks of a Monte Carlo run; ``fk`` is the convenient form. theta_out and s_out,
     if given, receive the arc parameters, bit for bit those of ``arc``.
+
+    The tip x = c sin u, y = c cos u, c = s sin(u)/u, u = Theta/2, in terms of t = tan(u/2)
+    and g = t/(u/2): sin u = 2t/(1 + t^2), cos u = (1 - t^2)/(1 + t^2) and
+    sin(u)/u = g/(1 + t^2), so with G = g s / (1 + t^2)^2 it is x = 2 t G, y = (1 - t^2) G.
+    g >= 1 everywhere (tan z >= z), and its one 0/0 at u = 0 is replaced by that limit
+    (``fmax(., 1)``, no mask).
     """
     if scratch is None:
         scratch = np.empty((FK_SCRATCH_ROWS, *x_out.shape))
     a, b = scratch[0, ...], scratch[1, ...]
-    np.multiply(beta1, 0.5, out=a)
-    np.sin(a, out=a)  # S1
-    np.multiply(beta2, 0.5, out=b)
-    np.sin(b, out=b)  # S2
-    np.add(a, b, out=x_out)  # S1 + S2 = s / (m h)
-    np.subtract(b, a, out=a)
-    if s_out is not None:
-        np.multiply(x_out, design.mh, out=s_out)
+    mh, rd = design.mh, design.r_d
+    _sines_into(beta1, beta2, x_out, y_out, scratch)
+    s = x_out if s_out is None else s_out
+    np.multiply(x_out, 4.0 * mh, out=s)
     if theta_out is not None:
-        np.multiply(a, design.mh, out=theta_out)
-        np.divide(theta_out, design.r_d, out=theta_out)
-    np.multiply(a, 0.5 * design.mh / design.r_d, out=a)  # u = Theta / 2
-    np.sin(a, out=b)
-    # np.cos, not sqrt(1 - sin^2): the latter is only 12% faster overall, and would make a
-    # pose's last bits depend on the rest of its chunk (the shortcut needs |u| < pi/2).
-    np.cos(a, out=y_out)
-    _sinc_into(b, a, a)
-    np.multiply(x_out, a, out=x_out)
-    np.multiply(x_out, design.mh, out=x_out)  # chord c
-    np.multiply(y_out, x_out, out=y_out)
-    np.multiply(x_out, b, out=x_out)
+        np.multiply(y_out, 4.0 * mh / rd, out=theta_out)
+    np.multiply(y_out, mh / rd, out=a)  # u / 2, bit for bit Theta / 4
+    np.tan(a, out=b)  # t
+    with np.errstate(invalid="ignore", divide="ignore"):
+        np.divide(b, a, out=a)  # 2 h
+    np.fmax(a, 1.0, out=a)
+    np.multiply(a, s, out=a)
+    np.multiply(b, b, out=y_out)  # t^2
+    np.add(y_out, 1.0, out=x_out)
+    np.multiply(x_out, x_out, out=x_out)
+    np.divide(a, x_out, out=a)  # G
+    np.subtract(1.0, y_out, out=y_out)
+    np.multiply(y_out, a, out=y_out)  # y = (1 - t^2) G
+    np.add(b, b, out=b)
+    np.multiply(b, a, out=x_out)  # x = 2 t G
 
 
 def arc(design: ArcGeometry, beta1: T, beta2: T) -> tuple[T, T]:
-    """Arc parameters (s, Theta) of the folding angles (the paper's f2)."""
-    s1 = np.sin(np.multiply(beta1, 0.5))
-    s2 = np.sin(np.multiply(beta2, 0.5))
-    s = design.mh * (s1 + s2)
-    theta = design.mh * (s2 - s1) / design.r_d
-    return s, theta
+    """Arc parameters (s, Theta) of the folding angles (the paper's f2), as fk_xy_into has them."""
+    b1, b2 = np.broadcast_arrays(np.asarray(beta1, dtype=np.float64), np.asarray(beta2, dtype=np.float64))
+    shape: tuple[int, ...] = b1.shape
+    ssum, sdif = np.empty(shape), np.empty(shape)
+    _sines_into(b1, b2, ssum, sdif, np.empty((FK_SCRATCH_ROWS, *shape)))
+    s = np.multiply(ssum, 4.0 * design.mh)
+    theta = np.multiply(sdif, 4.0 * design.mh / design.r_d)
+    if np.ndim(beta1) == 0 and np.ndim(beta2) == 0:
+        return float(s), float(theta)  # type: ignore[return-value]
+    return s, theta  # type: ignore[return-value]
 
 
 @overload
@@ -162,12 +211,12 @@ def fk(design: ArcGeometry, beta1: FloatArray, beta2: FloatArray) -> FK[FloatArr
 def fk(design: ArcGeometry, beta1: float | FloatArray, beta2: float | FloatArray) -> FK[float] | FK[FloatArray]:
     """Tip and arc parameters of folding angles (rad); arrays broadcast, floats give floats.
 
-    Batches of PARALLEL_MIN poses or more run in cache-sized chunks on every core
+    Batches of more than CHUNK poses run in cache-sized chunks, from PARALLEL_MIN on every core
     (miura.workspace.engine.map_chunks), with the same element-wise operations: the same bits.
     """
     b1, b2 = np.broadcast_arrays(np.asarray(beta1, dtype=np.float64), np.asarray(beta2, dtype=np.float64))
     out = [np.empty(b1.shape) for _ in range(5)]  # x, y, theta, s, kappa
-    if b1.size >= PARALLEL_MIN:
+    if b1.size > CHUNK:
         fb1, fb2 = b1.reshape(-1), b2.reshape(-1)  # views unless broadcast
         flat = [o.reshape(-1) for o in out]
 
@@ -185,7 +234,7 @@ def fk(design: ArcGeometry, beta1: float | FloatArray, beta2: float | FloatArray
 
 def _fk_chunk(design: ArcGeometry, b1: FloatArray, b2: FloatArray, out: list[FloatArray]) -> None:
     x, y, theta, s, kappa = out
-    fk_xy_into(design, b1, b2, x, y, theta_out=theta, s_out=s)
+    fk_xy_into(design, b1, b2, x, y, _rows_for(x, "fk", FK_SCRATCH_ROWS), theta_out=theta, s_out=s)
     with np.errstate(invalid="ignore", divide="ignore"):
         np.divide(theta, s, out=kappa)
 
@@ -194,7 +243,7 @@ def _map_chunks(n: int, body: Callable[[int, int], None]) -> None:
     # Imported here: the workspace package builds on this module.
     from miura.workspace.engine import map_chunks
 
-    map_chunks(n, body)
+    map_chunks(n, body, threads=None if n >= PARALLEL_MIN else 1, chunk=CHUNK)
 
 
 def theta_limit(design: Design) -> float:
@@ -217,21 +266,41 @@ class IkSolution(NamedTuple):
     status: npt.NDArray[np.int8]
 
 
-def ik_solve(design: Design, x: FloatArray, y: FloatArray) -> IkSolution:
-    """The closed-form IK of model.md s.4 for arrays of targets, with every intermediate."""
-    u = np.arctan2(x, y)
-    theta = 2.0 * u
-    sin_u = np.sin(u)
-    ratio = np.empty(u.shape)
-    _sinc_into(sin_u, u, ratio)
+def ik_solve(design: Design, x: FloatArray, y: FloatArray, work: FloatArray | None = None) -> IkSolution:
+    """The closed-form IK of model.md s.4 for arrays of targets, with every intermediate.
+
+    work, if given, is a float64 array of shape (IK_SCRATCH_ROWS, *shape) that the solution's
+    arrays are views of (the chunked ik_array reuses one per thread).
+
+    With u = atan2(x, y) and r^2 = x^2 + y^2, sin u = x / r, so s = r u / sin(u) = r^2 / q with
+    q = x / u = r sin(u)/u: no sin, no hypot (both unvectorized in numpy, 25 and 45 ns a value
+    here, against 6 for atan2). q >= y = r cos u everywhere (sin(u)/u >= cos u), and its one 0/0,
+    on the axis (u = 0), is replaced by its limit y there (``fmax(q, y)``, no mask).
+    """
+    x, y = np.broadcast_arrays(np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64))
+    if work is None:
+        work = np.empty((IK_SCRATCH_ROWS, *x.shape))
+    u, theta, s, q, s2, beta1, beta2 = (work[i, ...] for i in range(IK_SCRATCH_ROWS))
+    np.arctan2(x, y, out=u)
+    np.add(u, u, out=theta)
+    np.multiply(x, x, out=s)
+    np.multiply(y, y, out=q)
+    np.add(s, q, out=s)  # r^2
     with np.errstate(invalid="ignore", divide="ignore"):
-        s = np.hypot(x, y) / ratio
+        np.divide(x, u, out=q)
+        np.fmax(q, y, out=q)
+        np.divide(s, q, out=s)
+    rt = np.multiply(u, 2.0 * design.r_d, out=u)  # r_d Theta
     k = 1.0 / (2.0 * design.mh)
-    s1 = (s - design.r_d * theta) * k
-    s2 = (s + design.r_d * theta) * k
+    s1 = np.subtract(s, rt, out=q)
+    np.multiply(s1, k, out=s1)
+    np.add(s, rt, out=s2)
+    np.multiply(s2, k, out=s2)
     with np.errstate(invalid="ignore"):
-        beta1 = 2.0 * np.arcsin(s1)
-        beta2 = 2.0 * np.arcsin(s2)
+        np.arcsin(s1, out=beta1)
+        np.arcsin(s2, out=beta2)
+    np.add(beta1, beta1, out=beta1)
+    np.add(beta2, beta2, out=beta2)
     on_axis = x == 0.0
     # Later conditions overwrite earlier ones, so that the first failing one in IkStatus order wins.
     status = beta_status(design, beta1, beta2)
@@ -253,12 +322,12 @@ def ik_solve(design: Design, x: FloatArray, y: FloatArray) -> IkSolution:
 def ik_array(design: Design, x: FloatArray, y: FloatArray) -> tuple[FloatArray, FloatArray, npt.NDArray[np.int8]]:
     """(beta1, beta2, status) of many targets; betas are NaN where status != IkStatus.ok.
 
-    Batches of PARALLEL_MIN targets or more run in chunks on every core, as ``fk`` does.
+    Batches run in chunks, on every core from PARALLEL_MIN targets, as ``fk``'s do.
     """
     xa, ya = np.broadcast_arrays(np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64))
     beta1, beta2 = np.empty(xa.shape), np.empty(xa.shape)
     status = np.empty(xa.shape, dtype=np.int8)
-    if xa.size >= PARALLEL_MIN:
+    if xa.size > CHUNK:
         fx, fy = xa.reshape(-1), ya.reshape(-1)
         f1, f2, fs = beta1.reshape(-1), beta2.reshape(-1), status.reshape(-1)
 
@@ -274,7 +343,7 @@ def ik_array(design: Design, x: FloatArray, y: FloatArray) -> tuple[FloatArray, 
 def _ik_chunk(
     design: Design, x: FloatArray, y: FloatArray, b1: FloatArray, b2: FloatArray, status: npt.NDArray[np.int8]
 ) -> None:
-    sol = ik_solve(design, x, y)
+    sol = ik_solve(design, x, y, _rows_for(x, "ik", IK_SCRATCH_ROWS))
     np.clip(sol.beta1, design.beta_min, design.beta_max, out=b1)
     np.clip(sol.beta2, design.beta_min, design.beta_max, out=b2)
     bad = sol.status != 0
