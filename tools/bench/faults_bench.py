@@ -14,9 +14,10 @@ refused), and records:
   injection. A jam (stall) has an onset only once it shows in what the servo can tell: on STS the
   servo's overload bit (the simulated servo sets it once its goal is 0.5 degree from where it is
   jammed); on ZP, which reports only its position, once the goal it was sent is more than
-  EVIDENCE_DEG from where it stands, and in a grasp only on the opening side: closing onto a jam
-  is closing onto an object, position for position. A jam that never shows within the window is
-  counted apart ("no evidence"), neither detected nor undetected;
+  EVIDENCE_DEG from where it stands, and in a grasp only outside the phases where a finger is
+  meant to stop at the object (acquire, secure, hold): closing onto a jam is closing onto an
+  object, position for position. A jam that never shows within the window is counted apart
+  ("no evidence"), neither detected nor undetected;
 - the latency from the first query of the faulted servo after the injection (of any servo, for
   the bus cut): what the controller could know at the earliest, so that the bus' own read
   interval (ZP: ~40 ms per servo, platform-notes.md) shows apart from the detection's cost;
@@ -100,6 +101,7 @@ def run_trial(i: int, rng: random.Random) -> Trial:
     cfg = WorldConfig(rig="continuum" if scenario == "move" else "gripper", servo=family,
                       obj="sphere" if scenario == "grasp" else None, seed=i)
     sim = LockstepSim(cfg)
+    phase = ["none"]  # the grasp phase, from its events
     t = InprocTransport(sim)
     c = Client(t, timeout=2.0)
     try:
@@ -112,14 +114,16 @@ def run_trial(i: int, rng: random.Random) -> Trial:
             c.move(0, *rng.choice(MOVE_TARGETS), ms=1500)
             inject_ms = rng.randrange(50, 1200)
         else:
-            start_angles = {sid: s.angle for sid, s in sim.world.bus.servos.items()}
+            c.on_event("grasp", lambda e: phase.__setitem__(0, str(e.get("phase"))))
             c.grasp("close")
             inject_ms = rng.randrange(50, 1500)
         for _ in range(inject_ms // LEAD_STEP_MS):
             sim.advance(LEAD_STEP_MS / 1000.0)
             c.heartbeat()
         sim.advance((inject_ms % LEAD_STEP_MS) / 1000.0)
-        sim.read_link()  # events so far belong to the set-up
+        for msg in _lines(sim.read_link()):  # events so far belong to the set-up
+            if msg.get("evt") == "grasp":
+                phase[0] = str(msg.get("phase"))
         servos = sorted(sim.world.bus.servos)
         sid = rng.choice(servos)
         faults = LocalFaults(sim.world)
@@ -131,12 +135,7 @@ def run_trial(i: int, rng: random.Random) -> Trial:
             sid = -1
         else:
             faults.inject(sid, kind)
-        closing = 0.0
-        if scenario == "grasp" and sid >= 0:
-            s = sim.world.bus.servos[sid]
-            moved = s.angle - start_angles[sid]
-            closing = moved if abs(moved) > 0.05 else s.goal - s.angle
-        return _observe(i, sim, scenario, family, kind, sid, inject_ms, tick_ms, rng, closing)
+        return _observe(i, sim, scenario, family, kind, sid, inject_ms, tick_ms, rng, phase)
     finally:
         t.close()
 
@@ -149,16 +148,19 @@ def _read_frames(family: str, sid: int) -> list[bytes]:
     return [bytes([0xFF, 0xFF, i, 4, 2, 56, 6, (~(i + 4 + 2 + 56 + 6)) & 0xFF]) for i in ids]
 
 
-def _jam_showing(sim: LockstepSim, family: str, sid: int, jam_deg: float, closing: float) -> bool:
+# Grasp phases in which a finger is meant to stop at the object.
+CONTACT_PHASES = ("acquire", "secure", "hold")
+
+
+def _jam_showing(sim: LockstepSim, family: str, sid: int, jam_deg: float, phase: str) -> bool:
     s = sim.world.bus.servos[sid]
     if family == "sts":
         return s.stalled  # what sets its overload bit
-    off = s.goal - jam_deg
-    return abs(off) > EVIDENCE_DEG and (closing == 0.0 or off * closing < 0)
+    return abs(s.goal - jam_deg) > EVIDENCE_DEG and phase not in CONTACT_PHASES
 
 
 def _observe(i: int, sim: LockstepSim, scenario: str, family: str, kind: str, sid: int, inject_ms: int,
-             tick_ms: float, rng: random.Random, closing: float) -> Trial:
+             tick_ms: float, rng: random.Random, phase: list[str]) -> Trial:
     t0 = sim.now
     jam_deg = sim.world.bus.servos[sid].angle if kind == "stall" else 0.0
     onset_ms: float | None = None if kind == "stall" else 0.0
@@ -193,10 +195,12 @@ def _observe(i: int, sim: LockstepSim, scenario: str, family: str, kind: str, si
                     break
         sim.bus_log.clear()
         if onset_ms is None and ms < window_ms - EVIDENCE_MARGIN_TICKS * tick_ms and \
-                _jam_showing(sim, family, sid, jam_deg, closing):
+                _jam_showing(sim, family, sid, jam_deg, phase[0]):
             onset_ms = now_ms
         for msg in _lines(sim.read_link()):
             if "evt" in msg:
+                if msg["evt"] == "grasp":
+                    phase[0] = str(msg.get("phase"))
                 if msg["evt"] == "fault" and detected_at is None:
                     detected_at, reason = now_ms, str(msg.get("reason"))
                 continue

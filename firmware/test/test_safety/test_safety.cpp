@@ -232,6 +232,29 @@ TEST_CASE("safety: a servo blocked outside a grasp is a stall as soon as its set
     CHECK(s.servo[0].fault == static_cast<uint8_t>(ServoFault::stalled));
 }
 
+TEST_CASE("safety: a finger jammed on its way to the open pose is a stall, not contact") {
+    Rig r;  // ZP gripper: position is all its servos tell
+    REQUIRE(r.enable() == Err::ok);
+    int32_t planned = 0;
+    for (uint8_t j = 0; j < 3; ++j) REQUIRE(r.ctl.bend(j, deg(70), -1, &planned) == Err::ok);
+    r.run_ms(static_cast<uint32_t>(planned) + 300);
+    REQUIRE(r.state() == State::idle);
+    r.bus.servo[1].ignore_goals = true;  // jammed where it is
+    GraspParams gp{};
+    grasp_params_default(&gp);
+    REQUIRE(r.ctl.grasp(GraspAction::close, gp) == Err::ok);
+    // The pregrasp opens the fingers: nothing there for a finger to meet, so standing is a jam.
+    // (Closing, it would be contact, and the cycle's stall_ms twice over would judge it.)
+    REQUIRE(r.run_until([&] { return r.state() == State::fault; }, 1000));
+    const Status s = r.st();
+    CHECK(s.fault == FaultReason::servo_stalled);
+    CHECK(s.servo[0].fault == static_cast<uint8_t>(ServoFault::stalled));
+    const auto ph = r.events.phases();
+    REQUIRE(ph.size() >= 2);
+    CHECK(ph.front() == GraspPhase::pregrasp);
+    CHECK(ph.back() == GraspPhase::none);
+}
+
 TEST_CASE("safety: a static load outside a grasp (setpoint standing) is a stall after stall_ms") {
     Rig r;
     REQUIRE(r.enable() == Err::ok);

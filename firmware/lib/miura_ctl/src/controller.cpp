@@ -253,10 +253,13 @@ void Controller::on_read(uint8_t i, uint32_t now_ms) {
     if (cond && !s.cond) s.cond_since_ms = now_ms;
     s.cond = cond;
     // Pushing with the setpoint standing (a static load) is a stall only after stall_ms; a setpoint
-    // that runs away from a servo that does not move is one at once. A grasp's fingers are meant
-    // to stop at the object: the cycle judges those (grasp.h).
+    // that runs away from a servo that does not move is one at once. Where a grasp's fingers are
+    // meant to stop at the object (closing onto it, securing, holding) the cycle judges them
+    // (grasp.h); on the way to the open pose or backing off, a finger that stands is jammed.
     if (cond && !grasp_owned && now_ms - s.cond_since_ms > cfg_.stall_ms) servo_fault(i, ServoFault::stalled);
-    if (!grasp_owned) check_progress(i, f.q, now_ms);
+    const GraspPhase ph = grasp_.phase();
+    if (!grip_held_ && ph != GraspPhase::acquire && ph != GraspPhase::secure && ph != GraspPhase::hold)
+        check_progress(i, f.q, now_ms);
     check_following(i, f.q, now_ms);
 }
 

@@ -13,7 +13,7 @@ static const char kHintWatchdog[] MIURA_ROM =
     "no request within watchdog_ms: send heartbeat more often, or a longer watchdog ms";
 static const char kHintNoReply[] MIURA_ROM = "servo silent: check its power and wiring, then clear";
 static const char kHintGarbled[] MIURA_ROM = "servo replies corrupt: check bus wiring and baud, then clear";
-static const char kHintStalled[] MIURA_ROM = "servo pushed past stall_ms: free it, then clear";
+static const char kHintStalled[] MIURA_ROM = "servo jammed, or pushed past stall_ms: free it, then clear";
 static const char kHintRange[] MIURA_ROM = "servo left its range: check q_min/q_max, calibrate, then clear";
 static const char kHintBus[] MIURA_ROM = "bus could not send: check the servo UART, then clear";
 static const char kHintConfig[] MIURA_ROM = "configuration not applied: config_set a valid one, then clear";
