@@ -10,6 +10,8 @@
 #include "proto/proto_num.h"
 #include "proto/proto_board.h"
 #include "proto/proto_status.h"
+#include "proto/proto.h"
+#include "servo/servo_proto.h"
 
 using namespace miura;
 
@@ -17,18 +19,18 @@ TEST_CASE("a reply with every kind of field is valid JSON with the values writte
     char buf[512];
     ProtoJsonOut o(buf, sizeof buf);
     o.begin_reply(42);
-    o.put_int("n", -7);
-    o.put_mm("x", -65536 * 3 / 2);
-    o.put_deg("a", 843314857);
-    o.put_deg2("b", 0, 421657428);
-    o.put_bool("t", true);
+    o.put_int(MIURA_STR("n"), -7);
+    o.put_mm(MIURA_STR("x"), -65536 * 3 / 2);
+    o.put_deg(MIURA_STR("a"), 843314857);
+    o.put_deg2(MIURA_STR("b"), 0, 421657428);
+    o.put_bool(MIURA_STR("t"), true);
     static const RomStr names[] = {{"zero"}, {"one"}};  // a MIURA_ROM table is plain memory here
-    o.put_enum("e", names, 2, 1);
-    o.put_enum("bad", names, 2, 9);
-    o.put_str("s", "q\"b\\\x01\xe9");
-    o.list_begin("l", 2);
+    o.put_enum(MIURA_STR("e"), names, 2, 1);
+    o.put_enum(MIURA_STR("bad"), names, 2, 9);
+    o.put_str(MIURA_STR("s"), "q\"b\\\x01\xe9");
+    o.list_begin(MIURA_STR("l"), 2);
     o.item_begin();
-    o.put_int("k", 1);
+    o.put_int(MIURA_STR("k"), 1);
     o.item_end();
     o.item_begin();
     o.item_end();
@@ -55,7 +57,7 @@ TEST_CASE("overflow is sticky and never yields a truncated line") {
     char buf[40];
     ProtoJsonOut o(buf, sizeof buf);
     o.begin_reply(1);
-    for (int i = 0; i < 10; ++i) o.put_int("field", 123456);
+    for (int i = 0; i < 10; ++i) o.put_int(MIURA_STR("field"), 123456);
     CHECK_FALSE(o.ok());
     CHECK(o.finish() == 0);
     // The error line replaces it and fits a small buffer.
@@ -132,4 +134,33 @@ TEST_CASE("the widest status of the default gripper fits the Mega's reply buffer
     MESSAGE("widest 3-segment 3-servo status: " << n << " B");
     CHECK(n > 768);  // the Mega's former buffer, which a grasp's status overflowed
     CHECK(n <= MIURA_AVR_REPLY_CAP);
+}
+
+// The Mega's event buffer (proto_board.h) is smaller than its reply buffer: every event but a
+// telemetry status must still fit, or it is dropped. The widest: a scan result whose version
+// text (any bytes a ZP servo sent) is all \u00XX escapes, and a fault with the longest hint.
+TEST_CASE("every event but telemetry fits the Mega's event buffer") {
+    ProtoEventWriter w;
+    char buf[PROTO_MAX_REPLY];
+    size_t widest = 0;
+    Event e{};
+    e.kind = EventKind::scan_result;
+    e.servo_id = 255;
+    e.mode = 255;
+    const std::string garbage(kServoVersionMax - 1, '\x01');
+    e.text = garbage.c_str();
+    widest = w.format(e, buf, sizeof buf);
+    CHECK(widest > 39 * 6);
+    e = Event{};
+    e.kind = EventKind::fault;
+    e.servo_id = 255;
+    e.error = INT32_MIN;
+    for (uint8_t r = 0; r < PROTO_ENUM_EVT_FAULT_REASON_COUNT; ++r) {
+        e.fault = static_cast<FaultReason>(r);
+        const size_t n = w.format(e, buf, sizeof buf);
+        CHECK(n > 0);
+        if (n > widest) widest = n;
+    }
+    MESSAGE("widest event but telemetry: " << widest << " B");
+    CHECK(widest <= MIURA_AVR_EVENT_CAP);
 }
