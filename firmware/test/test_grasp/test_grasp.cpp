@@ -202,6 +202,7 @@ TEST_CASE("grasp: open returns to the open pose, release backs off from the obje
     r.events.ev.clear();
     REQUIRE(r.ctl.grasp(GraspAction::release, params()) == Err::ok);
     REQUIRE(r.run_until([&] { return r.st().phase == GraspPhase::none; }, 15000));
+    CHECK(r.st().fault == FaultReason::none);  // a finger standing while its goal comes back is no jam
     for (int j = 0; j < 3; ++j) {
         CHECK(theta_deg(r, j) < 40 - 5);
         CHECK_FALSE(r.st().seg[j].contact);

@@ -21,8 +21,8 @@ constexpr int kPollsPerTick = 4;        // bus completions handled per tick() ca
 constexpr qang_t kRangeMargin = static_cast<qang_t>(5LL * QANG_PI / 180);
 
 // A jam, judged by progress: the servo stands still (within kStillTol, above a ZP reading's
-// 0.14 degree step) for kJamMs while a goal it was sent at least kJamMs ago has moved on and lies
-// more than kJamErr away. kJamMs is the ZP bus gap: a healthy servo shows motion by then.
+// 0.14 degree step) for kJamMs while a goal it was sent at least kJamMs ago has moved away from
+// it, by kStillTol since it stood, to more than kJamErr. kJamMs is the ZP bus gap: a healthy servo shows motion by then.
 constexpr qang_t kStillTol = static_cast<qang_t>(QANG_PI / 360);       // 0.5 degree
 constexpr qang_t kJamErr = static_cast<qang_t>(2LL * QANG_PI / 180);   // 2 degrees
 constexpr uint32_t kJamMs = ServoScheduler::kGoalAgeUs / 1000;
@@ -282,8 +282,10 @@ void Controller::check_progress(uint8_t i, qang_t q, uint32_t now_ms) {
         return;
     }
     // Goals that stand (a static load) are stall_ms' to judge; this is a motion that goes nowhere.
+    // The goal must run away from it: one coming back (a finger backing off an object it was
+    // pressed against, the preload still ahead of it) finds it standing, rightly.
     if (!aged || now_ms - s.still_since_ms < kJamMs || qabs(sent - q) <= kJamErr ||
-        qabs(sent - s.still_sent) <= kStillTol)
+        qabs(sent - q) <= qabs(s.still_sent - q) + kStillTol)
         return;
     // Where a load sense says nothing pushes back, the servo is not following; where the contact
     // sense is this same position error (ZP), standing still is all there is to see: a stall.
