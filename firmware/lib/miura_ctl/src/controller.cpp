@@ -21,8 +21,8 @@ constexpr int kPollsPerTick = 4;        // bus completions handled per tick() ca
 constexpr qang_t kRangeMargin = static_cast<qang_t>(5LL * QANG_PI / 180);
 
 // A jam, judged by progress: the servo stands still (within kStillTol, above a ZP reading's
-// 0.14 degree step) for kJamMs while a goal it was sent at least kJamMs ago has moved on and lies
-// more than kJamErr away. kJamMs is the ZP bus gap: a healthy servo shows motion by then.
+// 0.14 degree step) for kJamMs while a goal it was sent at least kJamMs ago has moved away from
+// it, by kStillTol since it stood, to more than kJamErr. kJamMs is the ZP bus gap: a healthy servo shows motion by then.
 constexpr qang_t kStillTol = static_cast<qang_t>(QANG_PI / 360);       // 0.5 degree
 constexpr qang_t kJamErr = static_cast<qang_t>(2LL * QANG_PI / 180);   // 2 degrees
 constexpr uint32_t kJamMs = ServoScheduler::kGoalAgeUs / 1000;
@@ -260,10 +260,13 @@ void Controller::on_read(uint8_t i, uint32_t now_ms) {
     if (cond && !s.cond) s.cond_since_ms = now_ms;
     s.cond = cond;
     // Pushing with the setpoint standing (a static load) is a stall only after stall_ms; a setpoint
-    // that runs away from a servo that does not move is one at once. A grasp's fingers are meant
-    // to stop at the object: the cycle judges those (grasp.h).
+    // that runs away from a servo that does not move is one at once. Where a grasp's fingers are
+    // meant to stop at the object (closing onto it, securing, holding) the cycle judges them
+    // (grasp.h); on the way to the open pose or backing off, a finger that stands is jammed.
     if (cond && !grasp_owned && now_ms - s.cond_since_ms > cfg_.stall_ms) servo_fault(i, ServoFault::stalled);
-    if (!grasp_owned) check_progress(i, f.q, now_ms);
+    const GraspPhase ph = grasp_.phase();
+    if (!grip_held_ && ph != GraspPhase::acquire && ph != GraspPhase::secure && ph != GraspPhase::hold)
+        check_progress(i, f.q, now_ms);
     check_following(i, f.q, now_ms);
 }
 
@@ -280,8 +283,10 @@ void Controller::check_progress(uint8_t i, qang_t q, uint32_t now_ms) {
         return;
     }
     // Goals that stand (a static load) are stall_ms' to judge; this is a motion that goes nowhere.
+    // The goal must run away from it: one coming back (a finger backing off an object it was
+    // pressed against, the preload still ahead of it) finds it standing, rightly.
     if (!aged || now_ms - s.still_since_ms < kJamMs || qabs(sent - q) <= kJamErr ||
-        qabs(sent - s.still_sent) <= kStillTol)
+        qabs(sent - q) <= qabs(s.still_sent - q) + kStillTol)
         return;
     // Where a load sense says nothing pushes back, the servo is not following; where the contact
     // sense is this same position error (ZP), standing still is all there is to see: a stall.
