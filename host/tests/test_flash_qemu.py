@@ -1,12 +1,15 @@
 """`miura flash --board qemu_m3` against a running emulated board (`miura sim --target qemu`):
 gdb-multiarch loads the new image through QEMU's gdb stub, the board then reports its build id,
-and the settings live in the board file (semihosting) across the load and a restart. About 30 s
+and the settings live in the board file (semihosting) across the load, a board reset (which
+boots the loaded image) and a restart. About 30 s
 (one qemu_m3 build of another version into a temporary build folder)."""
 
 from __future__ import annotations
 
 import json
 import shutil
+import subprocess
+import time
 from pathlib import Path
 
 import pytest
@@ -14,7 +17,7 @@ import pytest
 from miura.cli.main import main
 from miura.client import Client
 from miura.flash.artifact import read_build
-from miura.sim.emulated import QemuSim, qemu_path
+from miura.sim.emulated import QemuSim, qemu_path, read_probe
 from miura.sim.native import locate
 from miura.sim.world import WorldConfig
 from miura.transport import open_transport
@@ -59,6 +62,22 @@ def test_gdb_load_runs_the_new_build_and_the_board_file_keeps_settings(
             assert c.request("config_get")["watchdog_ms"] == 2345
         finally:
             c.t.close()
+
+        # A whole-board reset (the probe's, as the hardware watchdog's) boots what was loaded
+        # last, as flash would: not the image the board was started with.
+        probe = read_probe(url)
+        assert probe is not None
+        r = subprocess.run(["gdb-multiarch", "-nx", "-batch", "-ex", f"target extended-remote {probe}",
+                            "-ex", "monitor system_reset", "-ex", "detach"], capture_output=True, text=True,
+                           timeout=60)
+        assert r.returncode == 0, r.stdout + r.stderr
+        time.sleep(0.5)
+        c = _client(url)
+        try:
+            assert c.hello_info is not None and c.hello_info.build == res["build"]
+            assert c.request("config_get")["watchdog_ms"] == 2345
+        finally:
+            c.t.close()
     finally:
         sim.stop()
 
@@ -67,7 +86,7 @@ def test_gdb_load_runs_the_new_build_and_the_board_file_keeps_settings(
     try:
         c = _client(url)
         try:
-            assert c.hello_info is not None and c.hello_info.build == a.build  # booted from -kernel again
+            assert c.hello_info is not None and c.hello_info.build == a.build  # a new board boots the image it is started with
             assert c.status()["config_defaulted"] is False
             assert c.request("config_get")["watchdog_ms"] == 2345
         finally:

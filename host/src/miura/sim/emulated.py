@@ -9,7 +9,8 @@ The guest's SysTick follows the host's clock (no -icount) and the guest sleeps i
 
 QEMU's gdb stub is the board's debug probe (`miura flash --board qemu_m3 --port URL` loads an
 image through it, miura.flash.gdb_load): its address is kept in a probe file named after the
-link's URL (probe_path) while the board runs.
+link's URL (probe_path) while the board runs. The board's own image comes the same way at start,
+so that, as on a board with flash, a reset runs the image loaded last.
 """
 
 from __future__ import annotations
@@ -88,10 +89,11 @@ def read_probe(url: str) -> str | None:
     return gdb
 
 
-def qemu_command(image: Path, link_port: int, bus_port: int, rig: str, servo: str, gdb_port: int = 0,
+def qemu_command(link_port: int, bus_port: int, rig: str, servo: str, gdb_port: int,
                  board_name: Path | None = None, extra: Sequence[str] = ()) -> list[str]:
-    """board_name: a file holding the board file's name (NUL-terminated), loaded after the boot block;
-    extra: more QEMU options."""
+    """A halted board (its image comes through the gdb stub at gdb_port); board_name: a file
+    holding the board file's name (NUL-terminated), loaded after the boot block; extra: more QEMU
+    options."""
     exe = qemu_path() or QEMU
     boot = RIG_CODE[rig] | BUS_CODE[servo] << 8 | REPLY_TIMEOUT_US << 16
     return [
@@ -103,8 +105,13 @@ def qemu_command(image: Path, link_port: int, bus_port: int, rig: str, servo: st
         "-serial", "chardev:c0", "-serial", "chardev:c1",
         "-device", f"loader,addr={HOST_INPUT:#x},data={BOOT_MAGIC:#x},data-len=4",
         "-device", f"loader,addr={HOST_INPUT + 4:#x},data={boot:#x},data-len=4",
-        "-kernel", str(image), *extra,
-    ] + (["-gdb", f"tcp:127.0.0.1:{gdb_port}"] if gdb_port else []) + (
+        # No -kernel: QEMU's reset copies a -kernel image back into mps2's code memory (RAM), so a
+        # board would revert to it at its first watchdog reset after `miura flash`. The core waits
+        # (-S) until start() loads the image through the gdb stub, as a probe writes a board's
+        # flash, and what was loaded last is what every later reset boots.
+        "-S", *extra,
+        "-gdb", f"tcp:127.0.0.1:{gdb_port}",
+    ] + (
         ["-device", f"loader,file={board_name},addr={BOARD_FILE_NAME:#x},force-raw=on"] if board_name else [])
 
 
@@ -148,6 +155,14 @@ class QemuSim(RealtimeSim):
         self._bus.setblocking(False)
         self.port_url = f"socket://127.0.0.1:{link_port}"
         self._write_probe()
+        from miura.flash import gdb_load  # the probe's loader; it finds this board by its probe file
+        from miura.flash.errors import UploadFailed
+        try:
+            gdb_load.load(self.port_url, image)
+        except UploadFailed as exc:
+            self.stop()
+            tail = " | ".join(exc.output.strip().splitlines()[-3:])
+            raise SimStartError(f"the image did not load into the emulated board: {exc}" + (f" ({tail})" if tail else "")) from exc
         self._t0 = time.monotonic()
         return self.port_url
 
@@ -185,7 +200,7 @@ class QemuSim(RealtimeSim):
             server.listen(1)
             server.settimeout(0.1)
             self.gdb_port = _free_port()
-            cmd = qemu_command(image, link_port, server.getsockname()[1], self.cfg.rig, self.cfg.servo, self.gdb_port,
+            cmd = qemu_command(link_port, server.getsockname()[1], self.cfg.rig, self.cfg.servo, self.gdb_port,
                                self._name_file, self.qemu_args)
             self.proc = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                                          stderr=subprocess.PIPE, preexec_fn=_die_with_parent)
