@@ -1,70 +1,22 @@
-"""The emulated Cortex-M3 loaded as a debug probe would: gdb-multiarch connects to QEMU's gdb
-stub, `load`s the ELF into the board's memory, then restarts the core at the image's reset
-vector and detaches (the board runs on).
-
-Why not `monitor system_reset`: QEMU's reset copies its -kernel image back into memory (mps2's
-code memory is RAM), which would undo the load. So the core alone restarts, as after a debug
-probe's core reset: out of any exception handler (stepped to thread mode), interrupts masked
-until the start-up code unmasks them, SP and PC from the new vector table at address 0.
-"""
+"""The emulated Cortex-M3's upload path: the image through the running board's gdb stub
+(miura.sim.probe_load), found by the probe file the board keeps beside its link's URL."""
 
 from __future__ import annotations
 
-import shutil
-import subprocess
-import tempfile
 from pathlib import Path
 
 from miura.flash.errors import UploadFailed
 from miura.sim.emulated import read_probe
-
-GDB = "gdb-multiarch"
-TIMEOUT_S = 60.0
-# The longest handler steps out in a few hundred instructions; the bound keeps gdb from spinning.
-MAX_HANDLER_STEPS = 100000
-
-SCRIPT = """\
-set pagination off
-set confirm off
-target extended-remote {probe}
-load
-set $n = 0
-while ($xpsr & 0x1ff) != 0 && $n < {max_steps}
-  stepi
-  set $n = $n + 1
-end
-if ($xpsr & 0x1ff) != 0
-  echo miura: the core did not leave its exception handler\\n
-  quit 1
-end
-set $primask = 1
-set $sp = *(unsigned int *)0
-set $pc = *(unsigned int *)4 & ~1
-set $xpsr = 0x01000000
-detach
-quit 0
-"""
+from miura.sim.probe_load import ProbeLoadFailed
+from miura.sim.probe_load import load as probe_load
 
 
 def load(port: str, image: Path) -> str:
     """Loads `image` (an ELF) into the emulated board behind `port`; returns gdb's output."""
-    exe = shutil.which(GDB)
-    if exe is None:
-        raise UploadFailed(f"{GDB} is not installed (apt: gdb-multiarch)")
     probe = read_probe(port)
     if probe is None:
         raise UploadFailed(f"no gdb stub is known for {port}: is it a running `miura sim --target qemu` board?")
-    with tempfile.NamedTemporaryFile("w", suffix=".gdb", delete=False) as f:
-        f.write(SCRIPT.format(probe=probe, max_steps=MAX_HANDLER_STEPS))
-        script = f.name
     try:
-        r = subprocess.run([exe, "-nx", "-batch", "-x", script, str(image)], capture_output=True, text=True,
-                           timeout=TIMEOUT_S)
-    except subprocess.TimeoutExpired as exc:
-        raise UploadFailed(f"{GDB} did not finish in {TIMEOUT_S:.0f} s") from exc
-    finally:
-        Path(script).unlink(missing_ok=True)
-    output = r.stdout + r.stderr
-    if r.returncode != 0 or "Transfer rate" not in output:
-        raise UploadFailed(f"{GDB} load through {probe} failed (exit {r.returncode})", output)
-    return output
+        return probe_load(probe, image)
+    except ProbeLoadFailed as exc:
+        raise UploadFailed(str(exc), exc.output) from exc

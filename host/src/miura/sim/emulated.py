@@ -8,7 +8,7 @@ runs the same simulated servos and plant as `--time real` (RealtimeSim.serve) on
 The guest's SysTick follows the host's clock (no -icount) and the guest sleeps in wfi when idle.
 
 QEMU's gdb stub is the board's debug probe (`miura flash --board qemu_m3 --port URL` loads an
-image through it, miura.flash.gdb_load): its address is kept in a probe file named after the
+image through it, miura.sim.probe_load): its address is kept in a probe file named after the
 link's URL (probe_path) while the board runs. The board's own image comes the same way at start,
 so that, as on a board with flash, a reset runs the image loaded last.
 """
@@ -31,6 +31,8 @@ from typing import Any
 
 from miura.client import Client
 from miura.sim.native import locate
+from miura.sim.probe_load import ProbeLoadFailed
+from miura.sim.probe_load import load as probe_load
 from miura.sim.realtime import START_TIMEOUT_S, RealtimeSim, SimStartError
 from miura.sim.world import WorldConfig
 
@@ -155,11 +157,9 @@ class QemuSim(RealtimeSim):
         self._bus.setblocking(False)
         self.port_url = f"socket://127.0.0.1:{link_port}"
         self._write_probe()
-        from miura.flash import gdb_load  # the probe's loader; it finds this board by its probe file
-        from miura.flash.errors import UploadFailed
         try:
-            gdb_load.load(self.port_url, image)
-        except UploadFailed as exc:
+            probe_load(f"127.0.0.1:{self.gdb_port}", image)
+        except ProbeLoadFailed as exc:
             self.stop()
             tail = " | ".join(exc.output.strip().splitlines()[-3:])
             raise SimStartError(f"the image did not load into the emulated board: {exc}" + (f" ({tail})" if tail else "")) from exc
