@@ -307,18 +307,18 @@ TEST_CASE("grasp unit: only the fingers in the mask take part") {
     p.close_theta = deg(90);
     p.fingers = 0b101;
     GraspLimits lim{deg(-100), deg(100), 500};
-    REQUIRE(g.grasp_start(GraspAction::close, p, 3, lim, 0) == Err::ok);
+    REQUIRE(g.start(GraspAction::close, p, 3, lim, 0) == Err::ok);
     GraspFinger io[3] = {{false, true, 0}, {false, true, 0}, {false, true, 0}};
     GraspCmd cmd[3];
     bool changed = false;
     uint8_t stalled = 0;
-    g.grasp_step(0, io, cmd, &changed, &stalled);
+    g.step(0, io, cmd, &changed, &stalled);
     CHECK(changed);
     CHECK(g.phase() == GraspPhase::pregrasp);
     CHECK(cmd[0].move);
     CHECK_FALSE(cmd[1].move);
     CHECK(cmd[2].move);
-    g.grasp_step(10, io, cmd, &changed, &stalled);
+    g.step(10, io, cmd, &changed, &stalled);
     CHECK(g.phase() == GraspPhase::acquire);
     CHECK(cmd[0].theta == deg(90));
     CHECK(cmd[0].ms == 500);  // 50 % of the cycle
@@ -551,22 +551,22 @@ TEST_CASE("grasp unit: a given speed plans the closing sweep at that speed, not 
     p.close_theta = deg(90);
     p.speed = deg(25);
     GraspLimits lim{deg(-100), deg(100), 500};
-    REQUIRE(g.grasp_start(GraspAction::close, p, 3, lim, 0) == Err::ok);
+    REQUIRE(g.start(GraspAction::close, p, 3, lim, 0) == Err::ok);
     GraspFinger io[3] = {{false, true, 0}, {false, true, 0}, {false, true, 0}};
     GraspCmd cmd[3];
     bool changed = false;
     uint8_t stalled = 0;
-    g.grasp_step(0, io, cmd, &changed, &stalled);
+    g.step(0, io, cmd, &changed, &stalled);
     CHECK(cmd[0].ms == 200);  // pregrasp: still its share of the cycle
     CHECK(cmd[0].vel == 0);
-    g.grasp_step(10, io, cmd, &changed, &stalled);
+    g.step(10, io, cmd, &changed, &stalled);
     REQUIRE(g.phase() == GraspPhase::acquire);
     CHECK(cmd[0].theta == deg(90));
     CHECK(cmd[0].ms == -1);
     CHECK(cmd[0].vel == deg(25));
     p.speed = 0;
     Grasp h;
-    CHECK(h.grasp_start(GraspAction::close, p, 3, lim, 0) == Err::bad_arg);
+    CHECK(h.start(GraspAction::close, p, 3, lim, 0) == Err::bad_arg);
 }
 
 // ---------------------------------------------------------------- what a stopped cycle holds

@@ -30,8 +30,8 @@ Run run(Traj& t, uint32_t dt_us, int max_ticks, const qang_t start[2], double v0
     double prev[2] = {t.setpoint(0) / kQ, t.setpoint(1) / kQ};
     double pv[2] = {v0[0], v0[1]};
     const double dt = dt_us * 1e-6;
-    for (; r.ticks < max_ticks && !t.traj_done(); ++r.ticks) {
-        t.traj_step(dt_us);
+    for (; r.ticks < max_ticks && !t.done(); ++r.ticks) {
+        t.step(dt_us);
         for (int i = 0; i < 2; ++i) {
             const double p = t.setpoint(i) / kQ;
             const double v = (p - prev[i]) / dt;
@@ -44,7 +44,7 @@ Run run(Traj& t, uint32_t dt_us, int max_ticks, const qang_t start[2], double v0
             pv[i] = v;
         }
     }
-    r.landed = t.traj_done() && t.setpoint(0) == t.target(0) && t.setpoint(1) == t.target(1);
+    r.landed = t.done() && t.setpoint(0) == t.target(0) && t.setpoint(1) == t.target(1);
     return r;
 }
 
@@ -74,10 +74,10 @@ TEST_CASE("traj: limits hold at every tick, for many moves and loop rates") {
         const TrajLimits lim{deg(vdeg), deg(adeg)};
         Traj t;
         const qang_t start[2] = {deg(rnd(5, 120)), deg(rnd(5, 120))};
-        t.traj_reset(start);
+        t.reset(start);
         const qang_t target[2] = {deg(rnd(5, 120)), deg(rnd(5, 120))};
         const int32_t ms = (k % 3 == 0) ? -1 : static_cast<int32_t>(rnd(0, 3000));
-        const int32_t planned = t.traj_plan(target, ms, lim);
+        const int32_t planned = t.plan(target, ms, lim);
         CAPTURE(k);
         CAPTURE(hz);
         CAPTURE(vdeg);
@@ -103,11 +103,11 @@ TEST_CASE("traj: a too-short duration is stretched, a long one honoured") {
     const TrajLimits lim{deg(60), deg(120)};
     Traj t;
     const qang_t start[2] = {deg(10), deg(10)};
-    t.traj_reset(start);
+    t.reset(start);
     const qang_t target[2] = {deg(100), deg(40)};
-    CHECK(t.traj_plan(target, 100, lim) == 2000);  // 90 deg needs 2 s
-    t.traj_reset(start);
-    CHECK(t.traj_plan(target, 5000, lim) == 5000);
+    CHECK(t.plan(target, 100, lim) == 2000);  // 90 deg needs 2 s
+    t.reset(start);
+    CHECK(t.plan(target, 5000, lim) == 5000);
     double v0[2] = {0, 0};
     const Run r = run(t, 10000, 100000, start, v0);
     CHECK(r.landed);
@@ -120,16 +120,16 @@ TEST_CASE("traj: a new move mid-motion starts from the current setpoint within l
     const TrajLimits lim{deg(90), deg(180)};
     Traj t;
     const qang_t start[2] = {deg(20), deg(20)};
-    t.traj_reset(start);
+    t.reset(start);
     const qang_t a[2] = {deg(110), deg(110)};
-    t.traj_plan(a, -1, lim);
-    for (int i = 0; i < 40; ++i) t.traj_step(10000);  // at speed now
+    t.plan(a, -1, lim);
+    for (int i = 0; i < 40; ++i) t.step(10000);  // at speed now
     const qang_t mid[2] = {t.setpoint(0), t.setpoint(1)};
     CHECK(mid[0] > start[0]);
     double v0[2] = {t.velocity(0) / kQ, t.velocity(1) / kQ};
     CHECK(v0[0] > 0.5);
     const qang_t back[2] = {deg(30), deg(60)};  // reverse
-    t.traj_plan(back, -1, lim);
+    t.plan(back, -1, lim);
     CHECK(t.setpoint(0) == mid[0]);  // planning does not move the setpoint
     const qang_t lo[2] = {deg(20), deg(20)}, hi[2] = {deg(110), deg(110)};
     (void)lo;
@@ -139,8 +139,8 @@ TEST_CASE("traj: a new move mid-motion starts from the current setpoint within l
     double prev[2] = {mid[0] / kQ, mid[1] / kQ};
     double pv[2] = {v0[0], v0[1]};
     int n = 0;
-    for (; n < 100000 && !t.traj_done(); ++n) {
-        t.traj_step(10000);
+    for (; n < 100000 && !t.done(); ++n) {
+        t.step(10000);
         for (int i = 0; i < 2; ++i) {
             const double p = t.setpoint(i) / kQ, v = (p - prev[i]) / 0.01, acc = (v - pv[i]) / 0.01;
             r.max_v = fmax(r.max_v, fabs(v));
@@ -149,7 +149,7 @@ TEST_CASE("traj: a new move mid-motion starts from the current setpoint within l
             pv[i] = v;
         }
     }
-    CHECK(t.traj_done());
+    CHECK(t.done());
     CHECK(t.setpoint(0) == back[0]);
     CHECK(t.setpoint(1) == back[1]);
     CHECK(r.max_v <= 90 * M_PI / 180 * 1.0001);
@@ -160,14 +160,14 @@ TEST_CASE("traj: hold stops at once at the current setpoint") {
     const TrajLimits lim{deg(60), deg(120)};
     Traj t;
     const qang_t start[2] = {deg(10), deg(10)};
-    t.traj_reset(start);
+    t.reset(start);
     const qang_t target[2] = {deg(100), deg(100)};
-    t.traj_plan(target, -1, lim);
-    for (int i = 0; i < 50; ++i) t.traj_step(10000);
+    t.plan(target, -1, lim);
+    for (int i = 0; i < 50; ++i) t.step(10000);
     const qang_t here = t.setpoint(0);
-    t.traj_hold();
-    CHECK(t.traj_done());
-    for (int i = 0; i < 10; ++i) t.traj_step(10000);
+    t.hold();
+    CHECK(t.done());
+    for (int i = 0; i < 10; ++i) t.step(10000);
     CHECK(t.setpoint(0) == here);
     CHECK(t.target(0) == here);
 }
@@ -179,9 +179,9 @@ TEST_CASE("traj: an axis a few qang from its target lands, however slow its plan
     for (int off : {1, 2, 14, 90}) {
         const qang_t start[2] = {deg(60) - off, deg(60) - off};
         Traj t;
-        t.traj_reset(start);
+        t.reset(start);
         const qang_t target[2] = {deg(60), deg(61)};
-        CHECK(t.traj_plan(target, -1, lim) > 0);
+        CHECK(t.plan(target, -1, lim) > 0);
         double v0[2] = {0, 0};
         const Run r = run(t, 10000, 1000, start, v0);
         CHECK_MESSAGE(r.landed, "offset ", off, " qang did not land");
@@ -257,14 +257,14 @@ TEST_CASE("traj: every tick equals the plain-division formulas, re-plans mid-mot
         const uint32_t dt_us = dts[k % 6];
         Traj t;
         const qang_t start[2] = {deg(rnd(5, 120)), deg(rnd(5, 120))};
-        t.traj_reset(start);
+        t.reset(start);
         RefAxis ref[2];
         for (int i = 0; i < 2; ++i) ref[i] = RefAxis{start[i], 0, 0, 0, start[i]};
         for (int leg = 0; leg < 3; ++leg) {
             const TrajLimits lim{deg(rnd(1, 300)), deg(rnd(5, 400))};
             const qang_t target[2] = {deg(rnd(5, 120)), deg(rnd(5, 120))};
             const int32_t ms = (k + leg) % 3 == 0 ? -1 : static_cast<int32_t>(rnd(0, 4000));
-            t.traj_plan(target, ms, lim);
+            t.plan(target, ms, lim);
             for (int i = 0; i < 2; ++i) {
                 // The plan itself is shared code: take its caps, check the steps.
                 ref[i].target = target[i];
@@ -279,8 +279,8 @@ TEST_CASE("traj: every tick equals the plain-division formulas, re-plans mid-mot
             ref[1].vcap = traj_cruise_for(d1, t_us, lim);
             // A leg runs to the end, or is cut short by the next plan (mid-motion).
             const int steps = leg < 2 ? static_cast<int>(rnd(1, 400)) : 200000;
-            for (int n = 0; n < steps && !t.traj_done(); ++n, ++ticks) {
-                t.traj_step(dt_us);
+            for (int n = 0; n < steps && !t.done(); ++n, ++ticks) {
+                t.step(dt_us);
                 for (int i = 0; i < 2; ++i) {
                     ref_step(ref[i], lim.acc, dt_us);
                     bad += t.setpoint(i) != ref[i].p || t.velocity(i) != ref[i].v;
@@ -288,7 +288,7 @@ TEST_CASE("traj: every tick equals the plain-division formulas, re-plans mid-mot
             }
         }
         CAPTURE(k);
-        CHECK(t.traj_done());
+        CHECK(t.done());
     }
     CHECK(ticks > 20000);
     CHECK(bad == 0);

@@ -25,28 +25,28 @@ int fault_events(const Rig& r, FaultReason why) {
 
 TEST_CASE("safety unit: latch, clear and watchdog") {
     Safety s;
-    s.safety_reset();
-    CHECK(s.safety_motion_allowed() == Err::disabled);
-    CHECK_FALSE(s.safety_watchdog(5000, 1000));  // not armed while disabled
-    s.safety_enable(1000);
-    CHECK(s.safety_motion_allowed() == Err::ok);
-    CHECK_FALSE(s.safety_watchdog(2000, 1000));  // exactly at the limit: not yet
-    CHECK(s.safety_watchdog(2001, 1000));
+    s.reset();
+    CHECK(s.motion_allowed() == Err::disabled);
+    CHECK_FALSE(s.watchdog(5000, 1000));  // not armed while disabled
+    s.enable(1000);
+    CHECK(s.motion_allowed() == Err::ok);
+    CHECK_FALSE(s.watchdog(2000, 1000));  // exactly at the limit: not yet
+    CHECK(s.watchdog(2001, 1000));
     CHECK(s.fault() == FaultReason::watchdog);
-    CHECK_FALSE(s.safety_watchdog(9000, 1000));  // trips once
-    CHECK_FALSE(s.safety_trip(FaultReason::servo_stalled));  // the first reason is kept
+    CHECK_FALSE(s.watchdog(9000, 1000));  // trips once
+    CHECK_FALSE(s.trip(FaultReason::servo_stalled));  // the first reason is kept
     CHECK(s.fault() == FaultReason::watchdog);
-    CHECK(s.safety_motion_allowed() == Err::fault);
-    s.safety_feed(9500);  // feeding does not clear a fault
+    CHECK(s.motion_allowed() == Err::fault);
+    s.feed(9500);  // feeding does not clear a fault
     CHECK(s.faulted());
-    s.safety_clear(9500);
-    CHECK(s.safety_motion_allowed() == Err::ok);
-    CHECK_FALSE(s.safety_watchdog(10400, 1000));
-    CHECK_FALSE(s.safety_watchdog(60000, 0));  // 0 = off
+    s.clear(9500);
+    CHECK(s.motion_allowed() == Err::ok);
+    CHECK_FALSE(s.watchdog(10400, 1000));
+    CHECK_FALSE(s.watchdog(60000, 0));  // 0 = off
     // Across the wrap of the ms counter.
-    s.safety_feed(0xFFFFFF00u);
-    CHECK_FALSE(s.safety_watchdog(0x00000100u, 1000));
-    CHECK(s.safety_watchdog(0x00000400u, 1000));
+    s.feed(0xFFFFFF00u);
+    CHECK_FALSE(s.watchdog(0x00000100u, 1000));
+    CHECK(s.watchdog(0x00000400u, 1000));
 }
 
 TEST_CASE("safety: no motion before enable, and a refused request changes nothing") {

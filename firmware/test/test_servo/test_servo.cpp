@@ -226,7 +226,7 @@ TEST_CASE("bus: a ZP read, with the direction pin switched only after the last b
     io.tx_busy_polls = 3;
     io.expect("#001PRAD!", "#001P1600!");
     ServoBus bus;
-    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 10000, 0, 0});
+    bus.begin(&io, &zp, ServoBusConfig{115200, false, 10000, 0, 0});
     uint32_t now = 0;
     REQUIRE(bus.start_read(1, now));
     CHECK(bus.busy());
@@ -253,7 +253,7 @@ TEST_CASE("bus: own echo is skipped on a single-wire bus") {
     io.echo = true;
     io.expect("#002PRAD!", "#002P1400!");
     ServoBus bus;
-    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, true, 10000, 0, 0});
+    bus.begin(&io, &zp, ServoBusConfig{115200, true, 10000, 0, 0});
     uint32_t now = 0;
     ServoBusCompletion done{};
     REQUIRE(bus.start_read(2, now));
@@ -266,7 +266,7 @@ TEST_CASE("bus: own echo is skipped on a single-wire bus") {
     ScriptedBus io2;
     io2.echo = true;
     io2.expect("#002PRAD!", "#002P1400!");
-    naive.servo_bus_begin(&io2, &zp, ServoBusConfig{115200, false, 10000, 0, 0});
+    naive.begin(&io2, &zp, ServoBusConfig{115200, false, 10000, 0, 0});
     REQUIRE(naive.start_read(2, now));
     REQUIRE(run(naive, &now, &done, 20000));
     CHECK(done.result == BusResult::garbled);
@@ -280,7 +280,7 @@ TEST_CASE("bus: partial writes are continued on later polls") {
     io.expect_bytes({0xFF, 0xFF, 0xFE, 0x14, 0x83, 0x29, 0x07, 0x01, 0x00, 0x00, 0x08, 0x00, 0x00,
                      0x48, 0x0D, 0x02, 0x00, 0x00, 0x04, 0x00, 0x00, 0x48, 0x0D, 0x81});
     ServoBus bus;
-    bus.servo_bus_begin(&io, &sts, ServoBusConfig{1000000, false, 2000, 0, 0});
+    bus.begin(&io, &sts, ServoBusConfig{1000000, false, 2000, 0, 0});
     uint32_t now = 0;
     ServoBusCompletion done{};
     REQUIRE(bus.start_move(t, 2, 20, now));
@@ -299,7 +299,7 @@ TEST_CASE("bus: no reply times out, with retries, within a bounded time") {
     io.expect("#005PRAD!", "");
     io.expect("#005PRAD!", "");
     ServoBus bus;
-    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 8000, 2, 0});
+    bus.begin(&io, &zp, ServoBusConfig{115200, false, 8000, 2, 0});
     uint32_t now = 0;
     ServoBusCompletion done{};
     REQUIRE(bus.start_read(5, now));
@@ -316,7 +316,7 @@ TEST_CASE("bus: a garbled reply is retried and a good one accepted") {
     io.expect("#001PRAD!", "#001P15Z0!");
     io.expect("#001PRAD!", "#001P1500!");
     ServoBus bus;
-    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 8000, 1, 0});
+    bus.begin(&io, &zp, ServoBusConfig{115200, false, 8000, 1, 0});
     uint32_t now = 0;
     ServoBusCompletion done{};
     REQUIRE(bus.start_read(1, now));
@@ -326,14 +326,14 @@ TEST_CASE("bus: a garbled reply is retried and a good one accepted") {
 
     ScriptedBus io2;
     io2.expect("#001PRAD!", "#001P15Z0!");
-    bus.servo_bus_begin(&io2, &zp, ServoBusConfig{115200, false, 8000, 0, 0});
+    bus.begin(&io2, &zp, ServoBusConfig{115200, false, 8000, 0, 0});
     REQUIRE(bus.start_read(1, now));
     REQUIRE(run(bus, &now, &done, 40000));
     CHECK(done.result == BusResult::garbled);
     // A truncated reply that never completes is garbled too, not "no reply".
     ScriptedBus io3;
     io3.expect("#001PRAD!", "#001P15");
-    bus.servo_bus_begin(&io3, &zp, ServoBusConfig{115200, false, 8000, 0, 0});
+    bus.begin(&io3, &zp, ServoBusConfig{115200, false, 8000, 0, 0});
     REQUIRE(bus.start_read(1, now));
     REQUIRE(run(bus, &now, &done, 40000));
     CHECK(done.result == BusResult::garbled);
@@ -345,7 +345,7 @@ TEST_CASE("bus: a stale byte before the query is dropped") {
     io.inject(fakes::bytes("!#9"));
     io.expect("#001PRAD!", "#001P1500!");
     ServoBus bus;
-    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 8000, 0, 0});
+    bus.begin(&io, &zp, ServoBusConfig{115200, false, 8000, 0, 0});
     uint32_t now = 0;
     ServoBusCompletion done{};
     REQUIRE(bus.start_read(1, now));
@@ -380,7 +380,7 @@ TEST_CASE("bus: a late reply to the previous query, then the right one (ZP)") {
     io.expect("#001PRAD!", "");
     io.expect("#002PRAD!", "500!#001P1500!#002P1600!");
     ServoBus bus;
-    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 8000, 0, 0});
+    bus.begin(&io, &zp, ServoBusConfig{115200, false, 8000, 0, 0});
     uint32_t now = 0;
     ServoBusCompletion done{};
     REQUIRE(bus.start_read(1, now));
@@ -409,7 +409,7 @@ TEST_CASE("bus: a late reply to the previous query, then the right one (STS)") {
     const auto ours = sts_status(2, {0x00, 0x0C, 0x00, 0x00, 0x05, 0x00});
     io.expect_bytes(sts_read_query(2), cat(late, ours));
     ServoBus bus;
-    bus.servo_bus_begin(&io, &sts, ServoBusConfig{1000000, false, 2000, 0, 0});
+    bus.begin(&io, &sts, ServoBusConfig{1000000, false, 2000, 0, 0});
     uint32_t now = 0;
     ServoBusCompletion done{};
     REQUIRE(bus.start_read(2, now));
@@ -428,7 +428,7 @@ TEST_CASE("bus: leading junk in the window is skipped up to the frame start") {
     ScriptedBus io;
     io.expect("#003PRAD!", std::string("\x00\xFF~P1!", 6) + "#003P1400!");
     ServoBus bus;
-    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 8000, 0, 0});
+    bus.begin(&io, &zp, ServoBusConfig{115200, false, 8000, 0, 0});
     uint32_t now = 0;
     ServoBusCompletion done{};
     REQUIRE(bus.start_read(3, now));
@@ -442,7 +442,7 @@ TEST_CASE("bus: leading junk in the window is skipped up to the frame start") {
     ScriptedBus io2;
     const auto ours = sts_status(1, {0x00, 0x08, 0x00, 0x00, 0x00, 0x00});
     io2.expect_bytes(sts_read_query(1), cat({0x00, 0x12, 0xFF}, ours));  // FF FF FF 01 ..
-    bus.servo_bus_begin(&io2, &sts, ServoBusConfig{1000000, false, 2000, 0, 0});
+    bus.begin(&io2, &sts, ServoBusConfig{1000000, false, 2000, 0, 0});
     REQUIRE(bus.start_read(1, now));
     REQUIRE(run(bus, &now, &done, 5000, 10));
     CHECK(done.result == BusResult::ok);
@@ -457,7 +457,7 @@ TEST_CASE("bus: only other servos answering is no reply, not garbled, at the dea
     io.expect("#004PRAD!", "#001P1500!");
     io.expect("#004PRAD!", "#002PV1.0!");  // a late ping answer is stale just the same
     ServoBus bus;
-    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 8000, 1, 0});
+    bus.begin(&io, &zp, ServoBusConfig{115200, false, 8000, 1, 0});
     uint32_t now = 0;
     ServoBusCompletion done{};
     REQUIRE(bus.start_read(4, now));
@@ -472,7 +472,7 @@ TEST_CASE("bus: only other servos answering is no reply, not garbled, at the dea
     FeetechProtocol sts(feetech_format_sts());
     ScriptedBus io2;
     io2.expect_bytes(sts_read_query(4), sts_status(1, {0x00, 0x08, 0x00, 0x00, 0x00, 0x00}));
-    bus.servo_bus_begin(&io2, &sts, ServoBusConfig{1000000, false, 2000, 0, 0});
+    bus.begin(&io2, &sts, ServoBusConfig{1000000, false, 2000, 0, 0});
     REQUIRE(bus.start_read(4, now));
     REQUIRE(run(bus, &now, &done, 5000, 10));
     CHECK(done.result == BusResult::no_reply);
@@ -485,7 +485,7 @@ TEST_CASE("bus: a corrupt reply from the servo asked is still garbled") {
     // A stale answer first must not hide the corrupt one that follows.
     io.expect("#003PRAD!", "#001P1500!#003P15Z0!");
     ServoBus bus;
-    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 8000, 0, 0});
+    bus.begin(&io, &zp, ServoBusConfig{115200, false, 8000, 0, 0});
     uint32_t now = 0;
     ServoBusCompletion done{};
     REQUIRE(bus.start_read(3, now));
@@ -500,7 +500,7 @@ TEST_CASE("bus: a corrupt reply from the servo asked is still garbled") {
     auto bad = sts_status(3, {0x00, 0x08, 0x00, 0x00, 0x00, 0x00});
     bad.back() ^= 0x55;  // checksum wrong
     io2.expect_bytes(sts_read_query(3), cat(sts_status(1, {0x00, 0x08, 0x00, 0x00, 0x00, 0x00}), bad));
-    bus.servo_bus_begin(&io2, &sts, ServoBusConfig{1000000, false, 2000, 0, 0});
+    bus.begin(&io2, &sts, ServoBusConfig{1000000, false, 2000, 0, 0});
     REQUIRE(bus.start_read(3, now));
     REQUIRE(run(bus, &now, &done, 5000, 10));
     CHECK(done.result == BusResult::garbled);
@@ -509,7 +509,7 @@ TEST_CASE("bus: a corrupt reply from the servo asked is still garbled") {
     // A frame from the servo asked that never ends fills the buffer: garbled, not a hang.
     ScriptedBus io3;
     io3.expect("#003PRAD!", "#003P" + std::string(120, '5'));
-    bus.servo_bus_begin(&io3, &zp, ServoBusConfig{115200, false, 8000, 0, 0});
+    bus.begin(&io3, &zp, ServoBusConfig{115200, false, 8000, 0, 0});
     REQUIRE(bus.start_read(3, now));
     REQUIRE(run(bus, &now, &done, 20000));
     CHECK(done.result == BusResult::garbled);
@@ -520,7 +520,7 @@ TEST_CASE("bus: a transmitter that never finishes fails the transaction") {
     ScriptedBus io;
     io.tx_busy_polls = 1000000;
     ServoBus bus;
-    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 8000, 3, 0});
+    bus.begin(&io, &zp, ServoBusConfig{115200, false, 8000, 3, 0});
     uint32_t now = 0;
     ServoBusCompletion done{};
     REQUIRE(bus.start_read(1, now));
@@ -534,7 +534,7 @@ TEST_CASE("bus: wire time") {
     ServoBus bus;
     ZpProtocol zp;
     ScriptedBus io;
-    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 8000, 0, 0});
+    bus.begin(&io, &zp, ServoBusConfig{115200, false, 8000, 0, 0});
     CHECK(bus.wire_us(1) == 87);
     CHECK(bus.wire_us(47) == 4080);  // the three-servo move frame: about 4 ms
 }
@@ -555,18 +555,18 @@ TEST_CASE("scheduler: torque first, then grouped moves taking turns with round-r
     io.expect("#001PRAD!", "#001P1598!");
     io.expect("#002PRAD!", "#002P1401!");
     ServoBus bus;
-    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 10000, 0, 0});
+    bus.begin(&io, &zp, ServoBusConfig{115200, false, 10000, 0, 0});
     ServoScheduler sch;
     const uint8_t ids[2] = {1, 2};
-    sch.sched_begin(&bus, 2, ids);
-    sch.sched_torque(true);
+    sch.begin(&bus, 2, ids);
+    sch.torque(true);
     const qang_t q[2] = {ZpProtocol::zp_q_from_pulse(1600), ZpProtocol::zp_q_from_pulse(1400)};
-    sch.sched_set_targets(q);
+    sch.set_targets(q);
     uint32_t now = 0;
     int reads = 0;
     for (int k = 0; k < 400 && reads < 2; ++k, now += 100) {
         SchedReport r{};
-        sch.sched_poll(now, &r);
+        sch.poll(now, &r);
         if (r.news == SchedNews::read) ++reads;
     }
     CHECK(reads == 2);
@@ -585,7 +585,7 @@ TEST_CASE("bus: a frame without reply is followed by the configured gap") {
     io.expect("#001P1600T0020!", "#OK!");
     io.expect("#001PRAD!", "#001P1600!");
     ServoBus bus;
-    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 10000, 0, 20000});
+    bus.begin(&io, &zp, ServoBusConfig{115200, false, 10000, 0, 20000});
     const ServoTarget t{1, ZpProtocol::zp_q_from_pulse(1600)};
     uint32_t now = 0;
     ServoBusCompletion done{};
@@ -620,21 +620,21 @@ TEST_CASE("scheduler: with a bus gap, every servo is queried once between two mo
     io.expect("#002PRAD!", "#002P1401!");
     io.expect("{#001P1601T0020!#002P1400T0020!}");
     ServoBus bus;
-    bus.servo_bus_begin(&io, &zp, ServoBusConfig{115200, false, 10000, 0, 20000});
+    bus.begin(&io, &zp, ServoBusConfig{115200, false, 10000, 0, 20000});
     ServoScheduler sch;
     const uint8_t ids[2] = {1, 2};
-    sch.sched_begin(&bus, 2, ids);
+    sch.begin(&bus, 2, ids);
     qang_t q[2] = {ZpProtocol::zp_q_from_pulse(1600), ZpProtocol::zp_q_from_pulse(1400)};
-    sch.sched_set_targets(q);
+    sch.set_targets(q);
     uint32_t now = 0;
     int reads = 0;
     for (int k = 0; k < 2000 && reads < 2; ++k, now += 100) {
         SchedReport r{};
-        sch.sched_poll(now, &r);
+        sch.poll(now, &r);
         if (r.news == SchedNews::read) ++reads;
         // New setpoints every poll: still no move before both servos have been read.
         q[0] = ZpProtocol::zp_q_from_pulse(1600 + (k & 1));
-        sch.sched_set_targets(q);
+        sch.set_targets(q);
     }
     CHECK(reads == 2);
     CAPTURE(io.written_str());
@@ -660,17 +660,17 @@ TEST_CASE("scheduler: a scan pings every id once and reports what answered") {
                         {0xFF, 0xFF, u, 0x03, 0x00, 0x00, static_cast<uint8_t>(~(id + 3))});
     }
     ServoBus bus;
-    bus.servo_bus_begin(&io, &sts, ServoBusConfig{1000000, false, 1000, 3, 0});
+    bus.begin(&io, &sts, ServoBusConfig{1000000, false, 1000, 3, 0});
     ServoScheduler sch;
-    sch.sched_begin(&bus, 0, nullptr);
-    REQUIRE(sch.sched_scan(3));
-    CHECK_FALSE(sch.sched_scan(3));
+    sch.begin(&bus, 0, nullptr);
+    REQUIRE(sch.scan(3));
+    CHECK_FALSE(sch.scan(3));
     std::vector<int> found;
     std::vector<std::string> versions;
     int done = -1;
     for (uint32_t now = 0; now < 100000 && done < 0; now += 50) {
         SchedReport r{};
-        sch.sched_poll(now, &r);
+        sch.poll(now, &r);
         if (r.news == SchedNews::scan_found) {
             found.push_back(r.id);
             versions.push_back(r.text);
@@ -683,5 +683,5 @@ TEST_CASE("scheduler: a scan pings every id once and reports what answered") {
     CHECK(done == 2);
     CHECK(io.mismatches == 0);
     CHECK(io.done());  // one ping per id: no retries during a scan
-    CHECK_FALSE(sch.sched_scanning());
+    CHECK_FALSE(sch.scanning());
 }

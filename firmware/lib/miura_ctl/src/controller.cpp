@@ -42,7 +42,7 @@ bool Controller::begin(Clock& clock, HalfDuplex& bus, Storage& storage, EventSin
     events_ = &events;
     start_ms_ = clock.now_ms();
     now_ms_ = start_ms_;
-    safety_.safety_reset();
+    safety_.reset();
     Config c{};
     const SettingsLoad r = settings_load(storage, &c);
     if (r == SettingsLoad::ok && apply_config(c, true) == Err::ok) {
@@ -87,7 +87,7 @@ Err Controller::apply_config(const Config& c, bool initial) {
     TendonRig rig{};
     if (!segmap_rig(c, d, &rig)) return Err::bad_arg;
     const bool same = began_ && structure_same(cfg_, c);
-    if (!initial && !same && (safety_.enabled() || grasp_.busy() || sched_.sched_scanning()))
+    if (!initial && !same && (safety_.enabled() || grasp_.busy() || sched_.scanning()))
         return Err::busy;
     cfg_ = c;
     design_ = d;
@@ -99,24 +99,24 @@ Err Controller::apply_config(const Config& c, bool initial) {
     if (!same) {
         if (cfg_.bus == BusKind::scs) ft_ = FeetechProtocol(feetech_format_scs());
         else ft_ = FeetechProtocol(feetech_format_sts());
-        bus_.servo_bus_begin(io_, protocol(), bc);
+        bus_.begin(io_, protocol(), bc);
         uint8_t ids[MIURA_MAX_SERVO];
         for (uint8_t i = 0; i < cfg_.nservo; ++i) ids[i] = cfg_.servo[i].id;
-        sched_.sched_begin(&bus_, cfg_.nservo, ids);
+        sched_.begin(&bus_, cfg_.nservo, ids);
         // Disabled here (a new bus is only taken while disabled), but the servos may still hold
         // torque from before a reset of this board, a watchdog's say: release it first.
-        sched_.sched_torque(false);
+        sched_.torque(false);
         for (ServoRt& s : srv_) s = ServoRt{};
         for (uint8_t j = 0; j < MIURA_MAX_SEG; ++j) {
             seg_[j] = SegRt{};
             qang_t rest[2] = {cfg_.beta_rest, cfg_.beta_rest};
-            traj_[j].traj_reset(rest);
+            traj_[j].reset(rest);
         }
-        grasp_.grasp_abort();
+        grasp_.abort();
     } else {
         // Tunables only: the bus keeps running; timeouts and retries take effect when it next
         // goes idle (the transaction on the wire keeps its deadline).
-        bus_.servo_bus_tune(bc.reply_timeout_us, bc.retries);
+        bus_.tune(bc.reply_timeout_us, bc.retries);
     }
     bus_.set_gap_us(cfg_.bus_gap_us);  // in force at once, busy bus or not
     next_step_us_ = clock_ != nullptr ? clock_->now_us() : 0;
@@ -162,7 +162,7 @@ void Controller::tick(uint32_t now_ms) {
     const uint32_t now_us = clock_->now_us();
     for (int k = 0; k < kPollsPerTick; ++k) {
         SchedReport r{};
-        sched_.sched_poll(now_us, &r);
+        sched_.poll(now_us, &r);
         if (r.news == SchedNews::none) break;
         switch (r.news) {
         case SchedNews::read:
@@ -191,7 +191,7 @@ void Controller::tick(uint32_t now_ms) {
             break;
         }
     }
-    if (safety_.safety_watchdog_due(now_ms, cfg_.watchdog_ms)) trip(FaultReason::watchdog, kNoServo);
+    if (safety_.watchdog_due(now_ms, cfg_.watchdog_ms)) trip(FaultReason::watchdog, kNoServo);
     // Fixed-rate servo loop. A late tick runs once and re-phases: catching up in a burst
     // would step the trajectories faster than their limits allow. It steps them by the time
     // that passed, though (up to kMaxStepPeriods periods), so that a loop held up (a pass slower
@@ -222,7 +222,7 @@ void Controller::tick(uint32_t now_ms) {
     }
 }
 
-void Controller::feed_watchdog(uint32_t now_ms) { safety_.safety_feed(now_ms); }
+void Controller::feed_watchdog(uint32_t now_ms) { safety_.feed(now_ms); }
 
 void Controller::on_read(uint8_t i, uint32_t now_ms) {
     if (i >= cfg_.nservo) return;
@@ -244,7 +244,7 @@ void Controller::on_read(uint8_t i, uint32_t now_ms) {
     }
     if (servo_status_fault(f.status)) {
         // The servo's own protection speaks (overheat, overload, ...): not driven any more.
-        sched_.sched_hold_servo(i);
+        sched_.hold_servo(i);
         servo_fault(i, ServoFault::status);
         return;
     }
@@ -277,7 +277,7 @@ void Controller::check_progress(uint8_t i, qang_t q, uint32_t now_ms) {
     ServoRt& s = srv_[i];
     // A goal the servo has had kJamMs to act on; the frame now starting does not count yet.
     qang_t sent = 0;
-    const bool aged = sched_.sched_goal_aged(i, clock_->now_us(), &sent);
+    const bool aged = sched_.goal_aged(i, clock_->now_us(), &sent);
     if (!s.still_valid || qabs(q - s.still_q) > kStillTol) {
         s.still_valid = true;
         s.still_q = q;
@@ -324,7 +324,7 @@ void Controller::servo_fault(uint8_t i, ServoFault f) {
     if (!safety_.enabled()) return;  // reported in status; enable refuses it
     // A faulted servo gets no more setpoints until clear: one that rebooted (torque off at power-on)
     // would otherwise be driven back by the hold's re-sends, and a jammed one pushed on.
-    sched_.sched_hold_servo(i);
+    sched_.hold_servo(i);
     FaultReason r = FaultReason::servo_no_reply;
     if (f == ServoFault::garbled) r = FaultReason::servo_garbled;
     if (f == ServoFault::stalled) r = FaultReason::servo_stalled;
@@ -336,7 +336,7 @@ void Controller::servo_fault(uint8_t i, ServoFault f) {
 }
 
 void Controller::trip(FaultReason r, uint8_t servo_id, qang_t error) {
-    if (!safety_.safety_trip(r)) return;
+    if (!safety_.trip(r)) return;
     const bool was_grasp = grasp_.phase() != GraspPhase::none;
     end_cycle_holding();
     hold_all();
@@ -356,11 +356,11 @@ void Controller::end_cycle_holding() {
     bool holding = false;
     for (uint8_t j = 0; j < cfg_.nseg; ++j) holding = holding || grasp_.contact(j) || seg_cond(j);
     if (grasp_.phase() != GraspPhase::none && holding) grip_held_ = true;
-    grasp_.grasp_abort();
+    grasp_.abort();
 }
 
 void Controller::hold_all() {
-    for (uint8_t j = 0; j < cfg_.nseg; ++j) traj_[j].traj_hold();
+    for (uint8_t j = 0; j < cfg_.nseg; ++j) traj_[j].hold();
     due_mask_ = 0;
 }
 
@@ -428,19 +428,19 @@ void Controller::loop_step(uint32_t now_ms, uint32_t dt_us) {
     if (!drive) {
         // Torque off: the setpoints follow the tube, so that enable starts where it is.
         for (uint8_t j = 0; j < cfg_.nseg; ++j)
-            if (seg_[j].est_ok) traj_[j].traj_reset(seg_[j].est);
-        sched_.sched_stop_moves();
+            if (seg_[j].est_ok) traj_[j].reset(seg_[j].est);
+        sched_.stop_moves();
         return;
     }
     if (grasp_.phase() != GraspPhase::none && !safety_.faulted()) {
         plan_due(MIURA_MAX_SEG);  // what the passes since the last step did not get to
-        grasp_step(now_ms);
+        step(now_ms);
     }
     qang_t q[MIURA_MAX_SERVO];
     bool ok = true;
     for (uint8_t j = 0; j < cfg_.nseg; ++j) {
-        traj_[j].traj_step(dt_us);
-        const bool moving = !traj_[j].traj_done();
+        traj_[j].step(dt_us);
+        const bool moving = !traj_[j].done();
         if (seg_[j].moving && !moving) emit_simple(EventKind::motion_done, static_cast<int8_t>(j), true, 0);
         seg_[j].moving = moving;
     }
@@ -453,11 +453,11 @@ void Controller::loop_step(uint32_t now_ms, uint32_t dt_us) {
         }
     }
     if (!ok) {
-        sched_.sched_stop_moves();
+        sched_.stop_moves();
         return;
     }
     for (uint8_t i = 0; i < cfg_.nservo; ++i) srv_[i].set_q = q[i];
-    sched_.sched_set_targets(q);
+    sched_.set_targets(q);
     // Contact flags per segment: any of its servos in the contact condition, or (in a grasp)
     // the finger having met the object.
     for (uint8_t j = 0; j < cfg_.nseg; ++j) {
@@ -481,21 +481,21 @@ void Controller::plan_due(uint8_t max) {
             check_targets(j, b1, b2) == Err::ok)
             plan_internal(j, b1, b2, c.ms, c.vel);
         else
-            traj_[j].traj_hold();
+            traj_[j].hold();
     }
 }
 
-void Controller::grasp_step(uint32_t now_ms) {
+void Controller::step(uint32_t now_ms) {
     GraspFinger io[MIURA_MAX_SEG] = {};
     for (uint8_t j = 0; j < cfg_.nseg; ++j) {
         io[j].contact = seg_cond(j);
-        io[j].done = traj_[j].traj_done() && ((due_mask_ >> j) & 1u) == 0;  // a plan still due: not there
+        io[j].done = traj_[j].done() && ((due_mask_ >> j) & 1u) == 0;  // a plan still due: not there
         io[j].theta_est = seg_[j].est_ok ? est_theta(j) : segmap_theta(design_, traj_[j].setpoint(0), traj_[j].setpoint(1));
     }
     GraspCmd cmd[MIURA_MAX_SEG] = {};
     bool changed = false;
     uint8_t stalled = 0;
-    const GraspResult r = grasp_.grasp_step(now_ms, io, cmd, &changed, &stalled);
+    const GraspResult r = grasp_.step(now_ms, io, cmd, &changed, &stalled);
     for (uint8_t j = 0; j < cfg_.nseg; ++j) {
         if (!cmd[j].move) continue;
         due_[j] = cmd[j];
@@ -563,7 +563,7 @@ Err Controller::enable(uint8_t* blame) {
         if (!seg_[j].est_ok) return Err::fault;
     }
     for (uint8_t j = 0; j < cfg_.nseg; ++j) {
-        traj_[j].traj_reset(seg_[j].est);
+        traj_[j].reset(seg_[j].est);
         seg_[j].moving = false;
     }
     for (uint8_t i = 0; i < cfg_.nservo; ++i) {
@@ -573,8 +573,8 @@ Err Controller::enable(uint8_t* blame) {
         srv_[i].still_valid = false;
     }
     grip_held_ = false;
-    safety_.safety_enable(now_ms_);
-    sched_.sched_torque(true);
+    safety_.enable(now_ms_);
+    sched_.torque(true);
     return Err::ok;
 }
 
@@ -583,9 +583,9 @@ Err Controller::disable() {
     if (grasp_.phase() != GraspPhase::none) abort_grasp();
     grip_held_ = false;
     hold_all();
-    safety_.safety_disable();
-    sched_.sched_stop_moves();
-    sched_.sched_torque(false);
+    safety_.disable();
+    sched_.stop_moves();
+    sched_.torque(false);
     for (uint8_t i = 0; i < cfg_.nservo; ++i) srv_[i].cond = false;
     return Err::ok;
 }
@@ -605,7 +605,7 @@ Err Controller::stop() {
 void Controller::abort_grasp() {
     due_mask_ = 0;
     if (grasp_.phase() == GraspPhase::none) return;
-    grasp_.grasp_abort();
+    grasp_.abort();
     emit_phase(GraspPhase::none);
 }
 
@@ -617,10 +617,10 @@ Err Controller::clear() {
         srv_[i].lagging = false;
         srv_[i].still_valid = false;
     }
-    sched_.sched_reset_faults();
+    sched_.reset_faults();
     if (!safety_.faulted()) return Err::ok;
     hold_all();
-    safety_.safety_clear(now_ms_);
+    safety_.clear(now_ms_);
     return Err::ok;
 }
 
@@ -629,9 +629,9 @@ Err Controller::clear() {
 // After the arguments and the target's reachability (protocol/spec.md: bad_arg, then
 // unreachable, then the controller's state).
 Err Controller::motion_gate() const {
-    const Err e = safety_.safety_motion_allowed();
+    const Err e = safety_.motion_allowed();
     if (e != Err::ok) return e;
-    if (grasp_.busy() || sched_.sched_scanning()) return Err::busy;
+    if (grasp_.busy() || sched_.scanning()) return Err::busy;
     return Err::ok;
 }
 
@@ -649,7 +649,7 @@ Err Controller::check_targets(uint8_t seg, qang_t b1, qang_t b2) const {
 
 void Controller::plan_internal(uint8_t seg, qang_t b1, qang_t b2, int32_t ms, qang_t vel) {
     const qang_t t[2] = {b1, b2};
-    traj_[seg].traj_plan(t, ms, TrajLimits{vel > 0 && vel < cfg_.vel_max ? vel : cfg_.vel_max, cfg_.acc_max});
+    traj_[seg].plan(t, ms, TrajLimits{vel > 0 && vel < cfg_.vel_max ? vel : cfg_.vel_max, cfg_.acc_max});
 }
 
 // The arguments of every motion command, before anything else is checked.
@@ -666,7 +666,7 @@ Err Controller::start_move(uint8_t seg, qang_t b1, qang_t b2, int32_t ms, int32_
     e = motion_gate();
     if (e != Err::ok) return e;
     const qang_t t[2] = {b1, b2};
-    const int32_t planned = traj_[seg].traj_plan(t, ms, TrajLimits{cfg_.vel_max, cfg_.acc_max});
+    const int32_t planned = traj_[seg].plan(t, ms, TrajLimits{cfg_.vel_max, cfg_.acc_max});
     if (planned_ms != nullptr) *planned_ms = planned;
     grip_held_ = false;
     // A motion ends a holding or open cycle: that is a cycle end like any other.
@@ -735,7 +735,7 @@ Err Controller::grasp(GraspAction action, const GraspParams& p) {
     }
     Err e = motion_gate();
     if (e != Err::ok) return e;
-    e = grasp_.grasp_start(action, q, cfg_.nseg, lim, now_ms_);
+    e = grasp_.start(action, q, cfg_.nseg, lim, now_ms_);
     if (e == Err::ok) {
         grip_held_ = false;
         due_mask_ = 0;  // a held cycle's relief plans are the old cycle's
@@ -753,9 +753,9 @@ Err Controller::calibrate(int seg) {
     if (!began_) return Err::fault;
     if (seg < -1 || seg >= static_cast<int>(cfg_.nseg)) return Err::bad_arg;
     if (safety_.faulted()) return Err::fault;
-    if (grasp_.busy() || sched_.sched_scanning()) return Err::busy;
+    if (grasp_.busy() || sched_.scanning()) return Err::busy;
     for (uint8_t j = 0; j < cfg_.nseg; ++j)
-        if ((seg < 0 || seg == j) && !traj_[j].traj_done()) return Err::busy;
+        if ((seg < 0 || seg == j) && !traj_[j].done()) return Err::busy;
     // The current pose becomes the rest pose: each servo's zero is where it stands now.
     Config c = cfg_;
     for (uint8_t i = 0; i < c.nservo; ++i) {
@@ -773,7 +773,7 @@ Err Controller::calibrate(int seg) {
     for (uint8_t j = 0; j < cfg_.nseg; ++j) {
         if (seg >= 0 && seg != j) continue;
         const qang_t rest[2] = {cfg_.beta_rest, cfg_.beta_rest};
-        traj_[j].traj_reset(rest);
+        traj_[j].reset(rest);
     }
     update_estimates();
     emit_simple(EventKind::calibrated, static_cast<int8_t>(seg), true, 0);
@@ -785,10 +785,10 @@ Err Controller::calibrate(int seg) {
 Err Controller::scan_start() {
     if (!began_) return Err::fault;
     if (safety_.enabled()) return Err::busy;
-    if (grasp_.busy() || sched_.sched_scanning()) return Err::busy;
+    if (grasp_.busy() || sched_.scanning()) return Err::busy;
     for (uint8_t j = 0; j < cfg_.nseg; ++j)
-        if (!traj_[j].traj_done()) return Err::busy;
-    return sched_.sched_scan(protocol()->max_id()) ? Err::ok : Err::busy;
+        if (!traj_[j].done()) return Err::busy;
+    return sched_.scan(protocol()->max_id()) ? Err::ok : Err::busy;
 }
 
 // ---------------------------------------------------------------- status
@@ -818,7 +818,7 @@ void Controller::status(Status* s) const {
         g.setpoint[1] = t.setpoint(1);
         kin_fk(design_, g.beta[0], g.beta[1], &g.x, &g.y, nullptr, nullptr);
         g.contact = seg_[j].contact || grasp_.contact(j);
-        g.moving = !t.traj_done();
+        g.moving = !t.done();
         moving = moving || g.moving;
     }
     for (uint8_t i = 0; i < cfg_.nservo; ++i) {

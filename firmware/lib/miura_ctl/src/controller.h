@@ -123,7 +123,7 @@ private:
     void abort_grasp();
     // dt_us: the time since the last step (one period, more after a late tick).
     void loop_step(uint32_t now_ms, uint32_t dt_us);
-    void grasp_step(uint32_t now_ms);
+    void step(uint32_t now_ms);
     void plan_due(uint8_t max);
     void update_estimates();
     void forget_memos();

@@ -13,7 +13,7 @@ qang_t clampq(qang_t v, qang_t lo, qang_t hi) { return v < lo ? lo : (v > hi ? h
 
 }  // namespace
 
-Err Grasp::grasp_start(GraspAction action, const GraspParams& p, uint8_t nfinger, const GraspLimits& lim,
+Err Grasp::start(GraspAction action, const GraspParams& p, uint8_t nfinger, const GraspLimits& lim,
                        uint32_t now_ms) {
     (void)now_ms;
     if (nfinger == 0 || nfinger > MIURA_MAX_SEG) return Err::bad_arg;
@@ -56,7 +56,7 @@ Err Grasp::grasp_start(GraspAction action, const GraspParams& p, uint8_t nfinger
     return Err::ok;
 }
 
-void Grasp::grasp_abort() {
+void Grasp::abort() {
     phase_ = GraspPhase::none;
     entered_ = false;
     // What the fingers met belongs to the cycle: a new motion or a drop makes it stale.
@@ -99,7 +99,7 @@ void Grasp::enter(GraspPhase ph, GraspCmd* cmd) {
     }
 }
 
-GraspResult Grasp::grasp_step(uint32_t now_ms, const GraspFinger* io, GraspCmd* cmd, bool* phase_changed,
+GraspResult Grasp::step(uint32_t now_ms, const GraspFinger* io, GraspCmd* cmd, bool* phase_changed,
                               uint8_t* stalled_finger) {
     *phase_changed = false;
     for (uint8_t j = 0; j < n_; ++j) cmd[j] = GraspCmd{false, 0, -1, 0};

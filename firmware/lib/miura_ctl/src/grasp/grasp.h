@@ -43,15 +43,15 @@ public:
     // Starts an action for nfinger fingers; bad_arg when the params are out of the fingers'
     // range (nothing changes then). p.speed (> 0) drives the closing sweep at that speed;
     // the caller has checked it against the velocity limit.
-    Err grasp_start(GraspAction action, const GraspParams& p, uint8_t nfinger, const GraspLimits& lim,
+    Err start(GraspAction action, const GraspParams& p, uint8_t nfinger, const GraspLimits& lim,
                     uint32_t now_ms);
 
     // One loop tick: reads io[0..nfinger), writes cmd[0..nfinger). A phase change is
     // reported through *phase_changed. stalled: *stalled_finger says which.
-    GraspResult grasp_step(uint32_t now_ms, const GraspFinger* io, GraspCmd* cmd, bool* phase_changed,
+    GraspResult step(uint32_t now_ms, const GraspFinger* io, GraspCmd* cmd, bool* phase_changed,
                            uint8_t* stalled_finger);
 
-    void grasp_abort();
+    void abort();
     GraspPhase phase() const { return phase_; }
     // Grasping in the protocol's sense: until every finger has met the object or its limit.
     bool grasping() const {

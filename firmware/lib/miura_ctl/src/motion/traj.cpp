@@ -46,7 +46,7 @@ int64_t traj_cruise_for(int64_t dist, int64_t t_us, const TrajLimits& lim) {
     return clamp(v, 1, lim.vel);
 }
 
-void Traj::traj_reset(const qang_t p[TRAJ_AXES]) {
+void Traj::reset(const qang_t p[TRAJ_AXES]) {
     for (int i = 0; i < TRAJ_AXES; ++i) {
         p_[i] = p[i];
         v_[i] = 0;
@@ -56,7 +56,7 @@ void Traj::traj_reset(const qang_t p[TRAJ_AXES]) {
     }
 }
 
-int32_t Traj::traj_plan(const qang_t target[TRAJ_AXES], int32_t ms, const TrajLimits& lim) {
+int32_t Traj::plan(const qang_t target[TRAJ_AXES], int32_t ms, const TrajLimits& lim) {
     int64_t t_us = 0;
     for (int i = 0; i < TRAJ_AXES; ++i) {
         const int64_t t = traj_min_us(target[i] - p_[i], lim);
@@ -69,7 +69,7 @@ int32_t Traj::traj_plan(const qang_t target[TRAJ_AXES], int32_t ms, const TrajLi
         vcap_[i] = traj_cruise_for(target[i] - p_[i], t_us, lim);
     }
     acc_ = lim.acc;
-    step_dt_ = 0;  // traj_step's constants are of the old acc
+    step_dt_ = 0;  // step()'s constants are of the old acc
     return static_cast<int32_t>((t_us + 500) / 1000);
 }
 
@@ -100,9 +100,9 @@ MIURA_OWN_FRAME static int64_t traj_stop_speed(int64_t e, int64_t A, int64_t per
     return vcap;
 }
 
-void Traj::traj_step(uint32_t dt_us) {
+void Traj::step(uint32_t dt_us) {
     if (dt_us == 0) return;
-    if (dt_us != step_dt_) {  // a late tick, or a new plan (traj_plan forgets them); else as last time
+    if (dt_us != step_dt_) {  // a late tick, or a new plan (plan() forgets them); else as last time
         step_dt_ = dt_us;
         step_a_ = fx_div_million(acc_ * dt_us);
         step_per_dt_ = 1000000u % dt_us == 0 ? 1000000u / dt_us : 0;  // 32-bit divides
@@ -138,7 +138,7 @@ void Traj::traj_step(uint32_t dt_us) {
     }
 }
 
-void Traj::traj_hold() {
+void Traj::hold() {
     for (int i = 0; i < TRAJ_AXES; ++i) {
         target_[i] = static_cast<qang_t>(p_[i]);
         v_[i] = 0;
@@ -146,7 +146,7 @@ void Traj::traj_hold() {
     }
 }
 
-bool Traj::traj_done() const {
+bool Traj::done() const {
     for (int i = 0; i < TRAJ_AXES; ++i)
         if (p_[i] != target_[i] || v_[i] != 0) return false;
     return true;

@@ -1,7 +1,7 @@
 // Trajectory interpolator of one segment in folding-angle space (beta1, beta2).
 // Each axis runs a trapezoidal velocity profile generated tick by tick: accelerate at most
 // acc, cruise at the axis' cap, and brake along the discrete-time stopping curve so that the
-// setpoint lands on the target without overshoot. traj_plan() chooses each axis' cap so that
+// setpoint lands on the target without overshoot. plan() chooses each axis' cap so that
 // both axes arrive together after the planned duration; because the profile is generated
 // online from the current setpoint and velocity, a new move may start mid-motion and the
 // limits still hold at every tick.
@@ -30,19 +30,19 @@ int64_t traj_cruise_for(int64_t dist, int64_t t_us, const TrajLimits& lim);
 class Traj {
 public:
     // At rest at p.
-    void traj_reset(const qang_t p[TRAJ_AXES]);
+    void reset(const qang_t p[TRAJ_AXES]);
 
     // Plans a move from the current setpoint to target. ms < 0: as fast as the limits allow;
     // a shorter ms than that is stretched. Returns the planned duration in ms.
-    int32_t traj_plan(const qang_t target[TRAJ_AXES], int32_t ms, const TrajLimits& lim);
+    int32_t plan(const qang_t target[TRAJ_AXES], int32_t ms, const TrajLimits& lim);
 
     // Advances by one tick of dt_us.
-    void traj_step(uint32_t dt_us);
+    void step(uint32_t dt_us);
 
     // Stops at once where the setpoint is now (stop and faults: no braking ramp, by design).
-    void traj_hold();
+    void hold();
 
-    bool traj_done() const;
+    bool done() const;
     qang_t setpoint(int i) const { return static_cast<qang_t>(p_[i]); }
     qang_t target(int i) const { return target_[i]; }
     int64_t velocity(int i) const { return v_[i]; }
@@ -54,7 +54,7 @@ private:
     int64_t rem_[TRAJ_AXES] = {0, 0};   // travel below one qang carried to the next tick, qang*us/s
     qang_t target_[TRAJ_AXES] = {0, 0};
     int64_t acc_ = 1;
-    // traj_step's per-tick constants for a tick of step_dt_ (0: none yet) at acc_: A = acc dt,
+    // step()'s per-tick constants for a tick of step_dt_ (0: none yet) at acc_: A = acc dt,
     // and 10^6 / dt when exact.
     uint32_t step_dt_ = 0;
     uint32_t step_per_dt_ = 0;

@@ -12,21 +12,21 @@ namespace miura {
 
 class Safety {
 public:
-    void safety_reset();
+    void reset();
 
-    void safety_enable(uint32_t now_ms);
-    void safety_disable();
+    void enable(uint32_t now_ms);
+    void disable();
     // Latches reason (the first one wins until clear). True when this call tripped it.
-    bool safety_trip(FaultReason reason);
-    void safety_clear(uint32_t now_ms);
-    void safety_feed(uint32_t now_ms);
+    bool trip(FaultReason reason);
+    void clear(uint32_t now_ms);
+    void feed(uint32_t now_ms);
     // Whether the watchdog has run out (armed: enabled, not faulted, ms != 0).
-    bool safety_watchdog_due(uint32_t now_ms, uint16_t ms) const;
+    bool watchdog_due(uint32_t now_ms, uint16_t ms) const;
     // True once, when the watchdog runs out now (and latches the fault). ms = 0: off.
-    bool safety_watchdog(uint32_t now_ms, uint16_t ms);
+    bool watchdog(uint32_t now_ms, uint16_t ms);
 
     // ok, fault or disabled: whether motion may be commanded.
-    Err safety_motion_allowed() const;
+    Err motion_allowed() const;
 
     bool enabled() const { return enabled_; }
     bool faulted() const { return fault_ != FaultReason::none; }

@@ -7,7 +7,7 @@ constexpr size_t kDrainMax = 64;        // stale bytes dropped before a new tran
 constexpr uint32_t kTxSlackUs = 2000;   // UART/USB latency allowed on top of the wire time
 }  // namespace
 
-void ServoBus::servo_bus_begin(HalfDuplex* io, const ServoProtocol* proto,
+void ServoBus::begin(HalfDuplex* io, const ServoProtocol* proto,
                                const ServoBusConfig& cfg) {
     io_ = io;
     proto_ = proto;
@@ -19,7 +19,7 @@ void ServoBus::servo_bus_begin(HalfDuplex* io, const ServoProtocol* proto,
     reset();
 }
 
-void ServoBus::servo_bus_tune(uint32_t reply_timeout_us, uint8_t retries) {
+void ServoBus::tune(uint32_t reply_timeout_us, uint8_t retries) {
     tune_timeout_us_ = reply_timeout_us;
     tune_retries_ = retries;
     tune_pending_ = true;

@@ -46,10 +46,10 @@ class ServoBus {
 public:
     static constexpr size_t kFrameMax = 96;
 
-    void servo_bus_begin(HalfDuplex* io, const ServoProtocol* proto, const ServoBusConfig& cfg);
+    void begin(HalfDuplex* io, const ServoProtocol* proto, const ServoBusConfig& cfg);
     // New reply timeout and retries, taken into force when the bus next goes idle (now, when it
     // is): a transaction keeps the deadline it started with.
-    void servo_bus_tune(uint32_t reply_timeout_us, uint8_t retries);
+    void tune(uint32_t reply_timeout_us, uint8_t retries);
     // The settings in force (a pending tune is not yet).
     const ServoBusConfig& settings() const { return cfg_; }
 

@@ -14,7 +14,7 @@ constexpr uint32_t kModeRefreshUs = 1000000;
 constexpr uint8_t kTorqueSends = 2;
 }  // namespace
 
-void ServoScheduler::sched_begin(ServoBus* bus, uint8_t nservo, const uint8_t* ids) {
+void ServoScheduler::begin(ServoBus* bus, uint8_t nservo, const uint8_t* ids) {
     bus_ = bus;
     n_ = nservo > MIURA_MAX_SERVO ? MIURA_MAX_SERVO : nservo;
     for (uint8_t i = 0; i < MIURA_MAX_SERVO; ++i) {
@@ -35,7 +35,7 @@ void ServoScheduler::sched_begin(ServoBus* bus, uint8_t nservo, const uint8_t* i
     mode_next_ = 0;
 }
 
-void ServoScheduler::sched_set_targets(const qang_t* q) {
+void ServoScheduler::set_targets(const qang_t* q) {
     for (uint8_t i = 0; i < n_; ++i) {
         if (targets_[i].q != q[i]) dirty_ = true;
         targets_[i].q = q[i];
@@ -55,7 +55,7 @@ void ServoScheduler::note_sent(uint8_t i, qang_t q, uint32_t now_us) {
     sent_us_[i][0] = now_us;
 }
 
-bool ServoScheduler::sched_goal_aged(uint8_t i, uint32_t now_us, qang_t* goal) const {
+bool ServoScheduler::goal_aged(uint8_t i, uint32_t now_us, qang_t* goal) const {
     if (i >= n_) return false;
     for (uint8_t k = 0; k < kSentKept; ++k) {
         if (now_us - sent_us_[i][k] < kGoalAgeUs) continue;
@@ -65,12 +65,12 @@ bool ServoScheduler::sched_goal_aged(uint8_t i, uint32_t now_us, qang_t* goal) c
     return false;
 }
 
-void ServoScheduler::sched_stop_moves() {
+void ServoScheduler::stop_moves() {
     moves_on_ = false;
     dirty_ = false;
 }
 
-void ServoScheduler::sched_torque(bool on) {
+void ServoScheduler::torque(bool on) {
     torque_on_ = on;
     if (on) {
         // Torque on holds where it stands: that is the goal, sent now (older goals are void).
@@ -84,7 +84,7 @@ void ServoScheduler::sched_torque(bool on) {
     torque_sends_ = static_cast<uint8_t>(kTorqueSends * (grouped ? 1 : n_));
 }
 
-bool ServoScheduler::sched_scan(uint8_t max_id) {
+bool ServoScheduler::scan(uint8_t max_id) {
     if (scanning_) return false;
     scanning_ = true;
     scan_id_ = 0;
@@ -94,7 +94,7 @@ bool ServoScheduler::sched_scan(uint8_t max_id) {
     return true;
 }
 
-void ServoScheduler::sched_reset_faults() {
+void ServoScheduler::reset_faults() {
     for (uint8_t i = 0; i < n_; ++i) {
         fb_[i].fail_streak = 0;
         fb_[i].last = BusResult::ok;
@@ -225,7 +225,7 @@ void ServoScheduler::report_found(SchedReport* r) {
     scan_next_id(r);
 }
 
-void ServoScheduler::sched_poll(uint32_t now_us, SchedReport* r) {
+void ServoScheduler::poll(uint32_t now_us, SchedReport* r) {
     r->news = SchedNews::none;
     last_poll_us_ = now_us;
     if (bus_ == nullptr) return;

@@ -50,29 +50,29 @@ struct SchedReport {
 
 class ServoScheduler {
 public:
-    void sched_begin(ServoBus* bus, uint8_t nservo, const uint8_t* ids);
+    void begin(ServoBus* bus, uint8_t nservo, const uint8_t* ids);
 
     // Latest setpoints, one per servo in configuration order.
-    void sched_set_targets(const qang_t* q);
+    void set_targets(const qang_t* q);
     // Stop sending setpoints (torque off, or nothing valid to send).
-    void sched_stop_moves();
-    void sched_torque(bool on);
+    void stop_moves();
+    void torque(bool on);
     // Starts a scan of ids 0..max_id; false when one is running.
-    bool sched_scan(uint8_t max_id);
-    bool sched_scanning() const { return scanning_; }
+    bool scan(uint8_t max_id);
+    bool scanning() const { return scanning_; }
     // Clears the read failures, and lets every servo be driven again.
-    void sched_reset_faults();
+    void reset_faults();
     // Servo i gets no more setpoints (its own status bits said it must not be driven).
-    void sched_hold_servo(uint8_t i) { if (i < n_) skip_[i] = true; }
+    void hold_servo(uint8_t i) { if (i < n_) skip_[i] = true; }
 
     // Runs the bus; at most one completion reported per call. Never blocks.
-    void sched_poll(uint32_t now_us, SchedReport* r);
+    void poll(uint32_t now_us, SchedReport* r);
 
     const ServoFeedback& feedback(uint8_t i) const { return fb_[i]; }
     // The newest goal of servo i that has been on the wire for at least kGoalAgeUs (its position
     // when torque went on counts as one, sent then); false when none is that old yet.
     static constexpr uint32_t kGoalAgeUs = 20000;
-    bool sched_goal_aged(uint8_t i, uint32_t now_us, qang_t* goal) const;
+    bool goal_aged(uint8_t i, uint32_t now_us, qang_t* goal) const;
     uint8_t count() const { return n_; }
     uint32_t move_frames() const { return move_frames_; }
     uint32_t read_count() const { return read_count_; }
