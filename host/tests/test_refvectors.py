@@ -108,13 +108,23 @@ def test_firmware_sample_is_current() -> None:
     assert refvectors.main(["--firmware-sample", "--check"]) == 0, (
         "stale firmware sample: run python -m miura.refvectors --firmware-sample"
     )
-    text = (refvectors.repo_root() / refvectors.FIRMWARE_SAMPLE_REL).read_text()
-    csv_text = text.split('R"csv(', 1)[1].split(')csv"', 1)[0]
-    lines = csv_text.splitlines()
-    assert lines == refvectors.generate(load_design(), **refvectors.FIRMWARE_SAMPLE)
+    lines = refvectors.sample_csv((refvectors.repo_root() / refvectors.FIRMWARE_SAMPLE_REL).read_text())
+    assert refvectors.csv_drift(lines, refvectors.generate(load_design(), **refvectors.FIRMWARE_SAMPLE)) == []
     tags = {ln.rsplit(",", 1)[1] for ln in lines[1:]}
     assert {"limit", "corner", "plane", "special"} <= tags
     assert {int(ln.split(",")[7]) for ln in lines[1:] if ln.startswith("ik,")} == {int(s) for s in IkStatus}
+
+
+def test_sample_drift_allows_last_bits_only() -> None:
+    head = refvectors.HEADER
+    row = "ik,39.925782101069537,140.5847050464277,91.249999960154696,62.499999996099739,nan,148.02603205252001,0,grid"
+    last_bits = row.replace("91.249999960154696", "91.249999960154682")  # 1 ulp: another machine's tan
+    assert refvectors.csv_drift([head, row], [head, last_bits]) == []
+    for changed in (row.replace("91.249999960154696", "91.24999996015"),  # a model change
+                    row.replace(",0,grid", ",9,grid"), row.replace(",grid", ",random"),
+                    row.replace("nan", "0"), row.replace("ik,", "fk,")):
+        assert refvectors.csv_drift([head, row], [head, changed]) != [], changed
+    assert refvectors.csv_drift([head, row], [head]) != []
 
 
 def test_firmware_sample_check_detects_drift(monkeypatch: pytest.MonkeyPatch) -> None:

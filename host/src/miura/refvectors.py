@@ -73,6 +73,8 @@ LIMIT_OTHERS = 9  # angles of the other side at each folding-limit probe
 # The firmware test's sample: every kind of case, boundary probes in full, few grid points.
 FIRMWARE_SAMPLE_REL = Path("firmware/test/test_kinematics/refvectors_sample.h")
 FIRMWARE_SAMPLE = {"count": 40, "seed": DEFAULT_SEED, "grid": 5, "plane": 11}
+# How far a sample's real may be from what this machine computes (see csv_drift).
+SAMPLE_ULPS = 16
 # Offsets from a limit in tolerances, positive = outward.
 LIMIT_STEPS = (0.0, 0.5, 2.0, -0.5, -2.0)
 
@@ -232,10 +234,52 @@ def firmware_sample(design: Design | None = None) -> str:
     return "\n".join([*head, *lines[1:], ')csv";', "", "#endif /* MIURA_REFVECTORS_SAMPLE_H */", ""])
 
 
+def sample_csv(text: str) -> list[str]:
+    """The CSV lines inside a firmware sample's raw string literal."""
+    return text.split('R"csv(', 1)[1].split(')csv"', 1)[0].splitlines()
+
+
+def csv_drift(committed: list[str], generated: list[str]) -> list[str]:
+    """Where two sample CSVs differ by more than the last bits of a real: one message a line.
+
+    numpy's vectorized tan and arctan2 are not correctly rounded, and which SIMD kernel runs
+    depends on the CPU and the numpy release: the same model printed with %.17g differs in its
+    last bits between machines (4 ulp seen between two x86-64 machines). Cases, statuses, tags and
+    NaNs must match exactly; a real may move SAMPLE_ULPS ulp, 10 orders below the firmware's own
+    tolerance, so that a sample goes stale only when the model or the cases change."""
+    out: list[str] = []
+    if len(committed) != len(generated):
+        out.append(f"{len(committed)} lines committed, {len(generated)} generated")
+    for n, (a, b) in enumerate(zip(committed, generated, strict=False), start=1):
+        fa, fb = a.split(","), b.split(",")
+        if n == 1 or len(fa) != len(COLUMNS) or len(fb) != len(COLUMNS):
+            if a != b:
+                out.append(f"line {n}: {a!r} != {b!r}")
+            continue
+        if (fa[0], fa[7], fa[8]) != (fb[0], fb[7], fb[8]):
+            out.append(f"line {n}: case/status/tag {a!r} != {b!r}")
+            continue
+        for col, u, v in zip(COLUMNS[1:7], fa[1:7], fb[1:7], strict=True):
+            x, y = float(u), float(v)
+            if math.isnan(x) and math.isnan(y):
+                continue
+            if not abs(x - y) <= SAMPLE_ULPS * math.ulp(max(abs(x), abs(y))):
+                out.append(f"line {n}: {col} {u} != {v}")
+    return out
+
+
 def _firmware_sample_main(check: bool) -> int:
     out = repo_root() / FIRMWARE_SAMPLE_REL
     cmd = "python -m miura.refvectors --firmware-sample"
-    return write_or_check(out, firmware_sample(), check, "refvectors", cmd, context=0, limit=20)
+    text = firmware_sample()
+    if not check or not out.exists():
+        return write_or_check(out, text, check, "refvectors", cmd, context=0, limit=20)
+    drift = csv_drift(sample_csv(out.read_text(encoding="utf-8")), sample_csv(text))
+    if drift:
+        sys.stderr.write("\n".join(drift[:20]) + "\n")
+        sys.stderr.write(f"refvectors: {out} is stale; run `{cmd}`\n")
+        return 1
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:
