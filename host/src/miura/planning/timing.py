@@ -227,10 +227,11 @@ def time_scale(q: npt.ArrayLike, vmax: npt.ArrayLike, amax: npt.ArrayLike) -> Fl
                 changed = True
         if not changed:
             break
-    out = np.asarray(tau)
+    out: FloatArray = np.asarray(tau, dtype=np.float64)
     # Durations only grow, so the sweeps converge, but not always within MAX_SWEEPS; a uniform
     # stretch then settles what is left, so the result always meets the limits.
-    return out * _uniform_margin(qa, out, va, aa)
+    stretched: FloatArray = out * _uniform_margin(qa, out, va, aa)
+    return stretched
 
 
 def segment_velocities(q: FloatArray, tau: FloatArray) -> FloatArray:
