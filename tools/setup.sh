@@ -20,9 +20,9 @@ if [ ! -x .venv/bin/python ]; then
   python3 -m venv .venv
 fi
 stamp=.venv/.setup-stamp
-if [ ! -f "$stamp" ] || [ host/pyproject.toml -nt "$stamp" ] || [ tools/requirements-dev.txt -nt "$stamp" ]; then
+if [ ! -f "$stamp" ] || [ host/pyproject.toml -nt "$stamp" ] || [ tools/requirements-dev.txt -nt "$stamp" ] || [ tools/constraints.txt -nt "$stamp" ]; then
   .venv/bin/pip install -q --upgrade pip
-  .venv/bin/pip install -q -e "host[dev]" -r tools/requirements-dev.txt
+  .venv/bin/pip install -q -e "host[dev]" -r tools/requirements-dev.txt -c tools/constraints.txt
   touch "$stamp"
 fi
 

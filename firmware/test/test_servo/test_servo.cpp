@@ -579,6 +579,33 @@ TEST_CASE("scheduler: torque first, then grouped moves taking turns with round-r
     CHECK(bus.junk_bytes() == 8);  // the two acknowledgements
 }
 
+TEST_CASE("scheduler: torque off goes out back to back, no read in between") {
+    ZpProtocol zp;
+    ScriptedBus io;
+    io.expect("#001PULK!");
+    io.expect("#002PULK!");
+    io.expect("#001PULK!");
+    io.expect("#002PULK!");
+    io.expect("#001PMOD!", "#001PMOD1!");
+    ServoBus bus;
+    bus.begin(&io, &zp, ServoBusConfig{115200, false, 10000, 0, 20000});
+    ServoScheduler sch;
+    const uint8_t ids[2] = {1, 2};
+    sch.begin(&bus, 2, ids);
+    sch.torque(false);
+    uint32_t now = 0;
+    int torque_frames = 0;
+    for (int k = 0; k < 2000 && io.written_str().find("PMOD") == std::string::npos; ++k, now += 100) {
+        SchedReport r{};
+        sch.poll(now, &r);
+    }
+    CAPTURE(io.written_str());
+    for (size_t at = 0; (at = io.written_str().find("PULK", at)) != std::string::npos; ++at) ++torque_frames;
+    CHECK(torque_frames == 4);
+    CHECK(io.mismatches == 0);
+    CHECK(now <= 4 * 21000 + 2000);  // four frames, each followed by its gap, and nothing else
+}
+
 TEST_CASE("bus: a frame without reply is followed by the configured gap") {
     ZpProtocol zp;
     ScriptedBus io;
