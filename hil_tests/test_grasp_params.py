@@ -69,9 +69,12 @@ def test_closing_speed_paces_the_sweep_for_that_cycle_only(open_rig: Any) -> Non
     assert (after["vel_max"], after["grasp_ms"]) == (cfg["vel_max"], cfg["grasp_ms"])
 
 
-@pytest.mark.parametrize(("servo", "tight", "loose"), [("zp", 3.0, 16.0), ("sts", 150, 850)])
+# The sweep speed sets the time between the two crossings: an STS load saturates within ~40 ms of
+# contact at 15 deg/s, a margin that a real-time target under load ate; at 5 deg/s it is ~150 ms.
+# (A ZP error of 16 deg at 5 deg/s outlasts the sweep's phase: it keeps 15.)
+@pytest.mark.parametrize(("servo", "tight", "loose", "speed"), [("zp", 3.0, 16.0, 15.0), ("sts", 150, 850, 5.0)])
 def test_contact_threshold_tighter_sees_the_object_sooner(open_rig: Any, servo: str, tight: float,
-                                                          loose: float) -> None:
+                                                          loose: float, speed: float) -> None:
     firsts = {}
     for thr in (tight, loose):
         s: Session = open_rig("gripper", obj="sphere", servo=servo)
@@ -79,7 +82,7 @@ def test_contact_threshold_tighter_sees_the_object_sooner(open_rig: Any, servo: 
         cfg = s.client.request("config_get")
         stamps = Stamps(s)
         s.client.enable()
-        st, _, firsts[thr] = timed_close(s, stamps, speed=15.0, threshold=thr)
+        st, _, firsts[thr] = timed_close(s, stamps, speed=speed, threshold=thr)
         assert st["state"] == "idle", st
         assert [seg["contact"] for seg in st["segs"]] == [True, True, True]
         field = "contact_err" if servo == "zp" else "contact_load"
