@@ -4,6 +4,15 @@
 #include "miura_rom.h"
 
 namespace miura {
+
+#if defined(__AVR__)
+int32_t poly::horner_rom(const int64_t* c, int n, int32_t t) {
+    int32_t acc = static_cast<int32_t>(rom_get(c[n - 1]) >> 30);
+    for (int k = n - 2; k >= 0; --k) acc = fx_narrow_shift(rom_get(c[k]) + static_cast<int64_t>(acc) * t, 30);
+    return acc;
+}
+#endif
+
 namespace {
 
 // 1/sqrt(M) over each sixteenth [i/16, (i+1)/16) of M (entries 4..15: M >= 1/4), Q2.30, chosen as

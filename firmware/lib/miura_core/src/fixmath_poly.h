@@ -69,6 +69,17 @@ constexpr Wide<N> widen(const int32_t (&src)[N]) {
     return Wide<N>(src);
 }
 
+#if defined(__AVR__)
+// On AVR one loop (fixmath.cpp) serves every table: there each unrolled step is a chain of libgcc
+// 64-bit calls, about 100 bytes of code, and the loop's own cost is a few cycles of a step's
+// several hundred. Same steps, same results as the unrolled rule below.
+int32_t horner_rom(const int64_t* c, int n, int32_t t);
+
+template <int N>
+inline int32_t horner(const Wide<N>& w, int32_t t) {
+    return horner_rom(w.c, N, t);
+}
+#else
 // Step K of the unrolled rule, then K - 1 down to 0. A class template with the end (K = -1)
 // specialised rather than `if constexpr`: gcc-avr 5.4 (the Arduino AVR toolchain) has no
 // `if constexpr`, and this unrolls to exactly the same steps.
@@ -98,6 +109,7 @@ inline int32_t horner(const Wide<N>& w, int32_t t) {
     __asm__("" : "+r"(t));
     return HornerStep<N - 2>::run(w, static_cast<int32_t>(rom_get(w.c[N - 1]) >> 30), t);
 }
+#endif
 
 constexpr auto kAtanW MIURA_ROM = widen(kAtan);
 constexpr auto kAsinW MIURA_ROM = widen(kAsin);
