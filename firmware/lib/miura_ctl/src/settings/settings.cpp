@@ -1,5 +1,10 @@
 #include "settings.h"
 
+#include <stddef.h>
+#include <string.h>
+
+#include "miura_rom.h"
+
 namespace miura {
 
 namespace {
@@ -44,95 +49,80 @@ struct Reader {
     int32_t i32() { return static_cast<int32_t>(u32()); }
 };
 
-void put_config(Writer& w, const Config& c) {
-    w.i32(c.design.n);
-    w.i32(c.design.m);
-    w.i32(c.design.a0);
-    w.i32(c.design.b0);
-    w.i32(c.design.a1);
-    w.i32(c.design.b1);
-    w.i32(c.design.beta_min);
-    w.i32(c.design.beta_max);
-    w.u8(static_cast<uint8_t>(c.kind));
-    w.u8(c.nseg);
-    w.u8(c.nservo);
-    for (const ServoConfig& s : c.servo) {
-        w.u8(s.id);
-        w.u8(s.seg);
-        w.u8(s.side);
-        w.u8(static_cast<uint8_t>(s.sign));
-        w.i32(s.q0);
-        w.i32(s.q_min);
-        w.i32(s.q_max);
+// The image's fields in order, each as wide there as in the struct (little-endian): a table
+// that one loop writes and one reads, instead of a call per field twice over (about 1.6 KB of
+// code on AVR). bus_echo, the one bool, is marked so that reading it gives exactly 0 or 1.
+struct Field {
+    uint8_t off;
+    uint8_t size;  // 1, 2 or 4; kBool: a bool in one byte
+};
+constexpr uint8_t kBool = 0;
+#define MIURA_FIELD(T, m) {static_cast<uint8_t>(offsetof(T, m)), static_cast<uint8_t>(sizeof(static_cast<T*>(nullptr)->m))}
+static_assert(sizeof(Config) < 256, "Field offsets are one byte");
+constexpr Field kHead[] MIURA_ROM = {
+    MIURA_FIELD(Config, design.n), MIURA_FIELD(Config, design.m), MIURA_FIELD(Config, design.a0),
+    MIURA_FIELD(Config, design.b0), MIURA_FIELD(Config, design.a1), MIURA_FIELD(Config, design.b1),
+    MIURA_FIELD(Config, design.beta_min), MIURA_FIELD(Config, design.beta_max), MIURA_FIELD(Config, kind),
+    MIURA_FIELD(Config, nseg), MIURA_FIELD(Config, nservo)};
+constexpr Field kServo[] MIURA_ROM = {
+    MIURA_FIELD(ServoConfig, id), MIURA_FIELD(ServoConfig, seg), MIURA_FIELD(ServoConfig, side),
+    MIURA_FIELD(ServoConfig, sign), MIURA_FIELD(ServoConfig, q0), MIURA_FIELD(ServoConfig, q_min),
+    MIURA_FIELD(ServoConfig, q_max)};
+constexpr Field kTail[] MIURA_ROM = {
+    MIURA_FIELD(Config, pulley_r), MIURA_FIELD(Config, base_radius), MIURA_FIELD(Config, routing),
+    MIURA_FIELD(Config, beta_rest), MIURA_FIELD(Config, bus), MIURA_FIELD(Config, bus_baud),
+    {static_cast<uint8_t>(offsetof(Config, bus_echo)), kBool}, MIURA_FIELD(Config, reply_timeout_us),
+    MIURA_FIELD(Config, retries), MIURA_FIELD(Config, loop_hz), MIURA_FIELD(Config, vel_max),
+    MIURA_FIELD(Config, acc_max), MIURA_FIELD(Config, contact_err), MIURA_FIELD(Config, contact_load),
+    MIURA_FIELD(Config, preload), MIURA_FIELD(Config, stall_ms), MIURA_FIELD(Config, grasp_ms),
+    MIURA_FIELD(Config, watchdog_ms), MIURA_FIELD(Config, telemetry_ms), MIURA_FIELD(Config, bus_gap_us),
+    MIURA_FIELD(Config, follow_err), MIURA_FIELD(Config, follow_ms)};
+#undef MIURA_FIELD
+
+// Writes (put) or reads (!put) the fields of table f[0..n) of the struct at base.
+void fields(uint8_t* img, size_t* pos, uint8_t* base, const Field* f, size_t n, bool put) {
+    for (size_t k = 0; k < n; ++k) {
+        const Field d = rom_get(f[k]);
+        uint8_t* at = base + d.off;
+        const size_t w = d.size == kBool ? 1 : d.size;
+        uint32_t v = 0;
+        if (put) {
+            if (w == 1) v = *at;
+            if (w == 2) {
+                uint16_t x;
+                memcpy(&x, at, 2);
+                v = x;
+            }
+            if (w == 4) memcpy(&v, at, 4);
+            for (size_t i = 0; i < w; ++i) img[(*pos)++] = static_cast<uint8_t>(v >> (8 * i));
+            continue;
+        }
+        for (size_t i = 0; i < w; ++i) v |= static_cast<uint32_t>(img[(*pos)++]) << (8 * i);
+        if (d.size == kBool) {
+            const bool b = v != 0;
+            memcpy(at, &b, 1);
+        }
+        if (d.size == 1) *at = static_cast<uint8_t>(v);
+        if (w == 2) {
+            const uint16_t x = static_cast<uint16_t>(v);
+            memcpy(at, &x, 2);
+        }
+        if (w == 4) memcpy(at, &v, 4);
     }
-    w.i32(c.pulley_r);
-    w.i32(c.base_radius);
-    w.u8(static_cast<uint8_t>(c.routing));
-    w.i32(c.beta_rest);
-    w.u8(static_cast<uint8_t>(c.bus));
-    w.u32(c.bus_baud);
-    w.u8(c.bus_echo ? 1 : 0);
-    w.u16(c.reply_timeout_us);
-    w.u8(c.retries);
-    w.u16(c.loop_hz);
-    w.i32(c.vel_max);
-    w.i32(c.acc_max);
-    w.i32(c.contact_err);
-    w.u16(static_cast<uint16_t>(c.contact_load));
-    w.i32(c.preload);
-    w.u16(c.stall_ms);
-    w.u16(c.grasp_ms);
-    w.u16(c.watchdog_ms);
-    w.u16(c.telemetry_ms);
-    w.u16(c.bus_gap_us);
-    w.i32(c.follow_err);
-    w.u16(c.follow_ms);
 }
 
-void get_config(Reader& r, Config* c) {
-    c->design.n = r.i32();
-    c->design.m = r.i32();
-    c->design.a0 = r.i32();
-    c->design.b0 = r.i32();
-    c->design.a1 = r.i32();
-    c->design.b1 = r.i32();
-    c->design.beta_min = r.i32();
-    c->design.beta_max = r.i32();
-    c->kind = static_cast<RigKind>(r.u8());
-    c->nseg = r.u8();
-    c->nservo = r.u8();
-    for (ServoConfig& s : c->servo) {
-        s.id = r.u8();
-        s.seg = r.u8();
-        s.side = r.u8();
-        s.sign = static_cast<int8_t>(r.u8());
-        s.q0 = r.i32();
-        s.q_min = r.i32();
-        s.q_max = r.i32();
-    }
-    c->pulley_r = r.i32();
-    c->base_radius = r.i32();
-    c->routing = static_cast<Routing>(r.u8());
-    c->beta_rest = r.i32();
-    c->bus = static_cast<BusKind>(r.u8());
-    c->bus_baud = r.u32();
-    c->bus_echo = r.u8() != 0;
-    c->reply_timeout_us = r.u16();
-    c->retries = r.u8();
-    c->loop_hz = r.u16();
-    c->vel_max = r.i32();
-    c->acc_max = r.i32();
-    c->contact_err = r.i32();
-    c->contact_load = static_cast<int16_t>(r.u16());
-    c->preload = r.i32();
-    c->stall_ms = r.u16();
-    c->grasp_ms = r.u16();
-    c->watchdog_ms = r.u16();
-    c->telemetry_ms = r.u16();
-    c->bus_gap_us = r.u16();
-    c->follow_err = r.i32();
-    c->follow_ms = r.u16();
+// The configuration's part of the image at img[*pos...], written (put) or read.
+void config_fields(uint8_t* img, size_t* pos, Config* c, bool put) {
+    uint8_t* base = reinterpret_cast<uint8_t*>(c);
+    fields(img, pos, base, kHead, sizeof kHead / sizeof kHead[0], put);
+    for (ServoConfig& s : c->servo)
+        fields(img, pos, reinterpret_cast<uint8_t*>(&s), kServo, sizeof kServo / sizeof kServo[0], put);
+    fields(img, pos, base, kTail, sizeof kTail / sizeof kTail[0], put);
 }
+
+void put_config(Writer& w, const Config& c) { config_fields(w.p, &w.n, const_cast<Config*>(&c), true); }
+
+void get_config(Reader& r, Config* c) { config_fields(const_cast<uint8_t*>(r.p), &r.n, c, false); }
 
 }  // namespace
 
