@@ -42,21 +42,6 @@ void u128_div10(U128* v) {
 
 bool u128_is_zero(const U128& v) { return (v.w[0] | v.w[1] | v.w[2] | v.w[3]) == 0; }
 
-int digits_of(uint64_t m) {
-    int d = 0;
-    while (m != 0) {
-        m /= 10;
-        ++d;
-    }
-    return d;
-}
-
-MIURA_OWN_FRAME uint64_t pow10_u64(int e) {  // e in [0, 19]
-    uint64_t r = 1;
-    for (int i = 0; i < e; ++i) r *= 10;
-    return r;
-}
-
 int32_t exp_add(int32_t a, int32_t b) {
     int64_t s = static_cast<int64_t>(a) + b;
     if (s > kExpSat) return kExpSat;
@@ -64,18 +49,31 @@ int32_t exp_add(int32_t a, int32_t b) {
     return static_cast<int32_t>(s);
 }
 
-// Magnitude comparison of two decimals, each mant * 10^exp (+ sticky on a).
-int cmp_abs(uint64_t am, int32_t ae, bool asticky, uint64_t bm, int32_t be) {
+// Magnitude comparison of am * 10^ae (+ sticky) with a limit's bm * 10^be, bm <= 2^15 (ProtoDec):
+// the side with the larger exponent is scaled by ten until it passes the other or the exponents
+// meet. Each loop ends within 20 steps: a value that grows tenfold passes any other within them.
+// Scaling a up would spread its sticky excess over many units of b's exponent, but a sticky a has
+// 19 digits, more than any scaled bm: it is larger at the first step.
+int cmp_abs(uint64_t am, int32_t ae, bool asticky, uint32_t bm, int32_t be) {
     if (am == 0 && bm == 0) return asticky ? 1 : 0;
     if (am == 0) return -1;  // sticky only exists with a non-zero mantissa
     if (bm == 0) return 1;
-    const int ad = digits_of(am), bd = digits_of(bm);
-    const int64_t amag = static_cast<int64_t>(ad) + ae, bmag = static_cast<int64_t>(bd) + be;
-    if (amag != bmag) return amag > bmag ? 1 : -1;
-    // Same leading-digit position: widen both to 19 digits and compare.
-    const uint64_t an = am * pow10_u64(kMaxDigits - ad);
-    const uint64_t bn = bm * pow10_u64(kMaxDigits - bd);
-    if (an != bn) return an > bn ? 1 : -1;
+    if (ae >= be) {
+        for (int32_t d = ae - be; d > 0; --d) {
+            if (am > bm) return 1;
+            am *= 10;  // am <= bm <= 2^15 here: no overflow
+        }
+    } else {
+        uint64_t bn = bm;
+        for (int32_t d = be - ae; d > 0; --d) {
+            // bn > am is at least am + 1, beyond anything the sticky digits add to am.
+            if (bn > am || bn > UINT64_MAX / 10) return -1;
+            bn *= 10;
+        }
+        if (am != bn) return am > bn ? 1 : -1;
+        return asticky ? 1 : 0;
+    }
+    if (am != bm) return am > bm ? 1 : -1;
     return asticky ? 1 : 0;
 }
 
@@ -145,7 +143,7 @@ bool proto_num_scan(const char* s, size_t n, ProtoNum* out) {
 int proto_num_cmp(const ProtoNum& a, const ProtoDec& b) {
     const bool aneg = a.neg && (a.mant != 0 || a.sticky);
     const bool bneg = b.mant < 0;
-    const uint64_t bm = bneg ? static_cast<uint64_t>(-(b.mant + 1)) + 1 : static_cast<uint64_t>(b.mant);
+    const uint32_t bm = bneg ? static_cast<uint32_t>(-static_cast<int32_t>(b.mant)) : static_cast<uint32_t>(b.mant);
     if (aneg != bneg) {
         const bool bzero = bm == 0;
         const bool azero = a.mant == 0 && !a.sticky;
