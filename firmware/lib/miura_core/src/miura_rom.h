@@ -31,10 +31,18 @@ struct RomStr {
 // A string literal as a RomStr, inside a function (PSTR's idea on AVR: a literal there would
 // otherwise be copied into RAM at start-up, like every table). Not PSTR itself: avr-g++ 5.4
 // leaves PSTR's static undefined at link time when it sits inside a braced initializer.
+//
+// On AVR each literal gets its own section (so that --gc-sections still drops the unused ones)
+// of the mergeable-strings kind: the flags after the name, the rest of the directive GCC writes
+// turned into a comment (';' on AVR). The linker then keeps one copy of each text however many
+// functions name it, and a string that ends another shares its tail.
 #if defined(__AVR__)
+#define MIURA_STR_SECTION2(n) ".progmem.miura_str." #n ",\"aMS\",@progbits,1 ;"
+#define MIURA_STR_SECTION(n) MIURA_STR_SECTION2(n)
 #define MIURA_STR(s)                                          \
     (__extension__({                                          \
-        static const char miura_str_[] PROGMEM = (s);         \
+        static const char miura_str_[] __attribute__((        \
+            section(MIURA_STR_SECTION(__COUNTER__)))) = (s);  \
         ::miura::RomStr r_ = {&miura_str_[0]};                \
         r_;                                                   \
     }))
@@ -42,11 +50,13 @@ struct RomStr {
 #define MIURA_STR(s) (::miura::RomStr{s})
 #endif
 
-// One named string of a generated table's string pool (file scope). On AVR a flash array; elsewhere
-// a pointer to a plain literal, which the linker merges with every equal literal (and suffix) in
-// the image, such as the field names handlers write through MIURA_STR.
+// One named string of a generated table's string pool (file scope). On AVR a flash array, merged
+// like MIURA_STR's literals; elsewhere a pointer to a plain literal, which the linker merges with
+// every equal literal (and suffix) in the image, such as the field names handlers write through
+// MIURA_STR.
 #if defined(__AVR__)
-#define MIURA_ROM_NAME(id, text) static const char id[] PROGMEM = text
+#define MIURA_ROM_NAME(id, text) \
+    static const char id[] __attribute__((section(MIURA_STR_SECTION(__COUNTER__)))) = text
 #else
 #define MIURA_ROM_NAME(id, text) static constexpr const char* id = text
 #endif
