@@ -23,6 +23,16 @@
 #define MIURA_OWN_FRAME
 #endif
 
+// For the 64-bit helpers below that hundreds of call sites use: on AVR every inlined copy is a
+// chain of libgcc calls with both operands marshalled through 16 registers (60-100 bytes), where
+// a call of one shared copy costs a few instructions and, measured on ik_cycles_avr, about 2 % of
+// the time. Constant expressions still evaluate them at compile time.
+#if defined(__AVR__)
+#define MIURA_FX_CALL __attribute__((noinline))
+#else
+#define MIURA_FX_CALL
+#endif
+
 namespace miura {
 
 typedef int32_t q16_t;
@@ -45,18 +55,18 @@ constexpr qang_t QANG_TWO_PI = 1686629713;
 constexpr int64_t QANG60_HALF_PI = 1811004864519280711LL;  // round(pi/2 * 2^60)
 
 // Saturates a 64-bit intermediate to the int32 range.
-constexpr int32_t fx_sat32(int64_t v) {
+MIURA_FX_CALL constexpr int32_t fx_sat32(int64_t v) {
     return v > INT32_MAX ? INT32_MAX : (v < INT32_MIN ? INT32_MIN : static_cast<int32_t>(v));
 }
 
 // Arithmetic right shift with rounding to nearest (ties toward +inf); sh in [1, 62].
-constexpr int64_t fx_rshift_round(int64_t v, int sh) {
+MIURA_FX_CALL constexpr int64_t fx_rshift_round(int64_t v, int sh) {
     return (v + (static_cast<int64_t>(1) << (sh - 1))) >> sh;
 }
 
 // The same with ties away from zero, so that f(-v) = -f(v) exactly: used wherever the kinematics
 // must stay mirror-symmetric in x.
-constexpr int64_t fx_rshift_round_sym(int64_t v, int sh) {
+MIURA_FX_CALL constexpr int64_t fx_rshift_round_sym(int64_t v, int sh) {
     return v < 0 ? -fx_rshift_round(-v, sh) : fx_rshift_round(v, sh);
 }
 
@@ -102,7 +112,7 @@ struct Scale {
 
 // v * scale, rounded (ties away from zero: odd in v), in 64 bits without saturation; exact for
 // |v| < 2^32 (product < 2^63).
-constexpr int64_t fx_scale64(int64_t v, Scale s) {
+MIURA_FX_CALL constexpr int64_t fx_scale64(int64_t v, Scale s) {
     return s.shift == 0 ? v * s.mant : fx_rshift_round_sym(v * s.mant, s.shift);
 }
 
