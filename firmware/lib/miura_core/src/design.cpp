@@ -20,22 +20,23 @@ bool length_ok(q16_t v) {
 }
 
 // m h (S_hi - S_lo) / r_d in Q3.28, through the same scale as the FK's Theta.
-qang_t bend_range(const Scale& theta_per_ds, qang_t beta_lo, qang_t beta_hi) {
+__attribute__((noinline)) qang_t bend_range(const Scale& theta_per_ds, qang_t beta_lo, qang_t beta_hi) {
     const q30_t s_lo = beta_lo <= 0 ? 0 : design_half_sine(beta_lo);
     const q30_t s_hi = beta_hi >= QANG_PI ? Q30_ONE : design_half_sine(beta_hi);
     return fx_scale(static_cast<int64_t>(s_hi) - s_lo, theta_per_ds);
 }
 
 // v / (2 sin) to 2^-32 mm, for v in Q.46 (a Q16.16 length times a Q1.30 factor) and sin in Q1.30;
-// two 64-bit divisions so that nothing overflows (configuration time only).
-int64_t over_two_sin_q32(int64_t v_q46, q30_t sin_half) {
+// two 64-bit divisions so that nothing overflows (configuration time only: out of line, for the
+// AVR, where each inlined copy of a 64-bit division and shift is over 100 bytes).
+__attribute__((noinline)) int64_t over_two_sin_q32(int64_t v_q46, q30_t sin_half) {
     const int64_t den = 2 * static_cast<int64_t>(sin_half);
     const int64_t q = v_q46 / den;
     const int64_t r = v_q46 % den;
     return (q << 16) + ((r << 16) + den / 2) / den;
 }
 
-q16_t q32_to_q16(int64_t v) {
+__attribute__((noinline)) q16_t q32_to_q16(int64_t v) {
     return fx_sat32(fx_rshift_round(v, 16));
 }
 
