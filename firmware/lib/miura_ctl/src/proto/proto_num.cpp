@@ -9,38 +9,49 @@ namespace {
 constexpr int kMaxDigits = 19;  // 10^19 - 1 < 2^64
 constexpr int32_t kExpSat = 100000;
 
-// Unsigned 128-bit integer in four 32-bit limbs: 8- and 32-bit targets have no __int128, and a
-// correctly rounded decimal -> Q3.28 conversion needs ~124 bits.
+// Unsigned 128-bit integer in eight 16-bit limbs: 8- and 32-bit targets have no __int128, and a
+// correctly rounded decimal -> Q3.28 conversion needs ~124 bits. 16-bit limbs keep every step in
+// 32 bits (a limb product plus two limbs is below 2^32; a remainder below 10 joined to a limb
+// below 2^20), where 32-bit limbs needed 64-bit products and divisions (libgcc calls on AVR).
 struct U128 {
-    uint32_t w[4];  // little-endian limbs
+    uint16_t w[8];  // little-endian limbs
 };
 
+void limbs_of(uint64_t a, uint16_t* x) {
+    for (int i = 0; i < 4; ++i) x[i] = static_cast<uint16_t>(a >> (16 * i));
+}
+
 U128 u128_mul(uint64_t a, uint64_t b) {
-    const uint32_t x[2] = {static_cast<uint32_t>(a), static_cast<uint32_t>(a >> 32)};
-    const uint32_t y[2] = {static_cast<uint32_t>(b), static_cast<uint32_t>(b >> 32)};
-    U128 r = {{0, 0, 0, 0}};
-    for (int i = 0; i < 2; ++i) {
-        uint64_t carry = 0;
-        for (int j = 0; j < 2; ++j) {
-            uint64_t t = static_cast<uint64_t>(x[i]) * y[j] + r.w[i + j] + carry;
-            r.w[i + j] = static_cast<uint32_t>(t);
-            carry = t >> 32;
+    uint16_t x[4], y[4];
+    limbs_of(a, x);
+    limbs_of(b, y);
+    U128 r = {{0, 0, 0, 0, 0, 0, 0, 0}};
+    for (int i = 0; i < 4; ++i) {
+        uint32_t carry = 0;
+        for (int j = 0; j < 4; ++j) {
+            const uint32_t t = static_cast<uint32_t>(x[i]) * y[j] + r.w[i + j] + carry;
+            r.w[i + j] = static_cast<uint16_t>(t);
+            carry = t >> 16;
         }
-        r.w[i + 2] = static_cast<uint32_t>(carry);
+        r.w[i + 4] = static_cast<uint16_t>(carry);
     }
     return r;
 }
 
 void u128_div10(U128* v) {
-    uint64_t rem = 0;
-    for (int i = 3; i >= 0; --i) {
-        uint64_t cur = (rem << 32) | v->w[i];
-        v->w[i] = static_cast<uint32_t>(cur / 10);
+    uint32_t rem = 0;
+    for (int i = 7; i >= 0; --i) {
+        const uint32_t cur = (rem << 16) | v->w[i];
+        v->w[i] = static_cast<uint16_t>(cur / 10);
         rem = cur % 10;
     }
 }
 
-bool u128_is_zero(const U128& v) { return (v.w[0] | v.w[1] | v.w[2] | v.w[3]) == 0; }
+bool u128_is_zero(const U128& v) {
+    uint16_t any = 0;
+    for (const uint16_t w : v.w) any |= w;
+    return any == 0;
+}
 
 int32_t exp_add(int32_t a, int32_t b) {
     int64_t s = static_cast<int64_t>(a) + b;
@@ -172,7 +183,7 @@ int32_t proto_num_to_fixed(const ProtoNum& a, ProtoUnit unit) {
         exp = exp_add(exp, -1);
     }
     if (mant == 0) return 0;
-    const int64_t sat = static_cast<int64_t>(INT32_MAX) + 1;
+    const uint32_t sat = static_cast<uint32_t>(INT32_MAX) + 1;
     // Positive exponents only remain for numbers like 2e3: scale the mantissa up, saturating.
     for (; exp > 0; --exp) {
         if (mant > UINT64_MAX / 10 / 16) return a.neg ? INT32_MIN : INT32_MAX;
@@ -182,16 +193,16 @@ int32_t proto_num_to_fixed(const ProtoNum& a, ProtoUnit unit) {
     // 10^39 exceeds 2^128 > v, so any larger divisor leaves zero.
     const int32_t divs = -exp > 39 ? 39 : -exp;
     for (int32_t i = 0; i < divs && !u128_is_zero(v); ++i) u128_div10(&v);
-    // Round the Q.32 quotient: floor((v + 2^31) / 2^32). Flooring at each /10 is exact.
-    uint64_t lo = (static_cast<uint64_t>(v.w[1]) << 32) | v.w[0];
-    uint64_t hi = (static_cast<uint64_t>(v.w[3]) << 32) | v.w[2];
-    const uint64_t lo2 = lo + 0x80000000ULL;
-    if (lo2 < lo) ++hi;
-    if (hi != 0) return a.neg ? INT32_MIN : INT32_MAX;
-    const uint64_t q = lo2 >> 32;
-    int64_t r = static_cast<int64_t>(q);
-    if (r >= sat) return a.neg ? INT32_MIN : INT32_MAX;
-    return static_cast<int32_t>(a.neg ? -r : r);
+    // Round the Q.32 quotient: floor((v + 2^31) / 2^32), i.e. bits 32..63 plus bit 31, saturated
+    // when anything is left above bit 63 or the sum carries into it. Flooring at each /10 is exact.
+    const uint32_t up = v.w[1] >> 15;
+    const uint32_t mid = v.w[2] | (static_cast<uint32_t>(v.w[3]) << 16);
+    const uint16_t hi = v.w[4] | v.w[5] | v.w[6] | v.w[7];
+    if (hi != 0 || (mid == UINT32_MAX && up != 0)) return a.neg ? INT32_MIN : INT32_MAX;
+    const uint32_t q = mid + up;
+    if (q >= sat) return a.neg ? INT32_MIN : INT32_MAX;
+    const int32_t r = static_cast<int32_t>(q);
+    return a.neg ? -r : r;
 }
 
 int64_t proto_fixed_to_micro(int32_t raw, ProtoUnit unit) {
