@@ -9,7 +9,7 @@ bool cal_ok(const ServoCal& c) {
 }
 
 // q = q0 + sign * dq in 64 bits, so that no travel wraps into the servo's range.
-TendonStatus servo_out(const ServoCal& cal, int64_t dq, qang_t* q) {
+MIURA_FX_CALL TendonStatus servo_out(const ServoCal& cal, int64_t dq, qang_t* q) {
     const int64_t v = static_cast<int64_t>(cal.q0) + (cal.sign < 0 ? -dq : dq);
     if (v < cal.q_min) return TendonStatus::servo_below_min;
     if (v > cal.q_max) return TendonStatus::servo_above_max;
@@ -18,7 +18,7 @@ TendonStatus servo_out(const ServoCal& cal, int64_t dq, qang_t* q) {
 }
 
 // sign * (q - q0) of a servo reading inside the servo's own range; |result| < 2^32.
-TendonStatus servo_in(const ServoCal& cal, qang_t q, int64_t* dq) {
+MIURA_FX_CALL TendonStatus servo_in(const ServoCal& cal, qang_t q, int64_t* dq) {
     if (!cal_ok(cal)) return TendonStatus::servo_cal;
     if (q < cal.q_min) return TendonStatus::servo_below_min;
     if (q > cal.q_max) return TendonStatus::servo_above_max;
