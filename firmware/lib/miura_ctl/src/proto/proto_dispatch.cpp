@@ -62,7 +62,9 @@ ProtoErr parse_real(const ProtoJson& j, int v, const ProtoArgSpec& a, int32_t* r
     return ProtoErr::ok;
 }
 
-ProtoErr parse_value(const ProtoJson& j, int v, const ProtoArgSpec& a, ProtoVal* val, ProtoOut& out) {
+// In its own frame (MIURA_OWN_FRAME): inlined, its ProtoNum joined the caller's frame, past the
+// argument spec and the 63 bytes avr-gcc reaches without moving its frame pointer.
+MIURA_OWN_FRAME ProtoErr parse_value(const ProtoJson& j, int v, const ProtoArgSpec& a, ProtoVal* val, ProtoOut& out) {
     const ProtoTok& t = j.tok[v];
     switch (a.type) {
     case ProtoType::int_: {
@@ -264,6 +266,7 @@ MIURA_OWN_FRAME bool check_request(Proto& p, const ProtoJson& j, uint32_t now_ms
 __attribute__((noinline)) bool read_request(Proto& p, const char* line, size_t len, uint32_t now_ms,
                                             ProtoJsonOut& out, int64_t* id_out, ProtoCmd* cmd_out,
                                             ProtoArgs* args, size_t* n) {
+    *id_out = -1;
     ProtoJson j;
     const ProtoJsonStatus st = proto_json_parse(&j, line, len);
     // Within max_line a well-formed line never needs more than PROTO_MAX_TOKENS, so where the
@@ -298,8 +301,9 @@ bool check_request(Proto& p, const ProtoJson& j, uint32_t now_ms, ProtoJsonOut& 
 }
 
 // The command run and its reply written, apart from the frame that holds the arguments and the
-// reply writer (MIURA_OWN_FRAME).
-MIURA_OWN_FRAME size_t answer(Proto& p, int64_t id, ProtoCmd cmd, const ProtoArgs& args, ProtoJsonOut& out);
+// reply writer (MIURA_OWN_FRAME). The id by reference: the caller's copy lies past the 63 bytes
+// avr-gcc reaches without moving its frame pointer, 4 instructions for each of its 8 bytes.
+MIURA_OWN_FRAME size_t answer(Proto& p, const int64_t& id, ProtoCmd cmd, const ProtoArgs& args, ProtoJsonOut& out);
 
 }  // namespace
 
@@ -308,7 +312,7 @@ size_t proto_handle_line(Proto& p, const char* line, size_t len, char* reply, si
     if (blank(line, len)) return 0;
     ProtoJsonOut out(reply, cap);
     if (len >= PROTO_MAX_LINE) return out.error_line(-1, ProtoErr::line_too_long, MIURA_STR("line longer than max_line"));
-    int64_t id = -1;
+    int64_t id;
     ProtoCmd cmd;
     ProtoArgs args;
     size_t n = 0;
@@ -318,7 +322,7 @@ size_t proto_handle_line(Proto& p, const char* line, size_t len, char* reply, si
 
 namespace {
 
-size_t answer(Proto& p, int64_t id, ProtoCmd cmd, const ProtoArgs& args, ProtoJsonOut& out) {
+size_t answer(Proto& p, const int64_t& id, ProtoCmd cmd, const ProtoArgs& args, ProtoJsonOut& out) {
     out.begin_reply(id);
     const ProtoErr r = proto_dispatch(p.ctx, cmd, args, out);
     if (r != ProtoErr::ok) {
