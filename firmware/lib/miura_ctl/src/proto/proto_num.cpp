@@ -1,5 +1,7 @@
 #include "proto_num.h"
 
+#include <string.h>
+
 #include "fixed.h"
 
 namespace miura {
@@ -17,8 +19,10 @@ struct U128 {
     uint16_t w[8];  // little-endian limbs
 };
 
+// The bytes themselves, not a >> 16 i: on AVR each of those shifts is a libgcc call.
+static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__, "limbs_of reads a uint64_t's bytes in order");
 void limbs_of(uint64_t a, uint16_t* x) {
-    for (int i = 0; i < 4; ++i) x[i] = static_cast<uint16_t>(a >> (16 * i));
+    memcpy(x, &a, sizeof a);
 }
 
 U128 u128_mul(uint64_t a, uint64_t b) {
@@ -53,11 +57,13 @@ bool u128_is_zero(const U128& v) {
     return any == 0;
 }
 
+// In 32 bits: a sum that overflows lies beyond either bound, on b's side.
 int32_t exp_add(int32_t a, int32_t b) {
-    int64_t s = static_cast<int64_t>(a) + b;
+    int32_t s;
+    if (__builtin_add_overflow(a, b, &s)) return b > 0 ? kExpSat : -kExpSat;
     if (s > kExpSat) return kExpSat;
     if (s < -kExpSat) return -kExpSat;
-    return static_cast<int32_t>(s);
+    return s;
 }
 
 // Magnitude comparison of am * 10^ae (+ sticky) with a limit's bm * 10^be, bm <= 2^15 (ProtoDec):
