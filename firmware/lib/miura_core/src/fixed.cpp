@@ -6,13 +6,15 @@ bool fx_make_scale(uint64_t num, uint64_t den, int pow2, Scale* out) {
     if (num == 0 || den == 0 || den >= (static_cast<uint64_t>(1) << 62) || pow2 < -62 || pow2 > 62) {
         return false;
     }
-    constexpr uint64_t lo = static_cast<uint64_t>(1) << 30;
-    constexpr uint64_t hi = static_cast<uint64_t>(1) << 31;
-    uint64_t mant = num / den;
+    constexpr uint32_t lo = static_cast<uint32_t>(1) << 30;
+    constexpr uint32_t hi = static_cast<uint32_t>(1) << 31;
+    const uint64_t whole = num / den;
     uint64_t rem = num % den;
-    if (mant >= hi) {
+    if (whole >= hi) {
         return false;  // would need a left shift; no scale of the firmware is that large
     }
+    // Below 2^31 from here on: 32-bit steps, not 64-bit ones (libgcc calls on AVR).
+    uint32_t mant = static_cast<uint32_t>(whole);
     // Long division, one quotient bit per step, until the mantissa has 31 significant bits.
     // At most 30 + 62 steps: num >= 1 and den < 2^62.
     int frac = 0;
