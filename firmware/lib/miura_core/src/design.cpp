@@ -46,7 +46,8 @@ __attribute__((noinline)) q16_t q32_to_q16(int64_t v) {
 bool make_dif_scale(Scale s, qang_t lim, DifScale* out) {
     if (lim <= 0) return false;
     int pre = 0;
-    while ((static_cast<int64_t>(lim) << (pre + 1)) < (static_cast<int64_t>(1) << 31)) {
+    // In 32 bits: lim << pre < 2^31 before each test, so lim << (pre + 1) < 2^32.
+    while ((static_cast<uint32_t>(lim) << (pre + 1)) < (static_cast<uint32_t>(1) << 31)) {
         ++pre;  // at most 30
     }
     uint32_t mant = static_cast<uint32_t>(s.mant) << 1;
@@ -122,7 +123,10 @@ MIURA_OWN_FRAME DesignError derive(const DesignParams& p, q16_t e_out, q16_t e_i
     d.two_mh = q32_to_q16(2 * mh32);
 
     d.len_shift = 0;
-    while ((2 * mh32 >> 16 << (d.len_shift + 1)) <= (static_cast<int64_t>(1) << 30)) {
+    // 2mh in Q16.16 is at most DESIGN_MAX_SIZE = 2^28, and shifted it stays at most 2^31 until
+    // the loop ends: 32-bit steps.
+    const uint32_t two_mh16 = static_cast<uint32_t>(2 * mh32 >> 16);
+    while ((two_mh16 << (d.len_shift + 1)) <= (static_cast<uint32_t>(1) << 30)) {
         ++d.len_shift;  // at most 14: 2mh >= 1 mm
     }
     // Sizes are bounded, so every scale lies well inside fx_make_scale's range.
