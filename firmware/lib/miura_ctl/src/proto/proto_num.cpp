@@ -72,25 +72,23 @@ int32_t exp_add(int32_t a, int32_t b) {
 // Scaling a up would spread its sticky excess over many units of b's exponent, but a sticky a has
 // 19 digits, more than any scaled bm: it is larger at the first step.
 int cmp_abs(uint64_t am, int32_t ae, bool asticky, uint32_t bm, int32_t be) {
-    if (am == 0 && bm == 0) return asticky ? 1 : 0;
-    if (am == 0) return -1;  // sticky only exists with a non-zero mantissa
+    if (am == 0) return bm != 0 ? -1 : (asticky ? 1 : 0);  // sticky only exists with a non-zero mantissa
     if (bm == 0) return 1;
+    uint64_t bn = bm;
     if (ae >= be) {
-        for (int32_t d = ae - be; d > 0; --d) {
-            if (am > bm) return 1;
-            am *= 10;  // am <= bm <= 2^15 here: no overflow
-        }
+        if (am > bm) return 1;
+        // am <= bm <= 2^15 from here, and it grows only while it stays at most bm: 32 bits do.
+        uint32_t a = static_cast<uint32_t>(am);
+        for (int32_t d = ae - be; d > 0 && a <= bm; --d) a *= 10;
+        am = a;
     } else {
-        uint64_t bn = bm;
         for (int32_t d = be - ae; d > 0; --d) {
             // bn > am is at least am + 1, beyond anything the sticky digits add to am.
             if (bn > am || bn > UINT64_MAX / 10) return -1;
             bn *= 10;
         }
-        if (am != bn) return am > bn ? 1 : -1;
-        return asticky ? 1 : 0;
     }
-    if (am != bm) return am > bm ? 1 : -1;
+    if (am != bn) return am > bn ? 1 : -1;
     return asticky ? 1 : 0;
 }
 
@@ -105,20 +103,18 @@ bool proto_num_scan(const char* s, size_t n, ProtoNum* out) {
     }
     if (i >= n || s[i] < '0' || s[i] > '9') return false;
     int kept = 0;
+    // A digit within the first 19 significant ones (or a leading zero) joins the mantissa, and
+    // in the fraction lowers the exponent; one beyond them raises it unless in the fraction.
     auto take = [&](char c, bool fraction) {
         const int d = c - '0';
-        if (kept == 0 && d == 0) {  // leading zeros carry no significance
-            if (fraction) r.exp = exp_add(r.exp, -1);
-            return;
-        }
-        if (kept < kMaxDigits) {
+        const bool counted = kept < kMaxDigits;
+        if (!counted) {
+            if (d != 0) r.sticky = true;
+        } else if (kept != 0 || d != 0) {  // leading zeros carry no significance
             r.mant = r.mant * 10 + static_cast<uint64_t>(d);
             ++kept;
-            if (fraction) r.exp = exp_add(r.exp, -1);
-        } else {
-            if (d != 0) r.sticky = true;
-            if (!fraction) r.exp = exp_add(r.exp, 1);
         }
+        r.exp = exp_add(r.exp, (counted ? 0 : 1) - (fraction ? 1 : 0));
     };
     if (s[i] == '0') {
         ++i;
