@@ -28,6 +28,17 @@ static const char kWrongMode[] MIURA_ROM =
 
 // A refusal names the servo to blame: not_ready (it has not answered yet: retry shortly) or
 // fault (it is faulted: send clear once the cause is gone).
+// The fault code status reports for the servo with bus id `id` (0 when none), apart from
+// cmd_enable: the Status in its frame put the handler's own slots past avr-gcc's 63-byte reach.
+MIURA_OWN_FRAME static uint8_t reported_fault(const Controller& ctl, uint8_t id) {
+    Status s;
+    ctl.status(&s);
+    uint8_t f = 0;
+    for (uint8_t i = 0; i < s.nservo && i < MIURA_MAX_SERVO; ++i)
+        if (s.servo[i].id == id) f = s.servo[i].fault;
+    return f;
+}
+
 static ProtoErr cmd_enable(ProtoCtx& ctx, const ProtoArgs&, ProtoOut& out) {
     uint8_t blame = PROTO_NO_SERVO;
     const Err e = ctx.ctl->enable(&blame);
@@ -39,11 +50,7 @@ static ProtoErr cmd_enable(ProtoCtx& ctx, const ProtoArgs&, ProtoOut& out) {
             out.msg.add(MIURA_STR(" has not answered yet: retry shortly"));
             return ProtoErr::not_ready;
         }
-        Status s;
-        ctx.ctl->status(&s);
-        uint8_t f = 0;
-        for (uint8_t i = 0; i < s.nservo && i < MIURA_MAX_SERVO; ++i)
-            if (s.servo[i].id == blame) f = s.servo[i].fault;
+        const uint8_t f = reported_fault(*ctx.ctl, blame);
         if (f == static_cast<uint8_t>(ServoFault::mode)) {
             out.msg.add(MIURA_STR(": ")).add(RomStr{kWrongMode});
             return ProtoErr::fault;

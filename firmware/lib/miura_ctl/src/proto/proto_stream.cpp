@@ -13,6 +13,17 @@ void proto_stream_init(ProtoStream& s, Proto& p, ProtoSink& sink) {
 
 void proto_stream_overrun(ProtoStream& s) { s.overrun = true; }
 
+namespace {
+
+// An error reply with no id, apart from the feed loop: the writer (its message buffer included)
+// in the feed's frame put the loop's own variables past avr-gcc's 63-byte reach.
+MIURA_OWN_FRAME size_t refusal(ProtoStream& s, ProtoErr e, RomStr text) {
+    ProtoJsonOut out(s.reply, sizeof s.reply);
+    return out.error_line(-1, e, text);
+}
+
+}  // namespace
+
 size_t proto_stream_feed(ProtoStream& s, const uint8_t* data, size_t len, uint32_t now_ms) {
     size_t replies = 0;
     for (size_t i = 0; i < len; ++i) {
@@ -20,11 +31,9 @@ size_t proto_stream_feed(ProtoStream& s, const uint8_t* data, size_t len, uint32
         size_t n = 0;
         if (ev != ProtoLineEvent::none && s.overrun) {
             s.overrun = false;
-            ProtoJsonOut out(s.reply, sizeof s.reply);
-            n = out.error_line(-1, ProtoErr::overrun, MIURA_STR("receive buffer overflowed; line discarded"));
+            n = refusal(s, ProtoErr::overrun, MIURA_STR("receive buffer overflowed; line discarded"));
         } else if (ev == ProtoLineEvent::too_long) {
-            ProtoJsonOut out(s.reply, sizeof s.reply);
-            n = out.error_line(-1, ProtoErr::line_too_long, MIURA_STR("line longer than max_line"));
+            n = refusal(s, ProtoErr::line_too_long, MIURA_STR("line longer than max_line"));
         } else if (ev == ProtoLineEvent::line) {
             n = proto_handle_line(*s.proto, s.line.buf, s.line.len, s.reply, sizeof s.reply, now_ms);
         }
