@@ -1,4 +1,7 @@
 // Handlers that only read: hello, ik, fk, status, heartbeat.
+#include <stddef.h>
+#include <string.h>
+
 #include "controller.h"
 #include "kinematics.h"
 #include "proto_dispatch.h"
@@ -93,42 +96,124 @@ static ProtoErr cmd_heartbeat(ProtoCtx& ctx, const ProtoArgs&, ProtoOut& out) {
 }
 PROTO_DECL_COMMAND(heartbeat, cmd_heartbeat)
 
+namespace {
+
+// The status reply as tables of (key, how, where) that one loop writes: a call per field cost
+// 20-40 bytes of code each on the AVR (a virtual call with its key and value marshalled).
+enum class StatusPut : uint8_t { enum_, bool_, u32, u8, i16, mm, deg, deg2 };
+
+struct StatusField {
+    RomStr key;
+    StatusPut how;
+    uint16_t off;            // of the value in its struct
+    const RomStr* names;     // enum_: the generated names, count of them
+    uint8_t count;
+};
+
+MIURA_ROM_NAME(kState, "state");
+MIURA_ROM_NAME(kFault, "fault");
+MIURA_ROM_NAME(kPhase, "phase");
+MIURA_ROM_NAME(kEnabled, "enabled");
+MIURA_ROM_NAME(kDefaulted, "config_defaulted");
+MIURA_ROM_NAME(kUptime, "uptime_ms");
+MIURA_ROM_NAME(kOverruns, "overruns");
+MIURA_ROM_NAME(kStale, "bus_stale");
+MIURA_ROM_NAME(kJunk, "bus_junk");
+MIURA_ROM_NAME(kDropped, "evt_dropped");
+MIURA_ROM_NAME(kBeta, "beta");
+MIURA_ROM_NAME(kTarget, "target");
+MIURA_ROM_NAME(kX, "x");
+MIURA_ROM_NAME(kY, "y");
+MIURA_ROM_NAME(kContact, "contact");
+MIURA_ROM_NAME(kMoving, "moving");
+MIURA_ROM_NAME(kId, "id");
+MIURA_ROM_NAME(kPos, "pos");
+MIURA_ROM_NAME(kLoad, "load");
+MIURA_ROM_NAME(kOnline, "online");
+MIURA_ROM_NAME(kErr, "err");
+
+static_assert(sizeof(State) == 1 && sizeof(FaultReason) == 1 && sizeof(GraspPhase) == 1, "enum_ reads one byte");
+
+const StatusField kHead[] MIURA_ROM = {
+    {{kState}, StatusPut::enum_, offsetof(Status, state), proto_enum_status_state, PROTO_ENUM_STATUS_STATE_COUNT},
+    {{kFault}, StatusPut::enum_, offsetof(Status, fault), proto_enum_status_fault, PROTO_ENUM_STATUS_FAULT_COUNT},
+    {{kPhase}, StatusPut::enum_, offsetof(Status, phase), proto_enum_status_phase, PROTO_ENUM_STATUS_PHASE_COUNT},
+    {{kEnabled}, StatusPut::bool_, offsetof(Status, enabled), nullptr, 0},
+    {{kDefaulted}, StatusPut::bool_, offsetof(Status, config_defaulted), nullptr, 0},
+    {{kUptime}, StatusPut::u32, offsetof(Status, uptime_ms), nullptr, 0},
+    {{kOverruns}, StatusPut::u32, offsetof(Status, loop_overruns), nullptr, 0},
+    {{kStale}, StatusPut::u32, offsetof(Status, bus_stale), nullptr, 0},
+    {{kJunk}, StatusPut::u32, offsetof(Status, bus_junk), nullptr, 0},
+    {{kDropped}, StatusPut::u32, offsetof(Status, evt_dropped), nullptr, 0},
+};
+const StatusField kSeg[] MIURA_ROM = {
+    {{kBeta}, StatusPut::deg2, offsetof(SegStatus, beta), nullptr, 0},
+    {{kTarget}, StatusPut::deg2, offsetof(SegStatus, target), nullptr, 0},
+    {{kX}, StatusPut::mm, offsetof(SegStatus, x), nullptr, 0},
+    {{kY}, StatusPut::mm, offsetof(SegStatus, y), nullptr, 0},
+    {{kContact}, StatusPut::bool_, offsetof(SegStatus, contact), nullptr, 0},
+    {{kMoving}, StatusPut::bool_, offsetof(SegStatus, moving), nullptr, 0},
+};
+const StatusField kServo[] MIURA_ROM = {
+    {{kId}, StatusPut::u8, offsetof(ServoStatus, id), nullptr, 0},
+    {{kPos}, StatusPut::deg, offsetof(ServoStatus, position), nullptr, 0},
+    {{kLoad}, StatusPut::i16, offsetof(ServoStatus, load), nullptr, 0},
+    {{kFault}, StatusPut::enum_, offsetof(ServoStatus, fault), proto_enum_status_servos_fault,
+     PROTO_ENUM_STATUS_SERVOS_FAULT_COUNT},
+    {{kOnline}, StatusPut::bool_, offsetof(ServoStatus, online), nullptr, 0},
+    {{kErr}, StatusPut::u8, offsetof(ServoStatus, err), nullptr, 0},
+};
+
+int32_t i32_at(const uint8_t* p) {
+    int32_t v;
+    memcpy(&v, p, sizeof v);
+    return v;
+}
+
+void put_fields(ProtoOut& out, const void* base, const StatusField* table, size_t n) {
+    for (size_t k = 0; k < n; ++k) {
+        const StatusField f = rom_get(table[k]);
+        const uint8_t* p = static_cast<const uint8_t*>(base) + f.off;
+        switch (f.how) {
+        case StatusPut::enum_: out.put_enum(f.key, f.names, f.count, *p); break;
+        case StatusPut::bool_: {
+            bool b;
+            memcpy(&b, p, 1);
+            out.put_bool(f.key, b);
+            break;
+        }
+        case StatusPut::u32: out.put_int(f.key, static_cast<uint32_t>(i32_at(p))); break;
+        case StatusPut::u8: out.put_int(f.key, *p); break;
+        case StatusPut::i16: {
+            int16_t v;
+            memcpy(&v, p, sizeof v);
+            out.put_int(f.key, v);
+            break;
+        }
+        case StatusPut::mm: out.put_mm(f.key, i32_at(p)); break;
+        case StatusPut::deg: out.put_deg(f.key, i32_at(p)); break;
+        case StatusPut::deg2: out.put_deg2(f.key, i32_at(p), i32_at(p + 4)); break;
+        }
+    }
+}
+
+}  // namespace
+
 void proto_put_status(ProtoOut& out, const Status& s) {
-    out.put_enum(MIURA_STR("state"), proto_enum_status_state, PROTO_ENUM_STATUS_STATE_COUNT, static_cast<uint8_t>(s.state));
-    out.put_enum(MIURA_STR("fault"), proto_enum_status_fault, PROTO_ENUM_STATUS_FAULT_COUNT, static_cast<uint8_t>(s.fault));
-    out.put_enum(MIURA_STR("phase"), proto_enum_status_phase, PROTO_ENUM_STATUS_PHASE_COUNT, static_cast<uint8_t>(s.phase));
-    out.put_bool(MIURA_STR("enabled"), s.enabled);
-    out.put_bool(MIURA_STR("config_defaulted"), s.config_defaulted);
-    out.put_int(MIURA_STR("uptime_ms"), s.uptime_ms);
-    out.put_int(MIURA_STR("overruns"), s.loop_overruns);
-    out.put_int(MIURA_STR("bus_stale"), s.bus_stale);
-    out.put_int(MIURA_STR("bus_junk"), s.bus_junk);
-    out.put_int(MIURA_STR("evt_dropped"), s.evt_dropped);
+    put_fields(out, &s, kHead, sizeof kHead / sizeof kHead[0]);
     const uint8_t nseg = s.nseg <= MIURA_MAX_SEG ? s.nseg : MIURA_MAX_SEG;
     out.list_begin(MIURA_STR("segs"), nseg);
     for (uint8_t i = 0; i < nseg; ++i) {
-        const SegStatus& g = s.seg[i];
         out.item_begin();
-        out.put_deg2(MIURA_STR("beta"), g.beta[0], g.beta[1]);
-        out.put_deg2(MIURA_STR("target"), g.target[0], g.target[1]);
-        out.put_mm(MIURA_STR("x"), g.x);
-        out.put_mm(MIURA_STR("y"), g.y);
-        out.put_bool(MIURA_STR("contact"), g.contact);
-        out.put_bool(MIURA_STR("moving"), g.moving);
+        put_fields(out, &s.seg[i], kSeg, sizeof kSeg / sizeof kSeg[0]);
         out.item_end();
     }
     out.list_end();
     const uint8_t nservo = s.nservo <= MIURA_MAX_SERVO ? s.nservo : MIURA_MAX_SERVO;
     out.list_begin(MIURA_STR("servos"), nservo);
     for (uint8_t i = 0; i < nservo; ++i) {
-        const ServoStatus& v = s.servo[i];
         out.item_begin();
-        out.put_int(MIURA_STR("id"), v.id);
-        out.put_deg(MIURA_STR("pos"), v.position);
-        out.put_int(MIURA_STR("load"), v.load);
-        out.put_enum(MIURA_STR("fault"), proto_enum_status_servos_fault, PROTO_ENUM_STATUS_SERVOS_FAULT_COUNT, v.fault);
-        out.put_bool(MIURA_STR("online"), v.online);
-        out.put_int(MIURA_STR("err"), v.err);
+        put_fields(out, &s.servo[i], kServo, sizeof kServo / sizeof kServo[0]);
         out.item_end();
     }
     out.list_end();
