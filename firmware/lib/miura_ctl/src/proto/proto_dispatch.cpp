@@ -210,8 +210,9 @@ bool blank(const char* s, size_t n) {
 }
 
 // The request id: -1 when absent, -2 when present but invalid (then the reply carries none).
+static_assert(PROTO_ID_MAX <= INT32_MAX, "find_id keeps the id in 32 bits");
 MIURA_OWN_FRAME int64_t find_id(const ProtoJson& j, int* cmd_tok, bool* dup_cmd) {
-    int64_t id = -1;
+    int32_t id = -1;  // -2, -1 or 0..PROTO_ID_MAX: 32 bits hold every value
     bool seen = false;
     *cmd_tok = -1;
     *dup_cmd = false;
@@ -225,7 +226,7 @@ MIURA_OWN_FRAME int64_t find_id(const ProtoJson& j, int* cmd_tok, bool* dup_cmd)
             const bool good = !seen && proto_json_is_number(j, v) &&
                               proto_num_scan(j.src + t.start, static_cast<size_t>(t.end - t.start), &num) &&
                               proto_num_to_int(num, &i) && i >= 0 && i <= PROTO_ID_MAX;
-            id = (good && id != -2) ? i : -2;
+            id = (good && id != -2) ? static_cast<int32_t>(i) : -2;
             seen = true;
         } else if (proto_json_eq(j, k, MIURA_STR("cmd"))) {
             if (*cmd_tok >= 0) *dup_cmd = true;
