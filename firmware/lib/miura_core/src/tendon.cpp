@@ -39,16 +39,19 @@ TendonStatus side_beta(const Design& d, int64_t s, TendonStatus below, TendonSta
 }
 
 // Largest |theta| in direction dir (+1/-1) with a valid finger pose: bisection, 32 steps.
+// Unsigned 32 bits: 0 <= ok < bad <= 2^30, so ok + bad does not wrap.
 qang_t bend_limit(const Design& d, const TendonRig& rig, Routing routing, int dir) {
-    int64_t ok = 0, bad = 4 * static_cast<int64_t>(QANG_ONE);  // 4 rad: past any design's Theta_max
+    uint32_t ok = 0, bad = 4 * static_cast<uint32_t>(QANG_ONE);  // 4 rad: past any design's Theta_max
     for (int k = 0; k < 32 && bad - ok > 1; ++k) {
-        const int64_t mid = (ok + bad) / 2;
-        if (tendon_finger_pose(d, rig, routing, static_cast<qang_t>(dir * mid), nullptr, nullptr) == TendonStatus::ok)
+        const uint32_t mid = (ok + bad) / 2;
+        const qang_t theta = static_cast<qang_t>(mid);
+        if (tendon_finger_pose(d, rig, routing, dir < 0 ? -theta : theta, nullptr, nullptr) == TendonStatus::ok)
             ok = mid;
         else
             bad = mid;
     }
-    return static_cast<qang_t>(dir * ok);
+    const qang_t lim = static_cast<qang_t>(ok);
+    return dir < 0 ? -lim : lim;
 }
 
 // The pose of theta is valid and each side's (clamped) folding angle keeps margin from both
