@@ -27,8 +27,9 @@ MIURA_FX_CALL TendonStatus servo_in(const ServoCal& cal, qang_t q, int64_t* dq) 
     return TendonStatus::ok;
 }
 
-// Folding angle of one side from S in Q1.30 (64-bit, unchecked), with the range check.
-TendonStatus side_beta(const Design& d, int64_t s, TendonStatus below, TendonStatus above, qang_t* beta) {
+// Folding angle of one side from S in Q1.30 (64-bit, unchecked), with the range check. Called, not
+// inlined, on AVR (MIURA_FX_CALL): the finger pose had a copy of its 64-bit compares per side.
+MIURA_FX_CALL TendonStatus side_beta(const Design& d, int64_t s, TendonStatus below, TendonStatus above, qang_t* beta) {
     if (s < 0) return below;
     if (s > Q30_ONE) return above;
     qang_t b = design_beta_of_half_sine(static_cast<q30_t>(s));
