@@ -210,9 +210,9 @@ bool blank(const char* s, size_t n) {
 }
 
 // The request id: -1 when absent, -2 when present but invalid (then the reply carries none).
-static_assert(PROTO_ID_MAX <= INT32_MAX, "find_id keeps the id in 32 bits");
-MIURA_OWN_FRAME int64_t find_id(const ProtoJson& j, int* cmd_tok, bool* dup_cmd) {
-    int32_t id = -1;  // -2, -1 or 0..PROTO_ID_MAX: 32 bits hold every value
+static_assert(PROTO_ID_MAX <= INT32_MAX, "an id is an int32_t");
+MIURA_OWN_FRAME int32_t find_id(const ProtoJson& j, int* cmd_tok, bool* dup_cmd) {
+    int32_t id = -1;
     bool seen = false;
     *cmd_tok = -1;
     *dup_cmd = false;
@@ -262,10 +262,10 @@ bool refused(size_t* n, size_t reply_len) {
 // The checks after the parse, apart from the frame that holds the token array (avr-gcc reaches
 // slots past 63 bytes by moving its frame pointer: MIURA_OWN_FRAME).
 MIURA_OWN_FRAME bool check_request(Proto& p, const ProtoJson& j, uint32_t now_ms, ProtoJsonOut& out,
-                                   int64_t* id_out, ProtoCmd* cmd_out, ProtoArgs* args, size_t* n);
+                                   int32_t* id_out, ProtoCmd* cmd_out, ProtoArgs* args, size_t* n);
 
 __attribute__((noinline)) bool read_request(Proto& p, const char* line, size_t len, uint32_t now_ms,
-                                            ProtoJsonOut& out, int64_t* id_out, ProtoCmd* cmd_out,
+                                            ProtoJsonOut& out, int32_t* id_out, ProtoCmd* cmd_out,
                                             ProtoArgs* args, size_t* n) {
     *id_out = -1;
     ProtoJson j;
@@ -280,11 +280,11 @@ __attribute__((noinline)) bool read_request(Proto& p, const char* line, size_t l
     return check_request(p, j, now_ms, out, id_out, cmd_out, args, n);
 }
 
-bool check_request(Proto& p, const ProtoJson& j, uint32_t now_ms, ProtoJsonOut& out, int64_t* id_out,
+bool check_request(Proto& p, const ProtoJson& j, uint32_t now_ms, ProtoJsonOut& out, int32_t* id_out,
                    ProtoCmd* cmd_out, ProtoArgs* args, size_t* n) {
     int cmd_tok = -1;
     bool dup_cmd = false;
-    const int64_t id = find_id(j, &cmd_tok, &dup_cmd);
+    const int32_t id = find_id(j, &cmd_tok, &dup_cmd);
     *id_out = id;
     if (id == -2) return refused(n, out.error_line(-1, ProtoErr::bad_arg, MIURA_STR("id must be an integer 0..2147483647")));
     if (cmd_tok < 0) return refused(n, out.error_line(id, ProtoErr::bad_arg, MIURA_STR("missing field cmd")));
@@ -302,9 +302,8 @@ bool check_request(Proto& p, const ProtoJson& j, uint32_t now_ms, ProtoJsonOut& 
 }
 
 // The command run and its reply written, apart from the frame that holds the arguments and the
-// reply writer (MIURA_OWN_FRAME). The id by reference: the caller's copy lies past the 63 bytes
-// avr-gcc reaches without moving its frame pointer, 4 instructions for each of its 8 bytes.
-MIURA_OWN_FRAME size_t answer(Proto& p, const int64_t& id, ProtoCmd cmd, const ProtoArgs& args, ProtoJsonOut& out);
+// reply writer (MIURA_OWN_FRAME).
+MIURA_OWN_FRAME size_t answer(Proto& p, int32_t id, ProtoCmd cmd, const ProtoArgs& args, ProtoJsonOut& out);
 
 }  // namespace
 
@@ -313,7 +312,7 @@ size_t proto_handle_line(Proto& p, const char* line, size_t len, char* reply, si
     if (blank(line, len)) return 0;
     ProtoJsonOut out(reply, cap);
     if (len >= PROTO_MAX_LINE) return out.error_line(-1, ProtoErr::line_too_long, MIURA_STR("line longer than max_line"));
-    int64_t id;
+    int32_t id;
     ProtoCmd cmd;
     ProtoArgs args;
     size_t n = 0;
@@ -323,7 +322,7 @@ size_t proto_handle_line(Proto& p, const char* line, size_t len, char* reply, si
 
 namespace {
 
-size_t answer(Proto& p, const int64_t& id, ProtoCmd cmd, const ProtoArgs& args, ProtoJsonOut& out) {
+size_t answer(Proto& p, int32_t id, ProtoCmd cmd, const ProtoArgs& args, ProtoJsonOut& out) {
     out.begin_reply(id);
     const ProtoErr r = proto_dispatch(p.ctx, cmd, args, out);
     if (r != ProtoErr::ok) {

@@ -105,7 +105,7 @@ void ProtoJsonOut::micro(int64_t v) {
     raw(tmp);
 }
 
-void ProtoJsonOut::begin_reply(int64_t id) {
+void ProtoJsonOut::begin_reply(int32_t id) {
     len_ = 0;
     overflow_ = false;
     depth_ = 0;
@@ -126,15 +126,15 @@ void ProtoJsonOut::begin_event(RomStr name) {
     quoted(name);
 }
 
-size_t ProtoJsonOut::error_line(int64_t id, ProtoErr e, const char* text, uint8_t limit, uint8_t servo) {
+size_t ProtoJsonOut::error_line(int32_t id, ProtoErr e, const char* text, uint8_t limit, uint8_t servo) {
     return error_from(id, e, text != nullptr ? text : "", false, limit, servo);
 }
 
-size_t ProtoJsonOut::error_line(int64_t id, ProtoErr e, RomStr text, uint8_t limit, uint8_t servo) {
+size_t ProtoJsonOut::error_line(int32_t id, ProtoErr e, RomStr text, uint8_t limit, uint8_t servo) {
     return error_from(id, e, text.p, true, limit, servo);
 }
 
-size_t ProtoJsonOut::error_from(int64_t id, ProtoErr e, const char* text, bool rom, uint8_t limit,
+size_t ProtoJsonOut::error_from(int32_t id, ProtoErr e, const char* text, bool rom, uint8_t limit,
                                 uint8_t servo) {
     len_ = 0;
     overflow_ = false;

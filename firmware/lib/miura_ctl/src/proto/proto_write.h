@@ -15,14 +15,14 @@ public:
     ProtoJsonOut(char* buf, size_t cap);
 
     // {"id":N,"ok":true   (id < 0: no id)
-    void begin_reply(int64_t id);
+    void begin_reply(int32_t id);
     // {"evt":"name"
     void begin_event(RomStr name);
     // {"id":N,"ok":false,"error":"code","msg":"text"}\n in one go, replacing what was written.
     // limit: for unreachable, the index of the limit crossed (PROTO_NO_LIMIT: none).
-    size_t error_line(int64_t id, ProtoErr e, const char* text, uint8_t limit = PROTO_NO_LIMIT,
+    size_t error_line(int32_t id, ProtoErr e, const char* text, uint8_t limit = PROTO_NO_LIMIT,
                       uint8_t servo = PROTO_NO_SERVO);
-    size_t error_line(int64_t id, ProtoErr e, RomStr text, uint8_t limit = PROTO_NO_LIMIT,
+    size_t error_line(int32_t id, ProtoErr e, RomStr text, uint8_t limit = PROTO_NO_LIMIT,
                       uint8_t servo = PROTO_NO_SERVO);
     // Closes the object and adds the newline; returns the line length, 0 on overflow.
     size_t finish();
@@ -50,7 +50,7 @@ private:
     void quoted(const char* s);
     void quoted(RomStr s);
     void quoted_from(const char* s, bool rom);  // rom: s is a MIURA_ROM address
-    size_t error_from(int64_t id, ProtoErr e, const char* text, bool rom, uint8_t limit, uint8_t servo);
+    size_t error_from(int32_t id, ProtoErr e, const char* text, bool rom, uint8_t limit, uint8_t servo);
     void micro(int64_t v);
 
     char* buf_;
