@@ -249,61 +249,67 @@ void proto_init(Proto& p, Controller& ctl, const char* fw, const char* build, Re
 
 namespace {
 
-bool refused(size_t* n, size_t reply_len) {
-    *n = reply_len;
+// What the checks make of a line: its id, command and arguments, or the error reply's length.
+// One pointer for the callers to pass: as four, they put read_request's arguments on the stack.
+struct Request {
+    int32_t id;
+    ProtoCmd cmd;
+    size_t n;
+    ProtoArgs args;
+};
+
+bool refused(Request* r, size_t reply_len) {
+    r->n = reply_len;
     return false;
 }
 
 // A line up to its dispatch: parsed, its id, command and arguments checked. Returns true with
-// *cmd and *args filled (the reply begun), or false with the error reply's length in *n. Out of
+// r's id, cmd and args filled, or false with the error reply's length in r->n. Out of
 // line on purpose: the token array is dead once the arguments are read, so the handlers' stack
 // (on an AVR config_load's chain through settings and design_init is the deepest) starts
 // above this frame, not beneath it.
 // The checks after the parse, apart from the frame that holds the token array (avr-gcc reaches
 // slots past 63 bytes by moving its frame pointer: MIURA_OWN_FRAME).
-MIURA_OWN_FRAME bool check_request(Proto& p, const ProtoJson& j, uint32_t now_ms, ProtoJsonOut& out,
-                                   int32_t* id_out, ProtoCmd* cmd_out, ProtoArgs* args, size_t* n);
+MIURA_OWN_FRAME bool check_request(Proto& p, const ProtoJson& j, uint32_t now_ms, ProtoJsonOut& out, Request* r);
 
 __attribute__((noinline)) bool read_request(Proto& p, const char* line, size_t len, uint32_t now_ms,
-                                            ProtoJsonOut& out, int32_t* id_out, ProtoCmd* cmd_out,
-                                            ProtoArgs* args, size_t* n) {
-    *id_out = -1;
+                                            ProtoJsonOut& out, Request* r) {
+    r->id = -1;
     ProtoJson j;
     const ProtoJsonStatus st = proto_json_parse(&j, line, len);
     // Within max_line a well-formed line never needs more than PROTO_MAX_TOKENS, so where the
     // board holds that many, running out means malformed text (unclosed brackets take a byte
     // each): parse_error. A board that holds fewer (the Mega) cannot tell, and says why.
     if (st == ProtoJsonStatus::too_many_tokens && MIURA_PROTO_TOKENS < PROTO_MAX_TOKENS)
-        return refused(n, out.error_line(-1, ProtoErr::bad_arg, MIURA_STR("too many JSON values in one request")));
+        return refused(r, out.error_line(-1, ProtoErr::bad_arg, MIURA_STR("too many JSON values in one request")));
     if (st != ProtoJsonStatus::ok)
-        return refused(n, out.error_line(-1, ProtoErr::parse_error, MIURA_STR("not one well-formed JSON object")));
-    return check_request(p, j, now_ms, out, id_out, cmd_out, args, n);
+        return refused(r, out.error_line(-1, ProtoErr::parse_error, MIURA_STR("not one well-formed JSON object")));
+    return check_request(p, j, now_ms, out, r);
 }
 
-bool check_request(Proto& p, const ProtoJson& j, uint32_t now_ms, ProtoJsonOut& out, int32_t* id_out,
-                   ProtoCmd* cmd_out, ProtoArgs* args, size_t* n) {
+bool check_request(Proto& p, const ProtoJson& j, uint32_t now_ms, ProtoJsonOut& out, Request* r) {
     int cmd_tok = -1;
     bool dup_cmd = false;
     const int32_t id = find_id(j, &cmd_tok, &dup_cmd);
-    *id_out = id;
-    if (id == -2) return refused(n, out.error_line(-1, ProtoErr::bad_arg, MIURA_STR("id must be an integer 0..2147483647")));
-    if (cmd_tok < 0) return refused(n, out.error_line(id, ProtoErr::bad_arg, MIURA_STR("missing field cmd")));
-    if (dup_cmd) return refused(n, out.error_line(id, ProtoErr::bad_arg, MIURA_STR("duplicated field cmd")));
+    r->id = id;
+    if (id == -2) return refused(r, out.error_line(-1, ProtoErr::bad_arg, MIURA_STR("id must be an integer 0..2147483647")));
+    if (cmd_tok < 0) return refused(r, out.error_line(id, ProtoErr::bad_arg, MIURA_STR("missing field cmd")));
+    if (dup_cmd) return refused(r, out.error_line(id, ProtoErr::bad_arg, MIURA_STR("duplicated field cmd")));
     if (j.tok[cmd_tok].type != ProtoJsonType::string)
-        return refused(n, out.error_line(id, ProtoErr::bad_arg, MIURA_STR("cmd must be a string")));
+        return refused(r, out.error_line(id, ProtoErr::bad_arg, MIURA_STR("cmd must be a string")));
     const ProtoTok& ct = j.tok[cmd_tok];
-    if (!proto_find_cmd(j.src + ct.start, static_cast<size_t>(ct.end - ct.start), cmd_out))
-        return refused(n, out.error_line(id, ProtoErr::unknown_cmd, MIURA_STR("no such command")));
+    if (!proto_find_cmd(j.src + ct.start, static_cast<size_t>(ct.end - ct.start), &r->cmd))
+        return refused(r, out.error_line(id, ProtoErr::unknown_cmd, MIURA_STR("no such command")));
     proto_recognised(p.ctx, now_ms);
-    const ProtoCmdSpec spec = rom_get(proto_cmd_specs[static_cast<uint8_t>(*cmd_out)]);
-    const ProtoErr r = proto_args_from_json(j, spec, args, out);
-    if (r != ProtoErr::ok) return refused(n, out.error_line(id, r, out.msg.text));
+    const ProtoCmdSpec spec = rom_get(proto_cmd_specs[static_cast<uint8_t>(r->cmd)]);
+    const ProtoErr e = proto_args_from_json(j, spec, &r->args, out);
+    if (e != ProtoErr::ok) return refused(r, out.error_line(id, e, out.msg.text));
     return true;
 }
 
 // The command run and its reply written, apart from the frame that holds the arguments and the
 // reply writer (MIURA_OWN_FRAME).
-MIURA_OWN_FRAME size_t answer(Proto& p, int32_t id, ProtoCmd cmd, const ProtoArgs& args, ProtoJsonOut& out);
+MIURA_OWN_FRAME size_t answer(Proto& p, const Request& r, ProtoJsonOut& out);
 
 }  // namespace
 
@@ -312,26 +318,24 @@ size_t proto_handle_line(Proto& p, const char* line, size_t len, char* reply, si
     if (blank(line, len)) return 0;
     ProtoJsonOut out(reply, cap);
     if (len >= PROTO_MAX_LINE) return out.error_line(-1, ProtoErr::line_too_long, MIURA_STR("line longer than max_line"));
-    int32_t id;
-    ProtoCmd cmd;
-    ProtoArgs args;
-    size_t n = 0;
-    if (!read_request(p, line, len, now_ms, out, &id, &cmd, &args, &n)) return n;
-    return answer(p, id, cmd, args, out);
+    Request r;
+    r.n = 0;
+    if (!read_request(p, line, len, now_ms, out, &r)) return r.n;
+    return answer(p, r, out);
 }
 
 namespace {
 
-size_t answer(Proto& p, int32_t id, ProtoCmd cmd, const ProtoArgs& args, ProtoJsonOut& out) {
-    out.begin_reply(id);
-    const ProtoErr r = proto_dispatch(p.ctx, cmd, args, out);
-    if (r != ProtoErr::ok) {
+size_t answer(Proto& p, const Request& r, ProtoJsonOut& out) {
+    out.begin_reply(r.id);
+    const ProtoErr e = proto_dispatch(p.ctx, r.cmd, r.args, out);
+    if (e != ProtoErr::ok) {
         // out.msg is not the reply buffer that error_line rewrites: no copy needed.
-        if (out.msg.len == 0) out.msg.add(rom_get(proto_err_names[static_cast<uint8_t>(r)]));
-        return out.error_line(id, r, out.msg.text, out.limit, out.servo);
+        if (out.msg.len == 0) out.msg.add(rom_get(proto_err_names[static_cast<uint8_t>(e)]));
+        return out.error_line(r.id, e, out.msg.text, out.limit, out.servo);
     }
     const size_t n = out.finish();
-    if (n == 0) return out.error_line(id, ProtoErr::internal, MIURA_STR("reply too long"));
+    if (n == 0) return out.error_line(r.id, ProtoErr::internal, MIURA_STR("reply too long"));
     return n;
 }
 
