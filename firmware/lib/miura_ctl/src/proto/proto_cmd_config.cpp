@@ -86,27 +86,26 @@ static ProtoErr cmd_config_load(ProtoCtx& ctx, const ProtoArgs&, ProtoOut& out) 
 }
 PROTO_DECL_COMMAND(config_load, cmd_config_load)
 
-static ProtoErr cmd_watchdog(ProtoCtx& ctx, const ProtoArgs& a, ProtoOut& out) {
-    if (a.has(proto_arg::watchdog::ms)) {
+// watchdog and telemetry: an optional new period in ms for one Config field, then the field.
+static ProtoErr period_setting(ProtoCtx& ctx, const ProtoArgs& a, uint8_t arg, uint16_t Config::*field,
+                               ProtoOut& out) {
+    if (a.has(arg)) {
         Config c = ctx.ctl->config();
-        c.watchdog_ms = static_cast<uint16_t>(a.get(proto_arg::watchdog::ms));
+        c.*field = static_cast<uint16_t>(a.get(arg));
         const ProtoErr r = apply(ctx, c, out);
         if (r != ProtoErr::ok) return r;
     }
-    out.put_int(MIURA_STR("ms"), ctx.ctl->config().watchdog_ms);
+    out.put_int(MIURA_STR("ms"), ctx.ctl->config().*field);
     return ProtoErr::ok;
+}
+
+static ProtoErr cmd_watchdog(ProtoCtx& ctx, const ProtoArgs& a, ProtoOut& out) {
+    return period_setting(ctx, a, proto_arg::watchdog::ms, &Config::watchdog_ms, out);
 }
 PROTO_DECL_COMMAND(watchdog, cmd_watchdog)
 
 static ProtoErr cmd_telemetry(ProtoCtx& ctx, const ProtoArgs& a, ProtoOut& out) {
-    if (a.has(proto_arg::telemetry::ms)) {
-        Config c = ctx.ctl->config();
-        c.telemetry_ms = static_cast<uint16_t>(a.get(proto_arg::telemetry::ms));
-        const ProtoErr r = apply(ctx, c, out);
-        if (r != ProtoErr::ok) return r;
-    }
-    out.put_int(MIURA_STR("ms"), ctx.ctl->config().telemetry_ms);
-    return ProtoErr::ok;
+    return period_setting(ctx, a, proto_arg::telemetry::ms, &Config::telemetry_ms, out);
 }
 PROTO_DECL_COMMAND(telemetry, cmd_telemetry)
 
