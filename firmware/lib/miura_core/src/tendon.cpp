@@ -9,7 +9,7 @@ bool cal_ok(const ServoCal& c) {
 }
 
 // q = q0 + sign * dq in 64 bits, so that no travel wraps into the servo's range.
-TendonStatus servo_out(const ServoCal& cal, int64_t dq, qang_t* q) {
+MIURA_FX_CALL TendonStatus servo_out(const ServoCal& cal, int64_t dq, qang_t* q) {
     const int64_t v = static_cast<int64_t>(cal.q0) + (cal.sign < 0 ? -dq : dq);
     if (v < cal.q_min) return TendonStatus::servo_below_min;
     if (v > cal.q_max) return TendonStatus::servo_above_max;
@@ -18,7 +18,7 @@ TendonStatus servo_out(const ServoCal& cal, int64_t dq, qang_t* q) {
 }
 
 // sign * (q - q0) of a servo reading inside the servo's own range; |result| < 2^32.
-TendonStatus servo_in(const ServoCal& cal, qang_t q, int64_t* dq) {
+MIURA_FX_CALL TendonStatus servo_in(const ServoCal& cal, qang_t q, int64_t* dq) {
     if (!cal_ok(cal)) return TendonStatus::servo_cal;
     if (q < cal.q_min) return TendonStatus::servo_below_min;
     if (q > cal.q_max) return TendonStatus::servo_above_max;
@@ -27,8 +27,9 @@ TendonStatus servo_in(const ServoCal& cal, qang_t q, int64_t* dq) {
     return TendonStatus::ok;
 }
 
-// Folding angle of one side from S in Q1.30 (64-bit, unchecked), with the range check.
-TendonStatus side_beta(const Design& d, int64_t s, TendonStatus below, TendonStatus above, qang_t* beta) {
+// Folding angle of one side from S in Q1.30 (64-bit, unchecked), with the range check. Called, not
+// inlined, on AVR (MIURA_FX_CALL): the finger pose had a copy of its 64-bit compares per side.
+MIURA_FX_CALL TendonStatus side_beta(const Design& d, int64_t s, TendonStatus below, TendonStatus above, qang_t* beta) {
     if (s < 0) return below;
     if (s > Q30_ONE) return above;
     qang_t b = design_beta_of_half_sine(static_cast<q30_t>(s));
@@ -39,16 +40,19 @@ TendonStatus side_beta(const Design& d, int64_t s, TendonStatus below, TendonSta
 }
 
 // Largest |theta| in direction dir (+1/-1) with a valid finger pose: bisection, 32 steps.
+// Unsigned 32 bits: 0 <= ok < bad <= 2^30, so ok + bad does not wrap.
 qang_t bend_limit(const Design& d, const TendonRig& rig, Routing routing, int dir) {
-    int64_t ok = 0, bad = 4 * static_cast<int64_t>(QANG_ONE);  // 4 rad: past any design's Theta_max
+    uint32_t ok = 0, bad = 4 * static_cast<uint32_t>(QANG_ONE);  // 4 rad: past any design's Theta_max
     for (int k = 0; k < 32 && bad - ok > 1; ++k) {
-        const int64_t mid = (ok + bad) / 2;
-        if (tendon_finger_pose(d, rig, routing, static_cast<qang_t>(dir * mid), nullptr, nullptr) == TendonStatus::ok)
+        const uint32_t mid = (ok + bad) / 2;
+        const qang_t theta = static_cast<qang_t>(mid);
+        if (tendon_finger_pose(d, rig, routing, dir < 0 ? -theta : theta, nullptr, nullptr) == TendonStatus::ok)
             ok = mid;
         else
             bad = mid;
     }
-    return static_cast<qang_t>(dir * ok);
+    const qang_t lim = static_cast<qang_t>(ok);
+    return dir < 0 ? -lim : lim;
 }
 
 // The pose of theta is valid and each side's (clamped) folding angle keeps margin from both

@@ -1,5 +1,7 @@
 #include "proto_num.h"
 
+#include <string.h>
+
 #include "fixed.h"
 
 namespace miura {
@@ -9,73 +11,84 @@ namespace {
 constexpr int kMaxDigits = 19;  // 10^19 - 1 < 2^64
 constexpr int32_t kExpSat = 100000;
 
-// Unsigned 128-bit integer in four 32-bit limbs: 8- and 32-bit targets have no __int128, and a
-// correctly rounded decimal -> Q3.28 conversion needs ~124 bits.
+// Unsigned 128-bit integer in eight 16-bit limbs: 8- and 32-bit targets have no __int128, and a
+// correctly rounded decimal -> Q3.28 conversion needs ~124 bits. 16-bit limbs keep every step in
+// 32 bits (a limb product plus two limbs is below 2^32; a remainder below 10 joined to a limb
+// below 2^20), where 32-bit limbs needed 64-bit products and divisions (libgcc calls on AVR).
 struct U128 {
-    uint32_t w[4];  // little-endian limbs
+    uint16_t w[8];  // little-endian limbs
 };
 
+// The bytes themselves, not a >> 16 i: on AVR each of those shifts is a libgcc call.
+static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__, "limbs_of reads a uint64_t's bytes in order");
+void limbs_of(uint64_t a, uint16_t* x) {
+    memcpy(x, &a, sizeof a);
+}
+
 U128 u128_mul(uint64_t a, uint64_t b) {
-    const uint32_t x[2] = {static_cast<uint32_t>(a), static_cast<uint32_t>(a >> 32)};
-    const uint32_t y[2] = {static_cast<uint32_t>(b), static_cast<uint32_t>(b >> 32)};
-    U128 r = {{0, 0, 0, 0}};
-    for (int i = 0; i < 2; ++i) {
-        uint64_t carry = 0;
-        for (int j = 0; j < 2; ++j) {
-            uint64_t t = static_cast<uint64_t>(x[i]) * y[j] + r.w[i + j] + carry;
-            r.w[i + j] = static_cast<uint32_t>(t);
-            carry = t >> 32;
+    uint16_t x[4], y[4];
+    limbs_of(a, x);
+    limbs_of(b, y);
+    U128 r = {{0, 0, 0, 0, 0, 0, 0, 0}};
+    for (int i = 0; i < 4; ++i) {
+        uint32_t carry = 0;
+        for (int j = 0; j < 4; ++j) {
+            const uint32_t t = static_cast<uint32_t>(x[i]) * y[j] + r.w[i + j] + carry;
+            r.w[i + j] = static_cast<uint16_t>(t);
+            carry = t >> 16;
         }
-        r.w[i + 2] = static_cast<uint32_t>(carry);
+        r.w[i + 4] = static_cast<uint16_t>(carry);
     }
     return r;
 }
 
 void u128_div10(U128* v) {
-    uint64_t rem = 0;
-    for (int i = 3; i >= 0; --i) {
-        uint64_t cur = (rem << 32) | v->w[i];
-        v->w[i] = static_cast<uint32_t>(cur / 10);
+    uint32_t rem = 0;
+    for (int i = 7; i >= 0; --i) {
+        const uint32_t cur = (rem << 16) | v->w[i];
+        v->w[i] = static_cast<uint16_t>(cur / 10);
         rem = cur % 10;
     }
 }
 
-bool u128_is_zero(const U128& v) { return (v.w[0] | v.w[1] | v.w[2] | v.w[3]) == 0; }
-
-int digits_of(uint64_t m) {
-    int d = 0;
-    while (m != 0) {
-        m /= 10;
-        ++d;
-    }
-    return d;
+bool u128_is_zero(const U128& v) {
+    uint16_t any = 0;
+    for (const uint16_t w : v.w) any |= w;
+    return any == 0;
 }
 
-MIURA_OWN_FRAME uint64_t pow10_u64(int e) {  // e in [0, 19]
-    uint64_t r = 1;
-    for (int i = 0; i < e; ++i) r *= 10;
-    return r;
-}
-
+// In 32 bits: a sum that overflows lies beyond either bound, on b's side.
 int32_t exp_add(int32_t a, int32_t b) {
-    int64_t s = static_cast<int64_t>(a) + b;
+    int32_t s;
+    if (__builtin_add_overflow(a, b, &s)) return b > 0 ? kExpSat : -kExpSat;
     if (s > kExpSat) return kExpSat;
     if (s < -kExpSat) return -kExpSat;
-    return static_cast<int32_t>(s);
+    return s;
 }
 
-// Magnitude comparison of two decimals, each mant * 10^exp (+ sticky on a).
-int cmp_abs(uint64_t am, int32_t ae, bool asticky, uint64_t bm, int32_t be) {
-    if (am == 0 && bm == 0) return asticky ? 1 : 0;
-    if (am == 0) return -1;  // sticky only exists with a non-zero mantissa
+// Magnitude comparison of am * 10^ae (+ sticky) with a limit's bm * 10^be, bm <= 2^15 (ProtoDec):
+// the side with the larger exponent is scaled by ten until it passes the other or the exponents
+// meet. Each loop ends within 20 steps: a value that grows tenfold passes any other within them.
+// Scaling a up would spread its sticky excess over many units of b's exponent, but a sticky a has
+// 19 digits, more than any scaled bm: it is larger at the first step.
+int cmp_abs(uint64_t am, int32_t ae, bool asticky, uint32_t bm, int32_t be) {
+    if (am == 0) return bm != 0 ? -1 : (asticky ? 1 : 0);  // sticky only exists with a non-zero mantissa
     if (bm == 0) return 1;
-    const int ad = digits_of(am), bd = digits_of(bm);
-    const int64_t amag = static_cast<int64_t>(ad) + ae, bmag = static_cast<int64_t>(bd) + be;
-    if (amag != bmag) return amag > bmag ? 1 : -1;
-    // Same leading-digit position: widen both to 19 digits and compare.
-    const uint64_t an = am * pow10_u64(kMaxDigits - ad);
-    const uint64_t bn = bm * pow10_u64(kMaxDigits - bd);
-    if (an != bn) return an > bn ? 1 : -1;
+    uint64_t bn = bm;
+    if (ae >= be) {
+        if (am > bm) return 1;
+        // am <= bm <= 2^15 from here, and it grows only while it stays at most bm: 32 bits do.
+        uint32_t a = static_cast<uint32_t>(am);
+        for (int32_t d = ae - be; d > 0 && a <= bm; --d) a *= 10;
+        am = a;
+    } else {
+        for (int32_t d = be - ae; d > 0; --d) {
+            // bn > am is at least am + 1, beyond anything the sticky digits add to am.
+            if (bn > am || bn > UINT64_MAX / 10) return -1;
+            bn *= 10;
+        }
+    }
+    if (am != bn) return am > bn ? 1 : -1;
     return asticky ? 1 : 0;
 }
 
@@ -90,20 +103,18 @@ bool proto_num_scan(const char* s, size_t n, ProtoNum* out) {
     }
     if (i >= n || s[i] < '0' || s[i] > '9') return false;
     int kept = 0;
+    // A digit within the first 19 significant ones (or a leading zero) joins the mantissa, and
+    // in the fraction lowers the exponent; one beyond them raises it unless in the fraction.
     auto take = [&](char c, bool fraction) {
         const int d = c - '0';
-        if (kept == 0 && d == 0) {  // leading zeros carry no significance
-            if (fraction) r.exp = exp_add(r.exp, -1);
-            return;
-        }
-        if (kept < kMaxDigits) {
+        const bool counted = kept < kMaxDigits;
+        if (!counted) {
+            if (d != 0) r.sticky = true;
+        } else if (kept != 0 || d != 0) {  // leading zeros carry no significance
             r.mant = r.mant * 10 + static_cast<uint64_t>(d);
             ++kept;
-            if (fraction) r.exp = exp_add(r.exp, -1);
-        } else {
-            if (d != 0) r.sticky = true;
-            if (!fraction) r.exp = exp_add(r.exp, 1);
         }
+        r.exp = exp_add(r.exp, (counted ? 0 : 1) - (fraction ? 1 : 0));
     };
     if (s[i] == '0') {
         ++i;
@@ -145,7 +156,7 @@ bool proto_num_scan(const char* s, size_t n, ProtoNum* out) {
 int proto_num_cmp(const ProtoNum& a, const ProtoDec& b) {
     const bool aneg = a.neg && (a.mant != 0 || a.sticky);
     const bool bneg = b.mant < 0;
-    const uint64_t bm = bneg ? static_cast<uint64_t>(-(b.mant + 1)) + 1 : static_cast<uint64_t>(b.mant);
+    const uint32_t bm = bneg ? static_cast<uint32_t>(-static_cast<int32_t>(b.mant)) : static_cast<uint32_t>(b.mant);
     if (aneg != bneg) {
         const bool bzero = bm == 0;
         const bool azero = a.mant == 0 && !a.sticky;
@@ -174,7 +185,7 @@ int32_t proto_num_to_fixed(const ProtoNum& a, ProtoUnit unit) {
         exp = exp_add(exp, -1);
     }
     if (mant == 0) return 0;
-    const int64_t sat = static_cast<int64_t>(INT32_MAX) + 1;
+    const uint32_t sat = static_cast<uint32_t>(INT32_MAX) + 1;
     // Positive exponents only remain for numbers like 2e3: scale the mantissa up, saturating.
     for (; exp > 0; --exp) {
         if (mant > UINT64_MAX / 10 / 16) return a.neg ? INT32_MIN : INT32_MAX;
@@ -184,16 +195,16 @@ int32_t proto_num_to_fixed(const ProtoNum& a, ProtoUnit unit) {
     // 10^39 exceeds 2^128 > v, so any larger divisor leaves zero.
     const int32_t divs = -exp > 39 ? 39 : -exp;
     for (int32_t i = 0; i < divs && !u128_is_zero(v); ++i) u128_div10(&v);
-    // Round the Q.32 quotient: floor((v + 2^31) / 2^32). Flooring at each /10 is exact.
-    uint64_t lo = (static_cast<uint64_t>(v.w[1]) << 32) | v.w[0];
-    uint64_t hi = (static_cast<uint64_t>(v.w[3]) << 32) | v.w[2];
-    const uint64_t lo2 = lo + 0x80000000ULL;
-    if (lo2 < lo) ++hi;
-    if (hi != 0) return a.neg ? INT32_MIN : INT32_MAX;
-    const uint64_t q = lo2 >> 32;
-    int64_t r = static_cast<int64_t>(q);
-    if (r >= sat) return a.neg ? INT32_MIN : INT32_MAX;
-    return static_cast<int32_t>(a.neg ? -r : r);
+    // Round the Q.32 quotient: floor((v + 2^31) / 2^32), i.e. bits 32..63 plus bit 31, saturated
+    // when anything is left above bit 63 or the sum carries into it. Flooring at each /10 is exact.
+    const uint32_t up = v.w[1] >> 15;
+    const uint32_t mid = v.w[2] | (static_cast<uint32_t>(v.w[3]) << 16);
+    const uint16_t hi = v.w[4] | v.w[5] | v.w[6] | v.w[7];
+    if (hi != 0 || (mid == UINT32_MAX && up != 0)) return a.neg ? INT32_MIN : INT32_MAX;
+    const uint32_t q = mid + up;
+    if (q >= sat) return a.neg ? INT32_MIN : INT32_MAX;
+    const int32_t r = static_cast<int32_t>(q);
+    return a.neg ? -r : r;
 }
 
 int64_t proto_fixed_to_micro(int32_t raw, ProtoUnit unit) {
