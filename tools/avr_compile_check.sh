@@ -31,15 +31,8 @@ DEFS="-DF_CPU=16000000L -DARDUINO=10807 -DARDUINO_AVR_MEGA2560 -DARDUINO_ARCH_AV
       -D__STDC_LIMIT_MACROS -D__STDC_CONSTANT_MACROS"
 INC="-I$CORE/cores/arduino -I$CORE/variants/mega -I$CORE/libraries/EEPROM/src -I$OUT/inc \
      -I$CORE_SRC -I$FW/lib/miura_hal/src -I$FW/lib/miura_ctl/src -I$FW/lib/miura_node/src -I$FW/src/arduino"
-# The code generation flags of every object and of the link: change the image (size, speed) here.
-# For size (avr-gcc 5.4, measured on this image): -mcall-prologues saves and restores registers
-# through one shared routine (-7.3 KB), -mrelax lets the linker shorten calls and jumps within
-# reach (-2.3 KB), -mstrict-X keeps the X pointer to what it does well (-1.3 KB), and
-# -fno-tree-switch-conversion keeps switches as code, not as lookup tables in RAM. Not here:
-# -fno-move-loop-invariants (-452 B, but with it hil_tests/test_gripper.py --target avr ended in
-# servo faults 3 runs of 3, without it 0 of 2; why is not known); of 24 other -f options tried
-# one by one none saved more than 250 B, most cost bytes.
-AVR_BUILD_FLAGS="-Os -g -ffunction-sections -fdata-sections -mcall-prologues -mrelax -mstrict-X -fno-tree-switch-conversion"
+# The code generation flags: tools/avr_build_flags.txt (with why each is there).
+AVR_BUILD_FLAGS="$(grep -v '^#' "$ROOT/tools/avr_build_flags.txt" | tr '\n' ' ')"
 COMMON="$MCU $DEFS $AVR_BUILD_FLAGS -Wall"
 CXXFLAGS="$COMMON -std=gnu++1z -fno-exceptions -fno-threadsafe-statics -fno-rtti"
 # -fstack-usage: per-function frames (*.su beside the objects), to check the stack budget below.
