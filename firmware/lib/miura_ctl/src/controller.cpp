@@ -209,6 +209,8 @@ void Controller::tick(uint32_t now_ms) {
         loop_step(now_ms, dt_us);
     } else if (due_mask_ != 0 && safety_.enabled() && !safety_.faulted() && grasp_.phase() != GraspPhase::none) {
         plan_due(1);
+    } else {
+        work_ahead();
     }
     if (cfg_.telemetry_ms != 0 && now_ms - last_telemetry_ms_ >= cfg_.telemetry_ms) {
         last_telemetry_ms_ = now_ms;
@@ -366,36 +368,79 @@ void Controller::hold_all() {
 
 void Controller::forget_memos() {
     est_memo_ok_ = false;
+    for (bool& s : stage_ok_) s = false;
     for (TargetMemo& m : target_memo_) m.set = false;
 }
 
-void Controller::update_estimates() {
-    qang_t q[MIURA_MAX_SERVO];
-    bool all_online[MIURA_MAX_SEG];
-    bool changed[MIURA_MAX_SEG];
-    for (uint8_t j = 0; j < MIURA_MAX_SEG; ++j) {
-        all_online[j] = true;
-        changed[j] = !est_memo_ok_;
+// Whether the feedback of segment j's servos is what in[] holds.
+bool Controller::inputs_same(uint8_t j, const EstInput* in) const {
+    for (uint8_t i = 0; i < cfg_.nservo; ++i) {
+        if (cfg_.servo[i].seg != j) continue;
+        const ServoFeedback& f = sched_.feedback(i);
+        if (f.q != in[i].q || f.online != in[i].online) return false;
     }
+    return true;
+}
+
+// Segment j's estimate from its servos' feedback now; with_theta: its bend too, on a gripper.
+void Controller::estimate(uint8_t j, EstStage* out, bool with_theta) {
+    qang_t q[MIURA_MAX_SERVO];
+    bool online = true;
     for (uint8_t i = 0; i < cfg_.nservo; ++i) {
         const ServoFeedback& f = sched_.feedback(i);
         q[i] = f.q;
-        const uint8_t j = cfg_.servo[i].seg;
-        if (!f.online) all_online[j] = false;
-        if (f.q != est_in_[i].q || f.online != est_in_[i].online) changed[j] = true;
-        est_in_[i] = EstInput{f.q, f.online};
+        if (cfg_.servo[i].seg == j && !f.online) online = false;
+    }
+    qang_t b1 = 0, b2 = 0;
+    out->ok = online && segmap_estimate(cfg_, design_, rig_, j, q, &b1, &b2);
+    out->theta_ok = false;
+    if (!out->ok) return;
+    out->b[0] = b1;
+    out->b[1] = b2;
+    if (with_theta && cfg_.kind == RigKind::gripper) {
+        out->theta = segmap_theta(design_, b1, b2);
+        out->theta_ok = true;
+    }
+}
+
+void Controller::update_estimates() {
+    for (uint8_t j = 0; j < cfg_.nseg; ++j) {
+        if (est_memo_ok_ && inputs_same(j, est_in_)) continue;
+        for (uint8_t i = 0; i < cfg_.nservo; ++i) {
+            if (cfg_.servo[i].seg != j) continue;
+            const ServoFeedback& f = sched_.feedback(i);
+            est_in_[i] = EstInput{f.q, f.online};
+        }
+        EstStage e{};
+        if (stage_ok_[j] && inputs_same(j, stage_in_)) e = stage_[j];  // a spare pass made it
+        else estimate(j, &e, false);  // its bend when first needed (est_theta)
+        SegRt& g = seg_[j];
+        g.est_ok = e.ok;
+        if (e.ok) {
+            g.est[0] = e.b[0];
+            g.est[1] = e.b[1];
+        }
+        g.est_theta_ok = e.theta_ok;
+        g.est_theta = e.theta;
     }
     est_memo_ok_ = true;
+}
+
+// A spare pass: the estimate of a segment whose feedback changed since the last step, kept
+// for the next step (update_estimates); one segment a pass. True when it made one.
+bool Controller::stage_estimate() {
     for (uint8_t j = 0; j < cfg_.nseg; ++j) {
-        if (!changed[j]) continue;
-        seg_[j].est_theta_ok = false;
-        qang_t b1 = 0, b2 = 0;
-        seg_[j].est_ok = all_online[j] && segmap_estimate(cfg_, design_, rig_, j, q, &b1, &b2);
-        if (seg_[j].est_ok) {
-            seg_[j].est[0] = b1;
-            seg_[j].est[1] = b2;
+        if ((est_memo_ok_ && inputs_same(j, est_in_)) || (stage_ok_[j] && inputs_same(j, stage_in_))) continue;
+        for (uint8_t i = 0; i < cfg_.nservo; ++i) {
+            if (cfg_.servo[i].seg != j) continue;
+            const ServoFeedback& f = sched_.feedback(i);
+            stage_in_[i] = EstInput{f.q, f.online};
         }
+        estimate(j, &stage_[j], true);
+        stage_ok_[j] = true;
+        return true;
     }
+    return false;
 }
 
 qang_t Controller::est_theta(uint8_t seg) {
@@ -420,6 +465,26 @@ bool Controller::servo_target(uint8_t i, qang_t b1, qang_t b2, qang_t* q) {
     }
     *q = m.q;
     return m.ok;
+}
+
+// A pass between two steps takes one segment's share of the next step: the estimate of new
+// feedback (stage_estimate), else its trajectory's step (Traj::prepare) and its servos' targets
+// there (the target memo). The step then finds them done, unless new feedback, a plan, a hold
+// or a late tick came in between; either way it computes the same, so positions, setpoints and
+// status are those of a loop without spare passes (the step's pass alone costs less).
+void Controller::work_ahead() {
+    if (stage_estimate() || !safety_.enabled()) return;
+    for (uint8_t j = 0; j < cfg_.nseg; ++j) {
+        Traj& t = traj_[j];
+        if (t.done() || t.prepared(period_us_)) continue;
+        t.prepare(period_us_);
+        for (uint8_t i = 0; i < cfg_.nservo; ++i) {
+            if (cfg_.servo[i].seg != j) continue;
+            qang_t q = 0;
+            (void)servo_target(i, t.ahead_setpoint(0), t.ahead_setpoint(1), &q);
+        }
+        return;
+    }
 }
 
 void Controller::loop_step(uint32_t now_ms, uint32_t dt_us) {

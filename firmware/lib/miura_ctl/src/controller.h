@@ -95,6 +95,13 @@ private:
         qang_t q;
         bool online;
     };
+    // An estimate made ahead (stage_estimate), for the inputs in stage_in_.
+    struct EstStage {
+        bool ok;
+        bool theta_ok;
+        qang_t b[2];
+        qang_t theta;
+    };
     struct TargetMemo {
         qang_t b[2];  // the setpoints the target was computed from
         qang_t q;
@@ -124,8 +131,12 @@ private:
     // dt_us: the time since the last step (one period, more after a late tick).
     void loop_step(uint32_t now_ms, uint32_t dt_us);
     void step(uint32_t now_ms);
+    void work_ahead();
     void plan_due(uint8_t max);
     void update_estimates();
+    bool inputs_same(uint8_t j, const EstInput* in) const;
+    void estimate(uint8_t j, EstStage* out, bool with_theta);
+    bool stage_estimate();
     void forget_memos();
     qang_t est_theta(uint8_t seg);
     bool servo_target(uint8_t i, qang_t b1, qang_t b2, qang_t* q);
@@ -157,6 +168,9 @@ private:
     EstInput est_in_[MIURA_MAX_SERVO] = {};
     TargetMemo target_memo_[MIURA_MAX_SERVO] = {};
     bool est_memo_ok_ = false;
+    EstInput stage_in_[MIURA_MAX_SERVO] = {};
+    EstStage stage_[MIURA_MAX_SEG] = {};
+    bool stage_ok_[MIURA_MAX_SEG] = {};
     // The longest step of the trajectories after a late tick, in loop periods.
     static constexpr uint32_t kMaxStepPeriods = 4;
     uint32_t period_us_ = 10000;

@@ -54,6 +54,7 @@ void Traj::reset(const qang_t p[TRAJ_AXES]) {
         rem_[i] = 0;
         target_[i] = p[i];
     }
+    ahead_dt_ = 0;
 }
 
 int32_t Traj::plan(const qang_t target[TRAJ_AXES], int32_t ms, const TrajLimits& lim) {
@@ -70,6 +71,7 @@ int32_t Traj::plan(const qang_t target[TRAJ_AXES], int32_t ms, const TrajLimits&
     }
     acc_ = lim.acc;
     step_dt_ = 0;  // step()'s constants are of the old acc
+    ahead_dt_ = 0;
     return static_cast<int32_t>((t_us + 500) / 1000);
 }
 
@@ -100,42 +102,64 @@ MIURA_OWN_FRAME static int64_t traj_stop_speed(int64_t e, int64_t A, int64_t per
     return vcap;
 }
 
-void Traj::step(uint32_t dt_us) {
-    if (dt_us == 0) return;
+void Traj::constants(uint32_t dt_us) {
     if (dt_us != step_dt_) {  // a late tick, or a new plan (plan() forgets them); else as last time
         step_dt_ = dt_us;
         step_a_ = fx_div_million(acc_ * dt_us);
         step_per_dt_ = 1000000u % dt_us == 0 ? 1000000u / dt_us : 0;  // 32-bit divides
     }
+}
+
+void Traj::advance(int i, uint32_t dt_us, Axis* out) const {
     const int64_t A = step_a_;  // velocity change allowed this tick
-    const int64_t per_dt = step_per_dt_;
-    for (int i = 0; i < TRAJ_AXES; ++i) {
-        const int64_t e = target_[i] - p_[i];
-        if (e == 0 && v_[i] == 0) continue;
-        const int64_t s = e >= 0 ? 1 : -1;
-        const int64_t ae = iabs(e);
-        // Beyond the braking distance at the cap, ae > vc^2 / acc + vc, the curve is not needed
-        // (and would overflow). Tested as vc^2 < (ae - vc) acc: floor(x / a) < k iff x < k a.
-        const uint64_t vc = static_cast<uint64_t>(vcap_[i]);
-        const bool far = static_cast<uint64_t>(ae) > vc &&
-                         vc * vc < (static_cast<uint64_t>(ae) - vc) * static_cast<uint64_t>(acc_);
-        const int64_t v_stop = far ? vcap_[i] : traj_stop_speed(ae, A, per_dt, dt_us, vcap_[i]);
-        const int64_t vp = v_[i] * s;  // along the direction to the target
-        const int64_t v = clamp(v_stop, vp - A, vp + A);
-        // The travel below one qang is carried to the next tick: truncated, a speed under one
-        // qang a tick (a few qang to go over a long duration) would never move the setpoint.
-        const int64_t travel = v * static_cast<int64_t>(dt_us) + rem_[i];
-        const int64_t dp = fx_div_million(travel);
-        if (dp >= ae || (ae <= 1 && v <= A)) {
-            p_[i] = target_[i];
-            v_[i] = 0;
-            rem_[i] = 0;
-            continue;
-        }
-        rem_[i] = travel - dp * kUsPerS;
-        p_[i] += dp * s;
-        v_[i] = v * s;
+    const int64_t e = target_[i] - p_[i];
+    if (e == 0 && v_[i] == 0) {
+        *out = Axis{p_[i], v_[i], rem_[i]};
+        return;
     }
+    const int64_t s = e >= 0 ? 1 : -1;
+    const int64_t ae = iabs(e);
+    // Beyond the braking distance at the cap, ae > vc^2 / acc + vc, the curve is not needed
+    // (and would overflow). Tested as vc^2 < (ae - vc) acc: floor(x / a) < k iff x < k a.
+    const uint64_t vc = static_cast<uint64_t>(vcap_[i]);
+    const bool far = static_cast<uint64_t>(ae) > vc &&
+                     vc * vc < (static_cast<uint64_t>(ae) - vc) * static_cast<uint64_t>(acc_);
+    const int64_t v_stop = far ? vcap_[i] : traj_stop_speed(ae, A, step_per_dt_, dt_us, vcap_[i]);
+    const int64_t vp = v_[i] * s;  // along the direction to the target
+    const int64_t v = clamp(v_stop, vp - A, vp + A);
+    // The travel below one qang is carried to the next tick: truncated, a speed under one
+    // qang a tick (a few qang to go over a long duration) would never move the setpoint.
+    const int64_t travel = v * static_cast<int64_t>(dt_us) + rem_[i];
+    const int64_t dp = fx_div_million(travel);
+    if (dp >= ae || (ae <= 1 && v <= A)) {
+        *out = Axis{target_[i], 0, 0};
+        return;
+    }
+    *out = Axis{p_[i] + dp * s, v * s, travel - dp * kUsPerS};
+}
+
+void Traj::step(uint32_t dt_us) {
+    if (dt_us == 0) return;
+    Axis next[TRAJ_AXES];
+    if (ahead_dt_ == dt_us) {
+        for (int i = 0; i < TRAJ_AXES; ++i) next[i] = ahead_[i];
+    } else {
+        constants(dt_us);
+        for (int i = 0; i < TRAJ_AXES; ++i) advance(i, dt_us, &next[i]);
+    }
+    ahead_dt_ = 0;
+    for (int i = 0; i < TRAJ_AXES; ++i) {
+        p_[i] = next[i].p;
+        v_[i] = next[i].v;
+        rem_[i] = next[i].rem;
+    }
+}
+
+void Traj::prepare(uint32_t dt_us) {
+    if (dt_us == 0) return;
+    constants(dt_us);
+    for (int i = 0; i < TRAJ_AXES; ++i) advance(i, dt_us, &ahead_[i]);
+    ahead_dt_ = dt_us;
 }
 
 void Traj::hold() {
@@ -144,6 +168,7 @@ void Traj::hold() {
         v_[i] = 0;
         rem_[i] = 0;
     }
+    ahead_dt_ = 0;
 }
 
 bool Traj::done() const {

@@ -36,8 +36,16 @@ public:
     // a shorter ms than that is stretched. Returns the planned duration in ms.
     int32_t plan(const qang_t target[TRAJ_AXES], int32_t ms, const TrajLimits& lim);
 
-    // Advances by one tick of dt_us.
+    // Advances by one tick of dt_us: the tick prepared ahead, when it was for this dt_us.
     void step(uint32_t dt_us);
+
+    // Works out the next step(dt_us) now, leaving the setpoint where it is, so that a loop with
+    // spare passes between its ticks spreads the work over them; the step then only takes it
+    // over (the same arithmetic, so the same result bit for bit). Any plan, hold or reset voids it.
+    void prepare(uint32_t dt_us);
+    bool prepared(uint32_t dt_us) const { return ahead_dt_ == dt_us; }
+    // The setpoint the prepared step lands on.
+    qang_t ahead_setpoint(int i) const { return static_cast<qang_t>(ahead_[i].p); }
 
     // Stops at once where the setpoint is now (stop and faults: no braking ramp, by design).
     void hold();
@@ -48,10 +56,19 @@ public:
     int64_t velocity(int i) const { return v_[i]; }
 
 private:
+    struct Axis {
+        int64_t p, v, rem;
+    };
+    void constants(uint32_t dt_us);
+    // The step of axis i from its state now, into *out (which may be that state).
+    void advance(int i, uint32_t dt_us, Axis* out) const;
+
     int64_t p_[TRAJ_AXES] = {0, 0};     // qang
     int64_t v_[TRAJ_AXES] = {0, 0};     // qang/s
     int64_t vcap_[TRAJ_AXES] = {0, 0};  // qang/s
     int64_t rem_[TRAJ_AXES] = {0, 0};   // travel below one qang carried to the next tick, qang*us/s
+    Axis ahead_[TRAJ_AXES] = {};        // prepare()'s step, for a tick of ahead_dt_ (0: none)
+    uint32_t ahead_dt_ = 0;
     qang_t target_[TRAJ_AXES] = {0, 0};
     int64_t acc_ = 1;
     // step()'s per-tick constants for a tick of step_dt_ (0: none yet) at acc_: A = acc dt,
