@@ -7,6 +7,7 @@
 #include <math.h>
 #include <stdint.h>
 
+#include "div64.h"
 #include "motion/traj.h"
 
 using namespace miura;
@@ -49,6 +50,45 @@ Run run(Traj& t, uint32_t dt_us, int max_ticks, const qang_t start[2], double v0
 }
 
 }  // namespace
+
+TEST_CASE("udiv64 is C's 64-bit division for every divisor and quotient width") {
+    int bad = 0, n = 0;
+    auto check = [&](uint64_t a, uint64_t d) {
+        ++n;
+        if (udiv64(a, d) != a / d) ++bad;
+    };
+    // Divisors of every width with their neighbours, and numerators at the quotient's digit and
+    // word boundaries, the remainder at both ends, the largest of all.
+    for (int w = 0; w < 34; ++w) {  // and two beyond 32 bits
+        const uint64_t p = 1ull << w;
+        for (const uint64_t d : {p, p + 1, p - 1 + (p == 1 ? 1 : 0), 2 * p - 1, p + p / 2, 3 * p / 2 + 1}) {
+            if (d == 0) continue;
+            for (const uint64_t q : {uint64_t{0}, uint64_t{1}, uint64_t{0xFFFF}, uint64_t{0x10000},
+                                     uint64_t{0xFFFFFFFF}, uint64_t{0x100000000}, uint64_t{0x1FFFF0000},
+                                     uint64_t{0xFFFFFFFFFF}, ~uint64_t{0} / d}) {
+                for (const uint64_t r : {uint64_t{0}, uint64_t{1}, d / 2, d - 1}) {
+                    const uint64_t a = q * d + r;
+                    if (q <= ~0ull / d && a >= q * d) check(a, d);
+                }
+            }
+            check(~0ull, d);
+        }
+    }
+    uint64_t x = 0x2545F4914F6CDD1Dull;
+    auto next = [&x]() {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        return x;
+    };
+    for (int k = 0; k < 400000; ++k) {
+        const uint64_t a = next() >> (k % 64);
+        const uint64_t d = next() >> (k % 3 == 0 ? (k / 64) % 64 : 32 + (k / 64) % 32);  // a third wider
+        if (d != 0) check(a, d);
+    }
+    CHECK(n > 390000);
+    CHECK(bad == 0);
+}
 
 TEST_CASE("traj: minimum durations match the trapezoid and triangle formulas") {
     const TrajLimits lim{deg(60), deg(120)};  // 60 deg/s, 120 deg/s^2

@@ -11,6 +11,7 @@
 
 #include "../fakes/fake_hal.h"
 #include "servo/servo_bus.h"
+#include "div64.h"
 #include "servo/servo_feetech.h"
 #include "servo/servo_sched.h"
 #include "servo/servo_zp.h"
@@ -37,6 +38,55 @@ bool run(ServoBus& bus, uint32_t* now, ServoBusCompletion* done, uint32_t max_us
 }
 
 }  // namespace
+
+// The codecs' conversions as they were written: 64-bit division, halves away from zero.
+int64_t div_round_ref(int64_t num, int64_t den) { return (num >= 0) ? (num + den / 2) / den : (num - den / 2) / den; }
+
+TEST_CASE("div_round: the 64-bit rounded quotient, bit for bit") {
+    // The codecs' own divisors (ZP 270 degrees and its 2000 pulses, STS and SCS spans, their
+    // step counts), then every width, odd and even, up to the largest.
+    const uint32_t dens[] = {1, 2, 3, 1000, 1024, 2000, 4096, 65535, 65536, 65537, 1264972285u, 1686629713u,
+                             1405524760u, 0x7FFFFFFFu, 0x80000000u, 0xFFFFFFFFu};
+    int bad = 0, n = 0;
+    auto check = [&](int64_t num, uint32_t den) {
+        ++n;
+        if (div_round(num, den) != static_cast<int32_t>(div_round_ref(num, den))) ++bad;
+    };
+    for (const uint32_t den : dens) {
+        const int64_t d = den, h = d / 2;
+        // Zero, the halves either side of it and of a large quotient, quotients at 2^31 and
+        // 2^32 (cast to 32 bits as the 64-bit one is), and the largest numerators the formula takes.
+        using wide = __int128;  // the edges are worked out wide: the largest fit no den
+        const wide w = d;
+        const wide edges[] = {0, 1, h - 1, h, h + 1, w - 1, w, w + h, 3 * w - h, w * 65536 + h,
+                              w * 0x7FFFFFFF + h, w * 0x80000000LL - 1, w * 0x80000000LL,
+                              w * 0xFFFFFFFFLL + h, w * 0x100000000LL, wide{INT64_MAX} - w - h, wide{INT64_MAX} - h};
+        for (const wide e : edges) {
+            if (e > INT64_MAX - h) continue;
+            check(static_cast<int64_t>(e), den);
+            check(-static_cast<int64_t>(e), den);
+        }
+        uint64_t x = 0x9E3779B97F4A7C15ull ^ den;
+        for (int k = 0; k < 20000; ++k) {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            // Every size of numerator, negative every other one, a third of them at or next to a half.
+            const int bits = 1 + k % 62;
+            int64_t num = static_cast<int64_t>(x >> (64 - bits));
+            if (k % 3 == 0) num = (num / d) * d + h - (k % 7 == 0) + (k % 5 == 0);
+            check((k & 1) ? -num : num, den);
+        }
+    }
+    for (int32_t p = -40000; p <= 40000; ++p) {  // every ZP pulse and Feetech step, and beyond
+        check(static_cast<int64_t>(p) * 1264972285, 2000);
+        check(static_cast<int64_t>(p) * 1686629713, 4096);
+        check(static_cast<int64_t>(p) * 2000, 1264972285u);
+        check(static_cast<int64_t>(p) * 4096, 1686629713u);
+    }
+    CHECK(n > 600000);
+    CHECK(bad == 0);
+}
 
 TEST_CASE("zp: move frames, single and multi-servo") {
     ZpProtocol zp;

@@ -1,5 +1,6 @@
 #include "traj.h"
 
+#include "div64.h"
 #include "fixed.h"
 #include "fixmath.h"
 
@@ -13,9 +14,9 @@ int64_t iabs(int64_t v) { return v < 0 ? -v : v; }
 
 int64_t clamp(int64_t v, int64_t lo, int64_t hi) { return v < lo ? lo : (v > hi ? hi : v); }
 
-// a / b for a >= 0, b > 0 (fx_udiv64: a 64-bit divide only when b needs more than 16 bits).
+// a / b for a >= 0, b > 0 (udiv64: a 64-bit divide only when b needs more than 32 bits).
 int64_t div_nonneg(int64_t a, int64_t b) {
-    return static_cast<int64_t>(fx_udiv64(static_cast<uint64_t>(a), static_cast<uint64_t>(b)));
+    return static_cast<int64_t>(udiv64(static_cast<uint64_t>(a), static_cast<uint64_t>(b)));
 }
 
 }  // namespace
@@ -28,10 +29,10 @@ int64_t traj_min_us(int64_t dist, const TrajLimits& lim) {
     if (static_cast<uint64_t>(d) * static_cast<uint64_t>(a) <
         static_cast<uint64_t>(v) * static_cast<uint64_t>(v)) {
         // 2 * sqrt(d / a) seconds, in us: sqrt(d * 1e12 / a) taken as sqrt((d * 1e9 / a) * 1e3).
-        const uint64_t x = static_cast<uint64_t>(d) * 1000000000ull / static_cast<uint64_t>(a);
+        const uint64_t x = static_cast<uint64_t>(div_nonneg(d * 1000000000, a));
         return 2 * static_cast<int64_t>(fx_sqrt_u64(x * 1000ull));
     }
-    return d * kUsPerS / v + v * kUsPerS / a;
+    return div_nonneg(d * kUsPerS, v) + div_nonneg(v * kUsPerS, a);
 }
 
 int64_t traj_cruise_for(int64_t dist, int64_t t_us, const TrajLimits& lim) {
@@ -39,10 +40,10 @@ int64_t traj_cruise_for(int64_t dist, int64_t t_us, const TrajLimits& lim) {
     if (d == 0 || t_us <= 0) return lim.vel;
     // v = 2d / (T + sqrt(T^2 - 4d/a)), the smaller root of v^2 - aTv + ad = 0, in the form
     // that neither cancels nor overflows.
-    const int64_t four_d_over_a_us2 = (4 * d * kUsPerS / lim.acc) * kUsPerS;
+    const int64_t four_d_over_a_us2 = div_nonneg(4 * d * kUsPerS, lim.acc) * kUsPerS;
     const int64_t disc = t_us * t_us - four_d_over_a_us2;
     const int64_t root = disc > 0 ? static_cast<int64_t>(fx_sqrt_u64(static_cast<uint64_t>(disc))) : 0;
-    const int64_t v = 2 * d * kUsPerS / (t_us + root) + 1;
+    const int64_t v = div_nonneg(2 * d * kUsPerS, t_us + root) + 1;
     return clamp(v, 1, lim.vel);
 }
 
@@ -72,7 +73,7 @@ int32_t Traj::plan(const qang_t target[TRAJ_AXES], int32_t ms, const TrajLimits&
     acc_ = lim.acc;
     step_dt_ = 0;  // step()'s constants are of the old acc
     ahead_dt_ = 0;
-    return static_cast<int32_t>((t_us + 500) / 1000);
+    return static_cast<int32_t>(div_nonneg(t_us + 500, 1000));
 }
 
 // Fastest speed (qang/s) at which this tick may move so that the distance left, e - v*dt,
@@ -83,10 +84,10 @@ int32_t Traj::plan(const qang_t target[TRAJ_AXES], int32_t ms, const TrajLimits&
 // per_dt = 10^6 / dt when that is exact (then x 10^6 / dt is a product), else 0.
 MIURA_OWN_FRAME static int64_t traj_stop_speed(int64_t e, int64_t A, int64_t per_dt, uint32_t dt_us, int64_t vcap) {
     if (A <= 0) return vcap;
-    const int64_t e_dt = per_dt != 0 ? e * per_dt : e * kUsPerS / dt_us;  // e/dt, qang/s
+    const int64_t e_dt = per_dt != 0 ? e * per_dt : div_nonneg(e * kUsPerS, dt_us);  // e/dt, qang/s
     // Continuous estimate of n, then a bounded search around it.
     const uint64_t h = static_cast<uint64_t>(A / 2);
-    const int64_t a = per_dt != 0 ? A * per_dt : A * kUsPerS / dt_us;  // A/dt, qang/s^2
+    const int64_t a = per_dt != 0 ? A * per_dt : div_nonneg(A * kUsPerS, dt_us);  // A/dt, qang/s^2
     const uint64_t vv = 2ull * static_cast<uint64_t>(a) * static_cast<uint64_t>(e) + h * h;
     int64_t n = div_nonneg(static_cast<int64_t>(fx_sqrt_u64(vv)) - static_cast<int64_t>(h), A) - 1;
     if (n < 0) n = 0;

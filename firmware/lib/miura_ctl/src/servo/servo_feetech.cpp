@@ -1,6 +1,7 @@
 #include "servo_feetech.h"
 
 #include "miura_rom.h"
+#include "div64.h"
 
 namespace miura {
 
@@ -29,10 +30,6 @@ uint8_t checksum(const uint8_t* frame, size_t len) {
 size_t finish(uint8_t* buf, size_t len) {
     buf[len - 1] = checksum(buf, len);
     return len;
-}
-
-MIURA_OWN_FRAME int64_t div_round(int64_t num, int64_t den) {
-    return (num >= 0) ? (num + den / 2) / den : (num - den / 2) / den;
 }
 
 // Checks a status reply frame at buf (FF FF ID LEN ERR params CHK) that should come from id
@@ -65,11 +62,11 @@ FeetechFormat feetech_format_sts() { return rom_get(kSts); }
 FeetechFormat feetech_format_scs() { return rom_get(kScs); }
 
 int32_t FeetechProtocol::step_from_q(qang_t q) const {
-    return f_.centre + static_cast<int32_t>(div_round(static_cast<int64_t>(q) * f_.steps, f_.span));
+    return f_.centre + div_round(static_cast<int64_t>(q) * f_.steps, static_cast<uint32_t>(f_.span));
 }
 
 qang_t FeetechProtocol::q_from_step(int32_t step) const {
-    return static_cast<qang_t>(div_round(static_cast<int64_t>(step - f_.centre) * f_.span, f_.steps));
+    return div_round(static_cast<int64_t>(step - f_.centre) * f_.span, f_.steps);
 }
 
 qang_t FeetechProtocol::q_lo() const { return q_from_step(0); }

@@ -1,5 +1,7 @@
 #include "servo_zp.h"
 
+#include "div64.h"
+
 #include "miura_rom.h"
 
 namespace miura {
@@ -83,17 +85,11 @@ ServoParse check_reply(uint8_t id, const uint8_t* buf, size_t len, int* end) {
 }  // namespace
 
 int32_t ZpProtocol::zp_pulse_from_q(qang_t q) {
-    const int64_t num = static_cast<int64_t>(q) * (kPulseMax - kPulseMin);
-    const int64_t half = kSpanQang / 2;
-    const int64_t d = (num >= 0) ? (num + half) / kSpanQang : (num - half) / kSpanQang;
-    return kPulseCentre + static_cast<int32_t>(d);
+    return kPulseCentre + div_round(static_cast<int64_t>(q) * (kPulseMax - kPulseMin), kSpanQang);
 }
 
 qang_t ZpProtocol::zp_q_from_pulse(int32_t pulse) {
-    const int64_t num = static_cast<int64_t>(pulse - kPulseCentre) * kSpanQang;
-    const int64_t den = kPulseMax - kPulseMin;
-    const int64_t q = (num >= 0) ? (num + den / 2) / den : (num - den / 2) / den;
-    return static_cast<qang_t>(q);
+    return div_round(static_cast<int64_t>(pulse - kPulseCentre) * kSpanQang, kPulseMax - kPulseMin);
 }
 
 qang_t ZpProtocol::q_lo() const { return zp_q_from_pulse(kPulseMin); }
@@ -106,17 +102,16 @@ size_t ZpProtocol::encode_move(const ServoTarget* t, size_t n, uint16_t time_ms,
     const bool multi = n > 1;
     const size_t len = n * kOne + (multi ? 2 : 0);
     if (len > cap) return 0;
-    for (size_t i = 0; i < n; ++i) {
-        const int32_t p = zp_pulse_from_q(t[i].q);
-        if (t[i].id > 254 || p < kPulseMin || p > kPulseMax) return 0;
-    }
     size_t k = 0;
     if (multi) buf[k++] = '{';
     for (size_t i = 0; i < n; ++i) {
+        // Checked as it is written: a frame that fails is not sent, whatever the buffer holds.
+        const int32_t p = zp_pulse_from_q(t[i].q);
+        if (t[i].id > 254 || p < kPulseMin || p > kPulseMax) return 0;
         buf[k++] = '#';
         k += put_dec(buf + k, t[i].id, 3);
         buf[k++] = 'P';
-        k += put_dec(buf + k, static_cast<uint32_t>(zp_pulse_from_q(t[i].q)), 4);
+        k += put_dec(buf + k, static_cast<uint32_t>(p), 4);
         buf[k++] = 'T';
         k += put_dec(buf + k, time_ms, 4);
         buf[k++] = '!';
