@@ -1,5 +1,7 @@
 #include "servo_bus.h"
 
+#include "div64.h"
+
 namespace miura {
 
 namespace {
@@ -39,8 +41,7 @@ void ServoBus::reset() {
 }
 
 uint32_t ServoBus::wire_us(size_t n) const {
-    return static_cast<uint32_t>((static_cast<uint64_t>(n) * 10u * 1000000u + cfg_.baud - 1) /
-                                 cfg_.baud);
+    return static_cast<uint32_t>(udiv64(static_cast<uint64_t>(n) * 10u * 1000000u + cfg_.baud - 1, cfg_.baud));
 }
 
 bool ServoBus::start_move(const ServoTarget* t, size_t n, uint16_t time_ms, uint32_t now_us) {
@@ -213,7 +214,8 @@ bool ServoBus::poll(uint32_t now_us, ServoBusCompletion* done) {
         }
         return false;
     }
-    const uint32_t tx_limit = wire_us(tx_len_) * 2 + kTxSlackUs;
+    // Waiting for a reply (most polls) needs no transmit deadline.
+    const uint32_t tx_limit = phase_ == Phase::rx ? 0 : wire_us(tx_len_) * 2 + kTxSlackUs;
     if (phase_ == Phase::tx) {
         tx_off_ += io_->write(tx_ + tx_off_, tx_len_ - tx_off_);
         if (tx_off_ >= tx_len_) {
