@@ -56,9 +56,9 @@ void start() {
 
 void pass_begin(miura::Node& node) {
     start();
-    miura::Status st;
-    node.controller().status(&st);
-    g_pass_state = static_cast<uint32_t>(st.state) < kStates ? static_cast<uint32_t>(st.state) : 0u;
+    // state(), not status(): that would do the pass' own work (Controller::settle) before it.
+    const uint32_t state = static_cast<uint32_t>(node.controller().state());
+    g_pass_state = state < kStates ? state : 0u;
     g_event_written = false;
     g_pass_t0 = systick_ticks();
 }

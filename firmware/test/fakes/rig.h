@@ -94,12 +94,12 @@ struct Rig {
         }
         return false;
     }
-    miura::Status st() const {
+    miura::Status st() {  // status() settles the loop first (Controller::settle)
         miura::Status s{};
         ctl.status(&s);
         return s;
     }
-    miura::State state() const { return st().state; }
+    miura::State state() { return st().state; }
     // Gets feedback and enables.
     miura::Err enable() {
         run_ms(300);

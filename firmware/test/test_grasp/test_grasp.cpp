@@ -23,11 +23,11 @@ using fakes::to_deg;
 
 namespace {
 
-double theta_deg(const Rig& r, int j) {
+double theta_deg(Rig& r, int j) {
     const Status s = r.st();
     return to_deg(segmap_theta(r.ctl.design(), s.seg[j].beta[0], s.seg[j].beta[1]));
 }
-double target_theta_deg(const Rig& r, int j) {
+double target_theta_deg(Rig& r, int j) {
     const Status s = r.st();
     return to_deg(segmap_theta(r.ctl.design(), s.seg[j].target[0], s.seg[j].target[1]));
 }

@@ -127,11 +127,13 @@ const Config& Controller::config() const { return cfg_; }
 const Design& Controller::design() const { return design_; }
 
 Err Controller::config_set(const Config& c) {
+    settle();
     if (!began_) return Err::fault;
     return apply_config(c, false);
 }
 
 Err Controller::config_save() {
+    settle();
     if (!began_) return Err::fault;
     // Writing the settings can take the loop away for long (an AVR EEPROM byte takes 3.4 ms, a
     // settings image hundreds of them): never while the servos are driven.
@@ -142,6 +144,7 @@ Err Controller::config_save() {
 }
 
 Err Controller::config_load() {
+    settle();
     if (!began_) return Err::fault;
     Config c{};
     const SettingsLoad r = settings_load(*storage_, &c);
@@ -159,6 +162,7 @@ Err Controller::config_load() {
 void Controller::tick(uint32_t now_ms) {
     if (!began_) return;
     now_ms_ = now_ms;
+    const bool settled = settle();  // before the bus polls: they send its targets
     const uint32_t now_us = clock_->now_us();
     for (int k = 0; k < kPollsPerTick; ++k) {
         SchedReport r{};
@@ -207,6 +211,8 @@ void Controller::tick(uint32_t now_ms) {
         }
         next_step_us_ += period_us_;
         loop_step(now_ms, dt_us);
+    } else if (settled) {
+        // This pass had the last step's second half: the spare work waits for the next.
     } else if (due_mask_ != 0 && safety_.enabled() && !safety_.faulted() && grasp_.phase() != GraspPhase::none) {
         plan_due(1);
     } else {
@@ -501,6 +507,13 @@ void Controller::loop_step(uint32_t now_ms, uint32_t dt_us) {
         plan_due(MIURA_MAX_SEG);  // what the passes since the last step did not get to
         step(now_ms);
     }
+    settle_dt_us_ = dt_us;
+}
+
+bool Controller::settle() {
+    if (settle_dt_us_ == 0) return false;
+    const uint32_t dt_us = settle_dt_us_;
+    settle_dt_us_ = 0;
     qang_t q[MIURA_MAX_SERVO];
     bool ok = true;
     for (uint8_t j = 0; j < cfg_.nseg; ++j) {
@@ -519,7 +532,7 @@ void Controller::loop_step(uint32_t now_ms, uint32_t dt_us) {
     }
     if (!ok) {
         sched_.stop_moves();
-        return;
+        return true;
     }
     for (uint8_t i = 0; i < cfg_.nservo; ++i) srv_[i].set_q = q[i];
     sched_.set_targets(q);
@@ -532,6 +545,7 @@ void Controller::loop_step(uint32_t now_ms, uint32_t dt_us) {
             emit_simple(EventKind::contact, static_cast<int8_t>(j), c, 0);
         }
     }
+    return true;
 }
 
 // The grasp's plans still due, lowest finger first, at most max of them.
@@ -604,6 +618,7 @@ void Controller::emit_simple(EventKind k, int8_t seg, bool flag, int32_t value) 
 // ---------------------------------------------------------------- safety commands
 
 Err Controller::enable(uint8_t* blame) {
+    settle();
     if (blame != nullptr) *blame = kNoServo;
     if (!began_) return Err::fault;
     if (safety_.faulted()) return Err::fault;
@@ -644,6 +659,7 @@ Err Controller::enable(uint8_t* blame) {
 }
 
 Err Controller::disable() {
+    settle();
     if (!began_) return Err::fault;
     if (grasp_.phase() != GraspPhase::none) abort_grasp();
     grip_held_ = false;
@@ -657,6 +673,7 @@ Err Controller::disable() {
 
 // A cycle still moving its fingers ends; a hold (nothing moving) holds on.
 Err Controller::stop() {
+    settle();
     if (!began_) return Err::fault;
     if (grasp_.busy()) {
         end_cycle_holding();
@@ -675,6 +692,7 @@ void Controller::abort_grasp() {
 }
 
 Err Controller::clear() {
+    settle();
     if (!began_) return Err::fault;
     for (uint8_t i = 0; i < cfg_.nservo; ++i) {
         srv_[i].fault = ServoFault::none;
@@ -740,6 +758,7 @@ Err Controller::start_move(uint8_t seg, qang_t b1, qang_t b2, int32_t ms, int32_
 }
 
 Err Controller::move_xy(uint8_t seg, q16_t x, q16_t y, int32_t ms, int32_t* planned_ms, IkStatus* why) {
+    settle();
     const Err e = motion_args(seg, ms, RigKind::continuum);  // a one-servo finger takes bend
     if (e != Err::ok) return e;
     qang_t b1 = 0, b2 = 0;
@@ -750,6 +769,7 @@ Err Controller::move_xy(uint8_t seg, q16_t x, q16_t y, int32_t ms, int32_t* plan
 }
 
 Err Controller::move_beta(uint8_t seg, qang_t b1, qang_t b2, int32_t ms, int32_t* planned_ms) {
+    settle();
     const Err e = motion_args(seg, ms, RigKind::continuum);
     if (e != Err::ok) return e;
     if (kin_check_beta(design_, b1, b2) != IkStatus::ok) return Err::unreachable;
@@ -757,6 +777,7 @@ Err Controller::move_beta(uint8_t seg, qang_t b1, qang_t b2, int32_t ms, int32_t
 }
 
 Err Controller::bend(uint8_t seg, qang_t theta, int32_t ms, int32_t* planned_ms) {
+    settle();
     const Err e = motion_args(seg, ms, RigKind::gripper);
     if (e != Err::ok) return e;
     qang_t b1 = 0, b2 = 0;
@@ -771,6 +792,7 @@ void Controller::grasp_limits(GraspLimits* lim) const {
 }
 
 Err Controller::grasp(GraspAction action, const GraspParams& p) {
+    settle();
     if (!began_) return Err::fault;
     if (cfg_.kind != RigKind::gripper) return Err::bad_arg;
     if (action != GraspAction::close && action != GraspAction::open && action != GraspAction::release)
@@ -815,6 +837,7 @@ Err Controller::grasp(GraspAction action, const GraspParams& p) {
 // ---------------------------------------------------------------- calibration and scan
 
 Err Controller::calibrate(int seg) {
+    settle();
     if (!began_) return Err::fault;
     if (seg < -1 || seg >= static_cast<int>(cfg_.nseg)) return Err::bad_arg;
     if (safety_.faulted()) return Err::fault;
@@ -848,6 +871,7 @@ Err Controller::calibrate(int seg) {
 // Refused while enabled: a scan's pings take the bus from the position reads that stall,
 // no-reply, range and contact detection need while torque is on.
 Err Controller::scan_start() {
+    settle();
     if (!began_) return Err::fault;
     if (safety_.enabled()) return Err::busy;
     if (grasp_.busy() || sched_.scanning()) return Err::busy;
@@ -858,7 +882,8 @@ Err Controller::scan_start() {
 
 // ---------------------------------------------------------------- status
 
-void Controller::status(Status* s) const {
+void Controller::status(Status* s) {
+    settle();
     *s = Status{};
     s->enabled = safety_.enabled();
     s->fault = safety_.fault();
@@ -871,7 +896,6 @@ void Controller::status(Status* s) const {
     s->bus_stale = bus_.stale_replies();
     s->bus_junk = bus_.junk_bytes();
     s->evt_dropped = events_ != nullptr ? events_->dropped() : 0;
-    bool moving = false;
     for (uint8_t j = 0; j < cfg_.nseg; ++j) {
         SegStatus& g = s->seg[j];
         const Traj& t = traj_[j];
@@ -884,7 +908,6 @@ void Controller::status(Status* s) const {
         kin_fk(design_, g.beta[0], g.beta[1], &g.x, &g.y, nullptr, nullptr);
         g.contact = seg_[j].contact || grasp_.contact(j);
         g.moving = !t.done();
-        moving = moving || g.moving;
     }
     for (uint8_t i = 0; i < cfg_.nservo; ++i) {
         const ServoFeedback& f = sched_.feedback(i);
@@ -898,11 +921,17 @@ void Controller::status(Status* s) const {
         v.misses = f.fail_streak;
         v.err = f.status;
     }
-    if (safety_.faulted()) s->state = State::fault;
-    else if (!safety_.enabled()) s->state = State::disabled;
-    else if (grasp_.grasping()) s->state = State::grasping;
-    else if (moving || grasp_.busy()) s->state = State::moving;
-    else s->state = State::idle;
+    s->state = state();
+}
+
+State Controller::state() const {
+    bool moving = false;
+    for (uint8_t j = 0; j < cfg_.nseg; ++j) moving = moving || !traj_[j].done();
+    if (safety_.faulted()) return State::fault;
+    if (!safety_.enabled()) return State::disabled;
+    if (grasp_.grasping()) return State::grasping;
+    if (moving || grasp_.busy()) return State::moving;
+    return State::idle;
 }
 
 }  // namespace miura

@@ -54,7 +54,10 @@ public:
     Err calibrate(int seg);
     Err scan_start();
 
-    void status(Status* s) const;
+    // Not const: the loop's state is first brought up to date (settle).
+    void status(Status* s);
+    // status()'s state as things stand, without settling (a measuring hook's look).
+    State state() const;
     bool enabled() const { return safety_.enabled(); }
     bool faulted() const { return safety_.faulted(); }
     // The servo bus' reply timeout and retries actually in force.
@@ -128,8 +131,13 @@ private:
     void hold_all();
     void end_cycle_holding();
     void abort_grasp();
-    // dt_us: the time since the last step (one period, more after a late tick).
+    // dt_us: the time since the last step (one period, more after a late tick). It runs up to
+    // the grasp's decisions; settle() does the rest.
     void loop_step(uint32_t now_ms, uint32_t dt_us);
+    // The rest of the last step, when still to do: the trajectories' steps, the servos' targets,
+    // the contact flags. The next pass runs it first, and so does every request and status()
+    // before it looks: each sees the loop as a step run whole leaves it. True when it ran.
+    bool settle();
     void step(uint32_t now_ms);
     void work_ahead();
     void plan_due(uint8_t max);
@@ -175,6 +183,11 @@ private:
     static constexpr uint32_t kMaxStepPeriods = 4;
     uint32_t period_us_ = 10000;
     uint32_t next_step_us_ = 0;
+    // The dt of the step whose second half is still to run (settle), 0 when none is. The
+    // scheduler takes targets in its next poll, so that half waits for the next pass (or the
+    // next request, whichever comes first), which then does no spare work: a step's work
+    // spreads over two passes, with the outputs and their order of a step run whole.
+    uint32_t settle_dt_us_ = 0;
     uint32_t overruns_ = 0;
     uint32_t start_ms_ = 0;
     uint32_t now_ms_ = 0;

@@ -50,7 +50,7 @@ struct ProtoCtx {
 class ProtoEventWriter final : public EventSink {
 public:
     ProtoEventWriter() : sink_(nullptr) {}
-    void attach(ProtoSink* sink, const Controller* status_of = nullptr) {
+    void attach(ProtoSink* sink, Controller* status_of = nullptr) {
         sink_ = sink;
         status_of_ = status_of;
     }
@@ -68,7 +68,7 @@ private:
     void write(const Event& e);
 
     ProtoSink* sink_;
-    const Controller* status_of_ = nullptr;
+    Controller* status_of_ = nullptr;
     uint32_t dropped_ = 0;
     bool defer_ = false;
     uint8_t head_ = 0;
