@@ -451,6 +451,12 @@ bool Controller::stage_estimate() {
 
 qang_t Controller::est_theta(uint8_t seg) {
     SegRt& g = seg_[seg];
+    if (!g.est_ok) {
+        const qang_t b0 = traj_[seg].setpoint(0), b1 = traj_[seg].setpoint(1);
+        if (g.est[0] != b0 || g.est[1] != b1) g.est_theta_ok = false;
+        g.est[0] = b0;
+        g.est[1] = b1;
+    }
     if (!g.est_theta_ok) {
         g.est_theta = segmap_theta(design_, g.est[0], g.est[1]);
         g.est_theta_ok = true;
@@ -569,7 +575,7 @@ void Controller::step(uint32_t now_ms) {
     for (uint8_t j = 0; j < cfg_.nseg; ++j) {
         io[j].contact = seg_cond(j);
         io[j].done = traj_[j].done() && ((due_mask_ >> j) & 1u) == 0;  // a plan still due: not there
-        io[j].theta_est = seg_[j].est_ok ? est_theta(j) : segmap_theta(design_, traj_[j].setpoint(0), traj_[j].setpoint(1));
+        io[j].theta_est = est_theta(j);
     }
     GraspCmd cmd[MIURA_MAX_SEG] = {};
     bool changed = false;

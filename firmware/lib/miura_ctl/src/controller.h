@@ -87,6 +87,8 @@ private:
         bool moving;
         bool contact;
         bool est_ok;
+        // The estimate; while there is none (!est_ok), the setpoints whose bend est_theta holds,
+        // the grasp's view of the finger then (est_theta()).
         qang_t est[2];
         bool est_theta_ok;  // est_theta is the bend of est (computed when first needed)
         qang_t est_theta;
@@ -146,6 +148,7 @@ private:
     void estimate(uint8_t j, EstStage* out, bool with_theta);
     bool stage_estimate();
     void forget_memos();
+    // The bend of seg_[seg].est: of the estimate, or of the setpoints when there is none.
     qang_t est_theta(uint8_t seg);
     bool servo_target(uint8_t i, qang_t b1, qang_t b2, qang_t* q);
     // Any servo of segment seg in the contact condition.
