@@ -164,10 +164,12 @@ void Controller::tick(uint32_t now_ms) {
     now_ms_ = now_ms;
     const bool settled = settle();  // before the bus polls: they send its targets
     const uint32_t now_us = clock_->now_us();
+    bool bus_news = false;
     for (int k = 0; k < kPollsPerTick; ++k) {
         SchedReport r{};
         sched_.poll(now_us, &r);
         if (r.news == SchedNews::none) break;
+        bus_news = true;
         switch (r.news) {
         case SchedNews::read:
             on_read(r.index, now_ms);
@@ -210,7 +212,7 @@ void Controller::tick(uint32_t now_ms) {
             dt_us = late_us < (kMaxStepPeriods - 1) * period_us_ ? period_us_ + late_us : kMaxStepPeriods * period_us_;
         }
         next_step_us_ += period_us_;
-        loop_step(now_ms, dt_us);
+        loop_step(now_ms, dt_us, !bus_news);
     } else if (settled) {
         // This pass had the last step's second half: the spare work waits for the next.
     } else if (due_mask_ != 0 && safety_.enabled() && !safety_.faulted() && grasp_.phase() != GraspPhase::none) {
@@ -499,7 +501,7 @@ void Controller::work_ahead() {
     }
 }
 
-void Controller::loop_step(uint32_t now_ms, uint32_t dt_us) {
+void Controller::loop_step(uint32_t now_ms, uint32_t dt_us, bool light) {
     update_estimates();
     const bool drive = safety_.enabled();
     if (!drive) {
@@ -512,6 +514,14 @@ void Controller::loop_step(uint32_t now_ms, uint32_t dt_us) {
     if (grasp_.phase() != GraspPhase::none && !safety_.faulted()) {
         plan_due(MIURA_MAX_SEG);  // what the passes since the last step did not get to
         step(now_ms);
+    }
+    // A pass whose polls had nothing to handle takes the step of a trajectory planned just now
+    // (the spare passes prepare the others) off the second half.
+    for (uint8_t j = 0; j < cfg_.nseg && light; ++j) {
+        Traj& t = traj_[j];
+        if (t.done() || t.prepared(dt_us)) continue;
+        t.prepare(dt_us);
+        break;
     }
     settle_dt_us_ = dt_us;
 }

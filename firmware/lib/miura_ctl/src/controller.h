@@ -134,8 +134,8 @@ private:
     void end_cycle_holding();
     void abort_grasp();
     // dt_us: the time since the last step (one period, more after a late tick). It runs up to
-    // the grasp's decisions; settle() does the rest.
-    void loop_step(uint32_t now_ms, uint32_t dt_us);
+    // the grasp's decisions; settle() does the rest. light: this pass' polls had nothing to handle.
+    void loop_step(uint32_t now_ms, uint32_t dt_us, bool light);
     // The rest of the last step, when still to do: the trajectories' steps, the servos' targets,
     // the contact flags. The next pass runs it first, and so does every request and status()
     // before it looks: each sees the loop as a step run whole leaves it. True when it ran.
