@@ -213,8 +213,9 @@ void Controller::tick(uint32_t now_ms) {
         }
         next_step_us_ += period_us_;
         loop_step(now_ms, dt_us, !bus_news);
-    } else if (settled) {
-        // This pass had the last step's second half: the spare work waits for the next.
+    } else if (settled || bus_news) {
+        // This pass had the last step's second half, or bus news to handle: the spare work
+        // waits for a quiet pass (there are several between two steps).
     } else if (due_mask_ != 0 && safety_.enabled() && !safety_.faulted() && grasp_.phase() != GraspPhase::none) {
         plan_due(1);
     } else {
@@ -390,6 +391,15 @@ bool Controller::inputs_same(uint8_t j, const EstInput* in) const {
     return true;
 }
 
+// The feedback of segment j's servos into in[].
+void Controller::take_inputs(uint8_t j, EstInput* in) const {
+    for (uint8_t i = 0; i < cfg_.nservo; ++i) {
+        if (cfg_.servo[i].seg != j) continue;
+        const ServoFeedback& f = sched_.feedback(i);
+        in[i] = EstInput{f.q, f.online};
+    }
+}
+
 // Segment j's estimate from its servos' feedback now; with_theta: its bend too, on a gripper.
 void Controller::estimate(uint8_t j, EstStage* out, bool with_theta) {
     qang_t q[MIURA_MAX_SERVO];
@@ -414,11 +424,7 @@ void Controller::estimate(uint8_t j, EstStage* out, bool with_theta) {
 void Controller::update_estimates() {
     for (uint8_t j = 0; j < cfg_.nseg; ++j) {
         if (est_memo_ok_ && inputs_same(j, est_in_)) continue;
-        for (uint8_t i = 0; i < cfg_.nservo; ++i) {
-            if (cfg_.servo[i].seg != j) continue;
-            const ServoFeedback& f = sched_.feedback(i);
-            est_in_[i] = EstInput{f.q, f.online};
-        }
+        take_inputs(j, est_in_);
         EstStage e{};
         if (stage_ok_[j] && inputs_same(j, stage_in_)) e = stage_[j];  // a spare pass made it
         else estimate(j, &e, false);  // its bend when first needed (est_theta)
@@ -439,11 +445,7 @@ void Controller::update_estimates() {
 bool Controller::stage_estimate() {
     for (uint8_t j = 0; j < cfg_.nseg; ++j) {
         if ((est_memo_ok_ && inputs_same(j, est_in_)) || (stage_ok_[j] && inputs_same(j, stage_in_))) continue;
-        for (uint8_t i = 0; i < cfg_.nservo; ++i) {
-            if (cfg_.servo[i].seg != j) continue;
-            const ServoFeedback& f = sched_.feedback(i);
-            stage_in_[i] = EstInput{f.q, f.online};
-        }
+        take_inputs(j, stage_in_);
         estimate(j, &stage_[j], true);
         stage_ok_[j] = true;
         return true;
@@ -490,14 +492,24 @@ void Controller::work_ahead() {
     if (stage_estimate() || !safety_.enabled()) return;
     for (uint8_t j = 0; j < cfg_.nseg; ++j) {
         Traj& t = traj_[j];
-        if (t.done() || t.prepared(period_us_)) continue;
-        t.prepare(period_us_);
-        for (uint8_t i = 0; i < cfg_.nservo; ++i) {
-            if (cfg_.servo[i].seg != j) continue;
-            qang_t q = 0;
-            (void)servo_target(i, t.ahead_setpoint(0), t.ahead_setpoint(1), &q);
+        // A trajectory at rest stays where it is: its targets are those of its setpoints now
+        // (cold after an enable or a new configuration).
+        const bool rest = t.done();
+        bool did = false;
+        if (!rest && !t.prepared(period_us_)) {
+            t.prepare(period_us_);
+            did = true;
         }
-        return;
+        const qang_t b1 = rest ? t.setpoint(0) : t.ahead_setpoint(0);
+        const qang_t b2 = rest ? t.setpoint(1) : t.ahead_setpoint(1);
+        for (uint8_t i = 0; i < cfg_.nservo; ++i) {
+            const TargetMemo& m = target_memo_[i];
+            if (cfg_.servo[i].seg != j || (m.set && m.b[0] == b1 && m.b[1] == b2)) continue;
+            qang_t q = 0;
+            (void)servo_target(i, b1, b2, &q);
+            did = true;
+        }
+        if (did) return;
     }
 }
 
@@ -515,12 +527,12 @@ void Controller::loop_step(uint32_t now_ms, uint32_t dt_us, bool light) {
         plan_due(MIURA_MAX_SEG);  // what the passes since the last step did not get to
         step(now_ms);
     }
-    // A pass whose polls had nothing to handle takes the step of a trajectory planned just now
-    // (the spare passes prepare the others) off the second half.
+    // A pass whose polls had nothing to handle takes half the step of a trajectory planned just
+    // now (the spare passes prepare the others) off the second half: one of its two axes.
     for (uint8_t j = 0; j < cfg_.nseg && light; ++j) {
         Traj& t = traj_[j];
         if (t.done() || t.prepared(dt_us)) continue;
-        t.prepare(dt_us);
+        t.prepare(dt_us, 1);
         break;
     }
     settle_dt_us_ = dt_us;

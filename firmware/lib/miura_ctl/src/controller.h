@@ -145,6 +145,7 @@ private:
     void plan_due(uint8_t max);
     void update_estimates();
     bool inputs_same(uint8_t j, const EstInput* in) const;
+    void take_inputs(uint8_t j, EstInput* in) const;
     void estimate(uint8_t j, EstStage* out, bool with_theta);
     bool stage_estimate();
     void forget_memos();

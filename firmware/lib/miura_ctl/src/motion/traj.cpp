@@ -141,25 +141,20 @@ void Traj::advance(int i, uint32_t dt_us, Axis* out) const {
 
 void Traj::step(uint32_t dt_us) {
     if (dt_us == 0) return;
-    Axis next[TRAJ_AXES];
-    if (ahead_dt_ == dt_us) {
-        for (int i = 0; i < TRAJ_AXES; ++i) next[i] = ahead_[i];
-    } else {
-        constants(dt_us);
-        for (int i = 0; i < TRAJ_AXES; ++i) advance(i, dt_us, &next[i]);
-    }
+    if (!prepared(dt_us)) prepare(dt_us);
     ahead_dt_ = 0;
     for (int i = 0; i < TRAJ_AXES; ++i) {
-        p_[i] = next[i].p;
-        v_[i] = next[i].v;
-        rem_[i] = next[i].rem;
+        p_[i] = ahead_[i].p;
+        v_[i] = ahead_[i].v;
+        rem_[i] = ahead_[i].rem;
     }
 }
 
-void Traj::prepare(uint32_t dt_us) {
+void Traj::prepare(uint32_t dt_us, int axes) {
     if (dt_us == 0) return;
+    if (ahead_dt_ != dt_us) ahead_n_ = 0;  // none yet, or for another dt
     constants(dt_us);
-    for (int i = 0; i < TRAJ_AXES; ++i) advance(i, dt_us, &ahead_[i]);
+    for (; ahead_n_ < TRAJ_AXES && axes > 0; ++ahead_n_, --axes) advance(ahead_n_, dt_us, &ahead_[ahead_n_]);
     ahead_dt_ = dt_us;
 }
 

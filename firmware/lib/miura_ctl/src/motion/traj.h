@@ -42,8 +42,9 @@ public:
     // Works out the next step(dt_us) now, leaving the setpoint where it is, so that a loop with
     // spare passes between its ticks spreads the work over them; the step then only takes it
     // over (the same arithmetic, so the same result bit for bit). Any plan, hold or reset voids it.
-    void prepare(uint32_t dt_us);
-    bool prepared(uint32_t dt_us) const { return ahead_dt_ == dt_us; }
+    // axes: at most that many more axes of it, so that two passes may share the work.
+    void prepare(uint32_t dt_us, int axes = TRAJ_AXES);
+    bool prepared(uint32_t dt_us) const { return ahead_dt_ == dt_us && ahead_n_ == TRAJ_AXES; }
     // The setpoint the prepared step lands on.
     qang_t ahead_setpoint(int i) const { return static_cast<qang_t>(ahead_[i].p); }
 
@@ -69,6 +70,7 @@ private:
     int64_t rem_[TRAJ_AXES] = {0, 0};   // travel below one qang carried to the next tick, qang*us/s
     Axis ahead_[TRAJ_AXES] = {};        // prepare()'s step, for a tick of ahead_dt_ (0: none)
     uint32_t ahead_dt_ = 0;
+    uint8_t ahead_n_ = 0;  // the axes of ahead_ worked out, first ones first
     qang_t target_[TRAJ_AXES] = {0, 0};
     int64_t acc_ = 1;
     // step()'s per-tick constants for a tick of step_dt_ (0: none yet) at acc_: A = acc dt,
