@@ -127,11 +127,13 @@ const Config& Controller::config() const { return cfg_; }
 const Design& Controller::design() const { return design_; }
 
 Err Controller::config_set(const Config& c) {
+    settle();
     if (!began_) return Err::fault;
     return apply_config(c, false);
 }
 
 Err Controller::config_save() {
+    settle();
     if (!began_) return Err::fault;
     // Writing the settings can take the loop away for long (an AVR EEPROM byte takes 3.4 ms, a
     // settings image hundreds of them): never while the servos are driven.
@@ -142,6 +144,7 @@ Err Controller::config_save() {
 }
 
 Err Controller::config_load() {
+    settle();
     if (!began_) return Err::fault;
     Config c{};
     const SettingsLoad r = settings_load(*storage_, &c);
@@ -159,11 +162,14 @@ Err Controller::config_load() {
 void Controller::tick(uint32_t now_ms) {
     if (!began_) return;
     now_ms_ = now_ms;
+    const bool settled = settle();  // before the bus polls: they send its targets
     const uint32_t now_us = clock_->now_us();
+    bool bus_news = false;
     for (int k = 0; k < kPollsPerTick; ++k) {
         SchedReport r{};
         sched_.poll(now_us, &r);
         if (r.news == SchedNews::none) break;
+        bus_news = true;
         switch (r.news) {
         case SchedNews::read:
             on_read(r.index, now_ms);
@@ -206,9 +212,14 @@ void Controller::tick(uint32_t now_ms) {
             dt_us = late_us < (kMaxStepPeriods - 1) * period_us_ ? period_us_ + late_us : kMaxStepPeriods * period_us_;
         }
         next_step_us_ += period_us_;
-        loop_step(now_ms, dt_us);
+        loop_step(now_ms, dt_us, !bus_news);
+    } else if (settled || bus_news) {
+        // This pass had the last step's second half, or bus news to handle: the spare work
+        // waits for a quiet pass (there are several between two steps).
     } else if (due_mask_ != 0 && safety_.enabled() && !safety_.faulted() && grasp_.phase() != GraspPhase::none) {
         plan_due(1);
+    } else {
+        work_ahead();
     }
     if (cfg_.telemetry_ms != 0 && now_ms - last_telemetry_ms_ >= cfg_.telemetry_ms) {
         last_telemetry_ms_ = now_ms;
@@ -366,40 +377,90 @@ void Controller::hold_all() {
 
 void Controller::forget_memos() {
     est_memo_ok_ = false;
+    for (bool& s : stage_ok_) s = false;
     for (TargetMemo& m : target_memo_) m.set = false;
 }
 
-void Controller::update_estimates() {
-    qang_t q[MIURA_MAX_SERVO];
-    bool all_online[MIURA_MAX_SEG];
-    bool changed[MIURA_MAX_SEG];
-    for (uint8_t j = 0; j < MIURA_MAX_SEG; ++j) {
-        all_online[j] = true;
-        changed[j] = !est_memo_ok_;
+// Whether the feedback of segment j's servos is what in[] holds.
+bool Controller::inputs_same(uint8_t j, const EstInput* in) const {
+    for (uint8_t i = 0; i < cfg_.nservo; ++i) {
+        if (cfg_.servo[i].seg != j) continue;
+        const ServoFeedback& f = sched_.feedback(i);
+        if (f.q != in[i].q || f.online != in[i].online) return false;
     }
+    return true;
+}
+
+// The feedback of segment j's servos into in[].
+void Controller::take_inputs(uint8_t j, EstInput* in) const {
+    for (uint8_t i = 0; i < cfg_.nservo; ++i) {
+        if (cfg_.servo[i].seg != j) continue;
+        const ServoFeedback& f = sched_.feedback(i);
+        in[i] = EstInput{f.q, f.online};
+    }
+}
+
+// Segment j's estimate from its servos' feedback now; with_theta: its bend too, on a gripper.
+void Controller::estimate(uint8_t j, EstStage* out, bool with_theta) {
+    qang_t q[MIURA_MAX_SERVO];
+    bool online = true;
     for (uint8_t i = 0; i < cfg_.nservo; ++i) {
         const ServoFeedback& f = sched_.feedback(i);
         q[i] = f.q;
-        const uint8_t j = cfg_.servo[i].seg;
-        if (!f.online) all_online[j] = false;
-        if (f.q != est_in_[i].q || f.online != est_in_[i].online) changed[j] = true;
-        est_in_[i] = EstInput{f.q, f.online};
+        if (cfg_.servo[i].seg == j && !f.online) online = false;
+    }
+    qang_t b1 = 0, b2 = 0;
+    out->ok = online && segmap_estimate(cfg_, design_, rig_, j, q, &b1, &b2);
+    out->theta_ok = false;
+    if (!out->ok) return;
+    out->b[0] = b1;
+    out->b[1] = b2;
+    if (with_theta && cfg_.kind == RigKind::gripper) {
+        out->theta = segmap_theta(design_, b1, b2);
+        out->theta_ok = true;
+    }
+}
+
+void Controller::update_estimates() {
+    for (uint8_t j = 0; j < cfg_.nseg; ++j) {
+        if (est_memo_ok_ && inputs_same(j, est_in_)) continue;
+        take_inputs(j, est_in_);
+        EstStage e{};
+        if (stage_ok_[j] && inputs_same(j, stage_in_)) e = stage_[j];  // a spare pass made it
+        else estimate(j, &e, false);  // its bend when first needed (est_theta)
+        SegRt& g = seg_[j];
+        g.est_ok = e.ok;
+        if (e.ok) {
+            g.est[0] = e.b[0];
+            g.est[1] = e.b[1];
+        }
+        g.est_theta_ok = e.theta_ok;
+        g.est_theta = e.theta;
     }
     est_memo_ok_ = true;
+}
+
+// A spare pass: the estimate of a segment whose feedback changed since the last step, kept
+// for the next step (update_estimates); one segment a pass. True when it made one.
+bool Controller::stage_estimate() {
     for (uint8_t j = 0; j < cfg_.nseg; ++j) {
-        if (!changed[j]) continue;
-        seg_[j].est_theta_ok = false;
-        qang_t b1 = 0, b2 = 0;
-        seg_[j].est_ok = all_online[j] && segmap_estimate(cfg_, design_, rig_, j, q, &b1, &b2);
-        if (seg_[j].est_ok) {
-            seg_[j].est[0] = b1;
-            seg_[j].est[1] = b2;
-        }
+        if ((est_memo_ok_ && inputs_same(j, est_in_)) || (stage_ok_[j] && inputs_same(j, stage_in_))) continue;
+        take_inputs(j, stage_in_);
+        estimate(j, &stage_[j], true);
+        stage_ok_[j] = true;
+        return true;
     }
+    return false;
 }
 
 qang_t Controller::est_theta(uint8_t seg) {
     SegRt& g = seg_[seg];
+    if (!g.est_ok) {
+        const qang_t b0 = traj_[seg].setpoint(0), b1 = traj_[seg].setpoint(1);
+        if (g.est[0] != b0 || g.est[1] != b1) g.est_theta_ok = false;
+        g.est[0] = b0;
+        g.est[1] = b1;
+    }
     if (!g.est_theta_ok) {
         g.est_theta = segmap_theta(design_, g.est[0], g.est[1]);
         g.est_theta_ok = true;
@@ -422,7 +483,37 @@ bool Controller::servo_target(uint8_t i, qang_t b1, qang_t b2, qang_t* q) {
     return m.ok;
 }
 
-void Controller::loop_step(uint32_t now_ms, uint32_t dt_us) {
+// A pass between two steps takes one segment's share of the next step: the estimate of new
+// feedback (stage_estimate), else its trajectory's step (Traj::prepare) and its servos' targets
+// there (the target memo). The step then finds them done, unless new feedback, a plan, a hold
+// or a late tick came in between; either way it computes the same, so positions, setpoints and
+// status are those of a loop without spare passes (the step's pass alone costs less).
+void Controller::work_ahead() {
+    if (stage_estimate() || !safety_.enabled()) return;
+    for (uint8_t j = 0; j < cfg_.nseg; ++j) {
+        Traj& t = traj_[j];
+        // A trajectory at rest stays where it is: its targets are those of its setpoints now
+        // (cold after an enable or a new configuration).
+        const bool rest = t.done();
+        bool did = false;
+        if (!rest && !t.prepared(period_us_)) {
+            t.prepare(period_us_);
+            did = true;
+        }
+        const qang_t b1 = rest ? t.setpoint(0) : t.ahead_setpoint(0);
+        const qang_t b2 = rest ? t.setpoint(1) : t.ahead_setpoint(1);
+        for (uint8_t i = 0; i < cfg_.nservo; ++i) {
+            const TargetMemo& m = target_memo_[i];
+            if (cfg_.servo[i].seg != j || (m.set && m.b[0] == b1 && m.b[1] == b2)) continue;
+            qang_t q = 0;
+            (void)servo_target(i, b1, b2, &q);
+            did = true;
+        }
+        if (did) return;
+    }
+}
+
+void Controller::loop_step(uint32_t now_ms, uint32_t dt_us, bool light) {
     update_estimates();
     const bool drive = safety_.enabled();
     if (!drive) {
@@ -436,6 +527,21 @@ void Controller::loop_step(uint32_t now_ms, uint32_t dt_us) {
         plan_due(MIURA_MAX_SEG);  // what the passes since the last step did not get to
         step(now_ms);
     }
+    // A pass whose polls had nothing to handle takes half the step of a trajectory planned just
+    // now (the spare passes prepare the others) off the second half: one of its two axes.
+    for (uint8_t j = 0; j < cfg_.nseg && light; ++j) {
+        Traj& t = traj_[j];
+        if (t.done() || t.prepared(dt_us)) continue;
+        t.prepare(dt_us, 1);
+        break;
+    }
+    settle_dt_us_ = dt_us;
+}
+
+bool Controller::settle() {
+    if (settle_dt_us_ == 0) return false;
+    const uint32_t dt_us = settle_dt_us_;
+    settle_dt_us_ = 0;
     qang_t q[MIURA_MAX_SERVO];
     bool ok = true;
     for (uint8_t j = 0; j < cfg_.nseg; ++j) {
@@ -454,7 +560,7 @@ void Controller::loop_step(uint32_t now_ms, uint32_t dt_us) {
     }
     if (!ok) {
         sched_.stop_moves();
-        return;
+        return true;
     }
     for (uint8_t i = 0; i < cfg_.nservo; ++i) srv_[i].set_q = q[i];
     sched_.set_targets(q);
@@ -467,6 +573,7 @@ void Controller::loop_step(uint32_t now_ms, uint32_t dt_us) {
             emit_simple(EventKind::contact, static_cast<int8_t>(j), c, 0);
         }
     }
+    return true;
 }
 
 // The grasp's plans still due, lowest finger first, at most max of them.
@@ -490,7 +597,7 @@ void Controller::step(uint32_t now_ms) {
     for (uint8_t j = 0; j < cfg_.nseg; ++j) {
         io[j].contact = seg_cond(j);
         io[j].done = traj_[j].done() && ((due_mask_ >> j) & 1u) == 0;  // a plan still due: not there
-        io[j].theta_est = seg_[j].est_ok ? est_theta(j) : segmap_theta(design_, traj_[j].setpoint(0), traj_[j].setpoint(1));
+        io[j].theta_est = est_theta(j);
     }
     GraspCmd cmd[MIURA_MAX_SEG] = {};
     bool changed = false;
@@ -539,6 +646,7 @@ void Controller::emit_simple(EventKind k, int8_t seg, bool flag, int32_t value) 
 // ---------------------------------------------------------------- safety commands
 
 Err Controller::enable(uint8_t* blame) {
+    settle();
     if (blame != nullptr) *blame = kNoServo;
     if (!began_) return Err::fault;
     if (safety_.faulted()) return Err::fault;
@@ -579,6 +687,7 @@ Err Controller::enable(uint8_t* blame) {
 }
 
 Err Controller::disable() {
+    settle();
     if (!began_) return Err::fault;
     if (grasp_.phase() != GraspPhase::none) abort_grasp();
     grip_held_ = false;
@@ -592,6 +701,7 @@ Err Controller::disable() {
 
 // A cycle still moving its fingers ends; a hold (nothing moving) holds on.
 Err Controller::stop() {
+    settle();
     if (!began_) return Err::fault;
     if (grasp_.busy()) {
         end_cycle_holding();
@@ -610,6 +720,7 @@ void Controller::abort_grasp() {
 }
 
 Err Controller::clear() {
+    settle();
     if (!began_) return Err::fault;
     for (uint8_t i = 0; i < cfg_.nservo; ++i) {
         srv_[i].fault = ServoFault::none;
@@ -675,6 +786,7 @@ Err Controller::start_move(uint8_t seg, qang_t b1, qang_t b2, int32_t ms, int32_
 }
 
 Err Controller::move_xy(uint8_t seg, q16_t x, q16_t y, int32_t ms, int32_t* planned_ms, IkStatus* why) {
+    settle();
     const Err e = motion_args(seg, ms, RigKind::continuum);  // a one-servo finger takes bend
     if (e != Err::ok) return e;
     qang_t b1 = 0, b2 = 0;
@@ -685,6 +797,7 @@ Err Controller::move_xy(uint8_t seg, q16_t x, q16_t y, int32_t ms, int32_t* plan
 }
 
 Err Controller::move_beta(uint8_t seg, qang_t b1, qang_t b2, int32_t ms, int32_t* planned_ms) {
+    settle();
     const Err e = motion_args(seg, ms, RigKind::continuum);
     if (e != Err::ok) return e;
     if (kin_check_beta(design_, b1, b2) != IkStatus::ok) return Err::unreachable;
@@ -692,6 +805,7 @@ Err Controller::move_beta(uint8_t seg, qang_t b1, qang_t b2, int32_t ms, int32_t
 }
 
 Err Controller::bend(uint8_t seg, qang_t theta, int32_t ms, int32_t* planned_ms) {
+    settle();
     const Err e = motion_args(seg, ms, RigKind::gripper);
     if (e != Err::ok) return e;
     qang_t b1 = 0, b2 = 0;
@@ -706,6 +820,7 @@ void Controller::grasp_limits(GraspLimits* lim) const {
 }
 
 Err Controller::grasp(GraspAction action, const GraspParams& p) {
+    settle();
     if (!began_) return Err::fault;
     if (cfg_.kind != RigKind::gripper) return Err::bad_arg;
     if (action != GraspAction::close && action != GraspAction::open && action != GraspAction::release)
@@ -750,6 +865,7 @@ Err Controller::grasp(GraspAction action, const GraspParams& p) {
 // ---------------------------------------------------------------- calibration and scan
 
 Err Controller::calibrate(int seg) {
+    settle();
     if (!began_) return Err::fault;
     if (seg < -1 || seg >= static_cast<int>(cfg_.nseg)) return Err::bad_arg;
     if (safety_.faulted()) return Err::fault;
@@ -783,6 +899,7 @@ Err Controller::calibrate(int seg) {
 // Refused while enabled: a scan's pings take the bus from the position reads that stall,
 // no-reply, range and contact detection need while torque is on.
 Err Controller::scan_start() {
+    settle();
     if (!began_) return Err::fault;
     if (safety_.enabled()) return Err::busy;
     if (grasp_.busy() || sched_.scanning()) return Err::busy;
@@ -793,7 +910,8 @@ Err Controller::scan_start() {
 
 // ---------------------------------------------------------------- status
 
-void Controller::status(Status* s) const {
+void Controller::status(Status* s) {
+    settle();
     *s = Status{};
     s->enabled = safety_.enabled();
     s->fault = safety_.fault();
@@ -806,7 +924,6 @@ void Controller::status(Status* s) const {
     s->bus_stale = bus_.stale_replies();
     s->bus_junk = bus_.junk_bytes();
     s->evt_dropped = events_ != nullptr ? events_->dropped() : 0;
-    bool moving = false;
     for (uint8_t j = 0; j < cfg_.nseg; ++j) {
         SegStatus& g = s->seg[j];
         const Traj& t = traj_[j];
@@ -819,7 +936,6 @@ void Controller::status(Status* s) const {
         kin_fk(design_, g.beta[0], g.beta[1], &g.x, &g.y, nullptr, nullptr);
         g.contact = seg_[j].contact || grasp_.contact(j);
         g.moving = !t.done();
-        moving = moving || g.moving;
     }
     for (uint8_t i = 0; i < cfg_.nservo; ++i) {
         const ServoFeedback& f = sched_.feedback(i);
@@ -833,11 +949,17 @@ void Controller::status(Status* s) const {
         v.misses = f.fail_streak;
         v.err = f.status;
     }
-    if (safety_.faulted()) s->state = State::fault;
-    else if (!safety_.enabled()) s->state = State::disabled;
-    else if (grasp_.grasping()) s->state = State::grasping;
-    else if (moving || grasp_.busy()) s->state = State::moving;
-    else s->state = State::idle;
+    s->state = state();
+}
+
+State Controller::state() const {
+    bool moving = false;
+    for (uint8_t j = 0; j < cfg_.nseg; ++j) moving = moving || !traj_[j].done();
+    if (safety_.faulted()) return State::fault;
+    if (!safety_.enabled()) return State::disabled;
+    if (grasp_.grasping()) return State::grasping;
+    if (moving || grasp_.busy()) return State::moving;
+    return State::idle;
 }
 
 }  // namespace miura

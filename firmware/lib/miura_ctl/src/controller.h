@@ -54,7 +54,10 @@ public:
     Err calibrate(int seg);
     Err scan_start();
 
-    void status(Status* s) const;
+    // Not const: the loop's state is first brought up to date (settle).
+    void status(Status* s);
+    // status()'s state as things stand, without settling (a measuring hook's look).
+    State state() const;
     bool enabled() const { return safety_.enabled(); }
     bool faulted() const { return safety_.faulted(); }
     // The servo bus' reply timeout and retries actually in force.
@@ -84,6 +87,8 @@ private:
         bool moving;
         bool contact;
         bool est_ok;
+        // The estimate; while there is none (!est_ok), the setpoints whose bend est_theta holds,
+        // the grasp's view of the finger then (est_theta()).
         qang_t est[2];
         bool est_theta_ok;  // est_theta is the bend of est (computed when first needed)
         qang_t est_theta;
@@ -94,6 +99,13 @@ private:
     struct EstInput {
         qang_t q;
         bool online;
+    };
+    // An estimate made ahead (stage_estimate), for the inputs in stage_in_.
+    struct EstStage {
+        bool ok;
+        bool theta_ok;
+        qang_t b[2];
+        qang_t theta;
     };
     struct TargetMemo {
         qang_t b[2];  // the setpoints the target was computed from
@@ -121,12 +133,23 @@ private:
     void hold_all();
     void end_cycle_holding();
     void abort_grasp();
-    // dt_us: the time since the last step (one period, more after a late tick).
-    void loop_step(uint32_t now_ms, uint32_t dt_us);
+    // dt_us: the time since the last step (one period, more after a late tick). It runs up to
+    // the grasp's decisions; settle() does the rest. light: this pass' polls had nothing to handle.
+    void loop_step(uint32_t now_ms, uint32_t dt_us, bool light);
+    // The rest of the last step, when still to do: the trajectories' steps, the servos' targets,
+    // the contact flags. The next pass runs it first, and so does every request and status()
+    // before it looks: each sees the loop as a step run whole leaves it. True when it ran.
+    bool settle();
     void step(uint32_t now_ms);
+    void work_ahead();
     void plan_due(uint8_t max);
     void update_estimates();
+    bool inputs_same(uint8_t j, const EstInput* in) const;
+    void take_inputs(uint8_t j, EstInput* in) const;
+    void estimate(uint8_t j, EstStage* out, bool with_theta);
+    bool stage_estimate();
     void forget_memos();
+    // The bend of seg_[seg].est: of the estimate, or of the setpoints when there is none.
     qang_t est_theta(uint8_t seg);
     bool servo_target(uint8_t i, qang_t b1, qang_t b2, qang_t* q);
     // Any servo of segment seg in the contact condition.
@@ -157,10 +180,18 @@ private:
     EstInput est_in_[MIURA_MAX_SERVO] = {};
     TargetMemo target_memo_[MIURA_MAX_SERVO] = {};
     bool est_memo_ok_ = false;
+    EstInput stage_in_[MIURA_MAX_SERVO] = {};
+    EstStage stage_[MIURA_MAX_SEG] = {};
+    bool stage_ok_[MIURA_MAX_SEG] = {};
     // The longest step of the trajectories after a late tick, in loop periods.
     static constexpr uint32_t kMaxStepPeriods = 4;
     uint32_t period_us_ = 10000;
     uint32_t next_step_us_ = 0;
+    // The dt of the step whose second half is still to run (settle), 0 when none is. The
+    // scheduler takes targets in its next poll, so that half waits for the next pass (or the
+    // next request, whichever comes first), which then does no spare work: a step's work
+    // spreads over two passes, with the outputs and their order of a step run whole.
+    uint32_t settle_dt_us_ = 0;
     uint32_t overruns_ = 0;
     uint32_t start_ms_ = 0;
     uint32_t now_ms_ = 0;

@@ -30,7 +30,7 @@ static const char kWrongMode[] MIURA_ROM =
 // fault (it is faulted: send clear once the cause is gone).
 // The fault code status reports for the servo with bus id `id` (0 when none), apart from
 // cmd_enable: the Status in its frame put the handler's own slots past avr-gcc's 63-byte reach.
-MIURA_OWN_FRAME static uint8_t reported_fault(const Controller& ctl, uint8_t id) {
+MIURA_OWN_FRAME static uint8_t reported_fault(Controller& ctl, uint8_t id) {
     Status s;
     ctl.status(&s);
     uint8_t f = 0;
