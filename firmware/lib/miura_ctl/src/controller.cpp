@@ -496,12 +496,18 @@ void Controller::work_ahead() {
         // (cold after an enable or a new configuration).
         const bool rest = t.done();
         bool did = false;
+#if MIURA_TRAJ_AHEAD
         if (!rest && !t.prepared(period_us_)) {
             t.prepare(period_us_);
             did = true;
         }
         const qang_t b1 = rest ? t.setpoint(0) : t.ahead_setpoint(0);
         const qang_t b2 = rest ? t.setpoint(1) : t.ahead_setpoint(1);
+#else
+        if (!rest) continue;  // its next setpoints are not known before its step
+        const qang_t b1 = t.setpoint(0);
+        const qang_t b2 = t.setpoint(1);
+#endif
         for (uint8_t i = 0; i < cfg_.nservo; ++i) {
             const TargetMemo& m = target_memo_[i];
             if (cfg_.servo[i].seg != j || (m.set && m.b[0] == b1 && m.b[1] == b2)) continue;
@@ -529,7 +535,7 @@ void Controller::loop_step(uint32_t now_ms, uint32_t dt_us, bool light) {
     }
     // A pass whose polls had nothing to handle takes half the step of a trajectory planned just
     // now (the spare passes prepare the others) off the second half: one of its two axes.
-    for (uint8_t j = 0; j < cfg_.nseg && light; ++j) {
+    for (uint8_t j = 0; j < cfg_.nseg && light && Traj::kAhead; ++j) {
         Traj& t = traj_[j];
         if (t.done() || t.prepared(dt_us)) continue;
         t.prepare(dt_us, 1);

@@ -55,7 +55,7 @@ void Traj::reset(const qang_t p[TRAJ_AXES]) {
         rem_[i] = 0;
         target_[i] = p[i];
     }
-    ahead_dt_ = 0;
+    void_ahead();
 }
 
 int32_t Traj::plan(const qang_t target[TRAJ_AXES], int32_t ms, const TrajLimits& lim) {
@@ -72,7 +72,7 @@ int32_t Traj::plan(const qang_t target[TRAJ_AXES], int32_t ms, const TrajLimits&
     }
     acc_ = lim.acc;
     step_dt_ = 0;  // step()'s constants are of the old acc
-    ahead_dt_ = 0;
+    void_ahead();
     return static_cast<int32_t>(div_nonneg(t_us + 500, 1000));
 }
 
@@ -141,21 +141,37 @@ void Traj::advance(int i, uint32_t dt_us, Axis* out) const {
 
 void Traj::step(uint32_t dt_us) {
     if (dt_us == 0) return;
+#if MIURA_TRAJ_AHEAD
     if (!prepared(dt_us)) prepare(dt_us);
-    ahead_dt_ = 0;
+    void_ahead();
     for (int i = 0; i < TRAJ_AXES; ++i) {
         p_[i] = ahead_[i].p;
         v_[i] = ahead_[i].v;
         rem_[i] = ahead_[i].rem;
     }
+#else
+    constants(dt_us);
+    for (int i = 0; i < TRAJ_AXES; ++i) {
+        Axis a;
+        advance(i, dt_us, &a);
+        p_[i] = a.p;
+        v_[i] = a.v;
+        rem_[i] = a.rem;
+    }
+#endif
 }
 
 void Traj::prepare(uint32_t dt_us, int axes) {
+#if MIURA_TRAJ_AHEAD
     if (dt_us == 0) return;
     if (ahead_dt_ != dt_us) ahead_n_ = 0;  // none yet, or for another dt
     constants(dt_us);
     for (; ahead_n_ < TRAJ_AXES && axes > 0; ++ahead_n_, --axes) advance(ahead_n_, dt_us, &ahead_[ahead_n_]);
     ahead_dt_ = dt_us;
+#else
+    (void)dt_us;
+    (void)axes;
+#endif
 }
 
 void Traj::hold() {
@@ -164,7 +180,7 @@ void Traj::hold() {
         v_[i] = 0;
         rem_[i] = 0;
     }
-    ahead_dt_ = 0;
+    void_ahead();
 }
 
 bool Traj::done() const {

@@ -13,6 +13,17 @@
 
 namespace miura {
 
+// The next step worked out ahead in spare passes (Traj::prepare): it halves the worst servo
+// pass on a 32-bit core; an ATmega2560's 8 KB of RAM cannot spare its 159 bytes (the static RAM
+// budget is 4 KiB), so there each step computes its tick when it comes, with the same result.
+#ifndef MIURA_TRAJ_AHEAD
+#if defined(__AVR__)
+#define MIURA_TRAJ_AHEAD 0
+#else
+#define MIURA_TRAJ_AHEAD 1
+#endif
+#endif
+
 constexpr int TRAJ_AXES = 2;
 constexpr int32_t TRAJ_MAX_MS = 600000;  // longest duration accepted (10 min)
 
@@ -43,10 +54,16 @@ public:
     // spare passes between its ticks spreads the work over them; the step then only takes it
     // over (the same arithmetic, so the same result bit for bit). Any plan, hold or reset voids it.
     // axes: at most that many more axes of it, so that two passes may share the work.
+    // Without MIURA_TRAJ_AHEAD it does nothing and nothing is ever prepared.
+    static constexpr bool kAhead = MIURA_TRAJ_AHEAD != 0;
     void prepare(uint32_t dt_us, int axes = TRAJ_AXES);
+#if MIURA_TRAJ_AHEAD
     bool prepared(uint32_t dt_us) const { return ahead_dt_ == dt_us && ahead_n_ == TRAJ_AXES; }
     // The setpoint the prepared step lands on.
     qang_t ahead_setpoint(int i) const { return static_cast<qang_t>(ahead_[i].p); }
+#else
+    bool prepared(uint32_t) const { return false; }
+#endif
 
     // Stops at once where the setpoint is now (stop and faults: no braking ramp, by design).
     void hold();
@@ -68,9 +85,14 @@ private:
     int64_t v_[TRAJ_AXES] = {0, 0};     // qang/s
     int64_t vcap_[TRAJ_AXES] = {0, 0};  // qang/s
     int64_t rem_[TRAJ_AXES] = {0, 0};   // travel below one qang carried to the next tick, qang*us/s
+#if MIURA_TRAJ_AHEAD
     Axis ahead_[TRAJ_AXES] = {};        // prepare()'s step, for a tick of ahead_dt_ (0: none)
     uint32_t ahead_dt_ = 0;
     uint8_t ahead_n_ = 0;  // the axes of ahead_ worked out, first ones first
+    void void_ahead() { ahead_dt_ = 0; }
+#else
+    void void_ahead() {}
+#endif
     qang_t target_[TRAJ_AXES] = {0, 0};
     int64_t acc_ = 1;
     // step()'s per-tick constants for a tick of step_dt_ (0: none yet) at acc_: A = acc dt,
