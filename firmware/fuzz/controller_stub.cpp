@@ -137,7 +137,7 @@ Err Controller::calibrate(int seg) {
 
 Err Controller::scan_start() { return change(); }
 
-void Controller::status(Status* s) const {
+void Controller::status(Status* s) {
     *s = Status{};
     s->state = static_cast<State>(stubctl::scripted32() % 5u);
     s->fault = static_cast<FaultReason>(stubctl::scripted32() % 8u);
