@@ -165,7 +165,10 @@ void Controller::tick(uint32_t now_ms) {
     const bool settled = settle();  // before the bus polls: they send its targets
     const uint32_t now_us = clock_->now_us();
     bool bus_news = false;
-    for (int k = 0; k < kPollsPerTick; ++k) {
+    // A pass that ran the last step's second half handles one completion: the next waits for
+    // the next pass (well under a bus transaction later), so that no pass does both in full.
+    const int polls = settled ? 1 : kPollsPerTick;
+    for (int k = 0; k < polls; ++k) {
         SchedReport r{};
         sched_.poll(now_us, &r);
         if (r.news == SchedNews::none) break;
