@@ -54,8 +54,11 @@ def test_emulated_board_boots_solves_and_moves(board: tuple[QemuSim, Client]) ->
     assert c.move(0, 25.0, 150.0, ms=400) > 0
     st = c.wait_idle(timeout=5.0, poll=0.05)
     assert st["state"] == "idle" and st["fault"] == "none" and st["overruns"] == 0
-    seg = st["segs"][0]
-    assert seg["x"] == pytest.approx(25.0, abs=0.5) and seg["y"] == pytest.approx(150.0, abs=0.5)
+    # Idle is the setpoint at its target; the estimate is the servos' feedback, which follows
+    # within their own settling and a read round (once 0.6 mm short when idle came, in CI).
+    st = c.wait_state(lambda s: abs(s["segs"][0]["x"] - 25.0) <= 0.5 and abs(s["segs"][0]["y"] - 150.0) <= 0.5,
+                      timeout=2.0, poll=0.05)
+    assert st["state"] == "idle" and st["fault"] == "none"
     with sim.lock:  # the simulated tube itself got there, not only the controller's estimate
         px, py = sim.world.plant.tip(0)
     assert px == pytest.approx(25.0, abs=0.5) and py == pytest.approx(150.0, abs=0.5)
