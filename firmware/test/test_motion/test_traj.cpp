@@ -7,7 +7,7 @@
 #include <math.h>
 #include <stdint.h>
 
-#include "div64.h"
+#include "fixed.h"
 #include "motion/traj.h"
 
 using namespace miura;
@@ -51,11 +51,11 @@ Run run(Traj& t, uint32_t dt_us, int max_ticks, const qang_t start[2], double v0
 
 }  // namespace
 
-TEST_CASE("udiv64 is C's 64-bit division for every divisor and quotient width") {
+TEST_CASE("fx_udiv64 is C's 64-bit division for every divisor and quotient width") {
     int bad = 0, n = 0;
     auto check = [&](uint64_t a, uint64_t d) {
         ++n;
-        if (udiv64(a, d) != a / d) ++bad;
+        if (fx_udiv64(a, d) != a / d) ++bad;
     };
     // Divisors of every width with their neighbours, and numerators at the quotient's digit and
     // word boundaries, the remainder at both ends, the largest of all.

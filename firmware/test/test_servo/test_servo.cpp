@@ -11,7 +11,7 @@
 
 #include "../fakes/fake_hal.h"
 #include "servo/servo_bus.h"
-#include "div64.h"
+#include "fixed.h"
 #include "servo/servo_feetech.h"
 #include "servo/servo_sched.h"
 #include "servo/servo_zp.h"
@@ -50,7 +50,7 @@ TEST_CASE("div_round: the 64-bit rounded quotient, bit for bit") {
     int bad = 0, n = 0;
     auto check = [&](int64_t num, uint32_t den) {
         ++n;
-        if (div_round(num, den) != static_cast<int32_t>(div_round_ref(num, den))) ++bad;
+        if (fx_div_round(num, den) != static_cast<int32_t>(div_round_ref(num, den))) ++bad;
     };
     for (const uint32_t den : dens) {
         const int64_t d = den, h = d / 2;

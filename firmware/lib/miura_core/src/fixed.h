@@ -131,10 +131,17 @@ bool fx_make_scale(uint64_t num, uint64_t den, int pow2, Scale* out);
 // servo loop divides microsecond products by 10^6 every tick).
 int64_t fx_div_million(int64_t v);
 
-// a / b, b > 0, exactly as C's division: the hardware's 32-bit divide when both fit; for a
-// divisor below 2^16 four of them, on 16-bit digits (a remainder below b joined to the next
-// digit stays below 2^32); libgcc's 64-bit divide (about 100 instructions) otherwise.
+// a / b, b > 0, exactly as C's division. A Cortex-M3 divides 32 bits by 32 in hardware;
+// libgcc's 64-bit division takes hundreds of instructions for what two 32-bit divides and a
+// few multiplies give exactly (the trajectory planner's and step's quotients, the codecs'
+// angle <-> step conversions): libgcc's only for a b beyond 32 bits, and on AVR, where it is
+// the shortest code.
 uint64_t fx_udiv64(uint64_t a, uint64_t b);
+
+// round(num / den), halves away from zero, bit for bit (num +- den / 2) / den in 64 bits cast
+// to 32 (a quotient beyond 32 bits is a reading far outside any servo's range: the range
+// checks refuse it either way). den > 0, |num| + den / 2 < 2^63 (as the 64-bit formula needs).
+int32_t fx_div_round(int64_t num, uint32_t den);
 
 }  // namespace miura
 

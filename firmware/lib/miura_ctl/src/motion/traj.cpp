@@ -1,6 +1,5 @@
 #include "traj.h"
 
-#include "div64.h"
 #include "fixed.h"
 #include "fixmath.h"
 
@@ -14,9 +13,9 @@ int64_t iabs(int64_t v) { return v < 0 ? -v : v; }
 
 int64_t clamp(int64_t v, int64_t lo, int64_t hi) { return v < lo ? lo : (v > hi ? hi : v); }
 
-// a / b for a >= 0, b > 0 (udiv64: a 64-bit divide only when b needs more than 32 bits).
+// a / b for a >= 0, b > 0 (fx_udiv64: a 64-bit divide only when b needs more than 32 bits).
 int64_t div_nonneg(int64_t a, int64_t b) {
-    return static_cast<int64_t>(udiv64(static_cast<uint64_t>(a), static_cast<uint64_t>(b)));
+    return static_cast<int64_t>(fx_udiv64(static_cast<uint64_t>(a), static_cast<uint64_t>(b)));
 }
 
 }  // namespace

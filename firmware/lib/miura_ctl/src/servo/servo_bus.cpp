@@ -1,6 +1,6 @@
 #include "servo_bus.h"
 
-#include "div64.h"
+#include "fixed.h"
 
 namespace miura {
 
@@ -41,7 +41,7 @@ void ServoBus::reset() {
 }
 
 uint32_t ServoBus::wire_us(size_t n) const {
-    return static_cast<uint32_t>(udiv64(static_cast<uint64_t>(n) * 10u * 1000000u + cfg_.baud - 1, cfg_.baud));
+    return static_cast<uint32_t>(fx_udiv64(static_cast<uint64_t>(n) * 10u * 1000000u + cfg_.baud - 1, cfg_.baud));
 }
 
 bool ServoBus::start_move(const ServoTarget* t, size_t n, uint16_t time_ms, uint32_t now_us) {

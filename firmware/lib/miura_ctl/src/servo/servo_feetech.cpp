@@ -1,7 +1,7 @@
 #include "servo_feetech.h"
 
 #include "miura_rom.h"
-#include "div64.h"
+#include "fixed.h"
 
 namespace miura {
 
@@ -62,11 +62,11 @@ FeetechFormat feetech_format_sts() { return rom_get(kSts); }
 FeetechFormat feetech_format_scs() { return rom_get(kScs); }
 
 int32_t FeetechProtocol::step_from_q(qang_t q) const {
-    return f_.centre + div_round(static_cast<int64_t>(q) * f_.steps, static_cast<uint32_t>(f_.span));
+    return f_.centre + fx_div_round(static_cast<int64_t>(q) * f_.steps, static_cast<uint32_t>(f_.span));
 }
 
 qang_t FeetechProtocol::q_from_step(int32_t step) const {
-    return div_round(static_cast<int64_t>(step - f_.centre) * f_.span, f_.steps);
+    return fx_div_round(static_cast<int64_t>(step - f_.centre) * f_.span, f_.steps);
 }
 
 qang_t FeetechProtocol::q_lo() const { return q_from_step(0); }

@@ -1,6 +1,6 @@
 #include "servo_zp.h"
 
-#include "div64.h"
+#include "fixed.h"
 
 #include "miura_rom.h"
 
@@ -85,11 +85,11 @@ ServoParse check_reply(uint8_t id, const uint8_t* buf, size_t len, int* end) {
 }  // namespace
 
 int32_t ZpProtocol::zp_pulse_from_q(qang_t q) {
-    return kPulseCentre + div_round(static_cast<int64_t>(q) * (kPulseMax - kPulseMin), kSpanQang);
+    return kPulseCentre + fx_div_round(static_cast<int64_t>(q) * (kPulseMax - kPulseMin), kSpanQang);
 }
 
 qang_t ZpProtocol::zp_q_from_pulse(int32_t pulse) {
-    return div_round(static_cast<int64_t>(pulse - kPulseCentre) * kSpanQang, kPulseMax - kPulseMin);
+    return fx_div_round(static_cast<int64_t>(pulse - kPulseCentre) * kSpanQang, kPulseMax - kPulseMin);
 }
 
 qang_t ZpProtocol::q_lo() const { return zp_q_from_pulse(kPulseMin); }
